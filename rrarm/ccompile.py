@@ -1,22 +1,41 @@
-"""Build C sources into a shared library in the per-user cache, once per content hash.
+"""Build C sources into shared libraries in the per-user cache, and verify each one before it is loaded.
 
-Cache layout: $XDG_CACHE_HOME/rrarm/<kind>/<key>/<library> (default ~/.cache).  Builds are atomic
-(compiled beside the target, then renamed), so concurrent processes never load a half-written file.
+Cache layout: $XDG_CACHE_HOME/rrarm/<kind>/<key>/ (default ~/.cache) holds one library and its
+record build.json: the library's sha256, the key, the hash of the sources it was built from and
+the compiler command.  A cached library is loaded only if its bytes hash to the record's sha256
+and the record names the expected key and sources.  The check must come before dlopen: a
+truncated shared library can SIGBUS inside the dynamic loader, and a library copied from another
+key folder would silently compute something else.  A library that fails the check is rebuilt
+once, in place.
+
+Builds are atomic: compiled in a temporary folder beside the target, then renamed, the library
+first and its record second.  A record therefore never names a library that is not in place yet;
+a reader that sees a library and a record from two different builds gets a hash mismatch and
+rebuilds.  (Builds are reproducible -- the same sources and compiler give the same bytes, checked
+with gcc -- so concurrent first builds of one key agree; if they did not, a reader would rebuild.)
+
+A cache that cannot be written (XDG_CACHE_HOME is a file, a read-only folder, ...) is replaced by
+a temporary folder of the process, removed at exit, with one warning.
 """
 from __future__ import annotations
 
+import atexit
+import hashlib
+import json
 import os
 import shutil
 import subprocess
 import tempfile
+import warnings
 from pathlib import Path
 
 # -O3 without -ffast-math: results stay bit-comparable with CasADi's own evaluation.
 CFLAGS = ("-O3", "-fPIC", "-shared", "-Wall", "-Werror")
+RECORD = "build.json"
 
 
 class CompilerError(RuntimeError):
-    """No C compiler, or the compiler rejected the generated code."""
+    """No C compiler, the compiler rejected the generated code, or nowhere to build."""
 
 
 def cache_root() -> Path:
@@ -31,17 +50,135 @@ def compiler() -> str:
     return cc
 
 
-def build_shared_library(sources: list[Path], target: Path, include_dirs: list[str] = (), flags=CFLAGS) -> Path:
-    """Compile ``sources`` into ``target`` unless it already exists; return ``target``."""
-    if target.exists():
-        return target
-    cc = compiler()
+# -- one warning per topic and process --------------------------------------------------------
+# The dynamics binding and every closed loop of a run hit the same missing compiler (or the same
+# unusable cache); the user needs to hear it once.
+_warned: set[str] = set()
+
+
+def _warn_once(topic: str, message: str) -> None:
+    if topic not in _warned:
+        _warned.add(topic)
+        warnings.warn(message, RuntimeWarning, stacklevel=4)
+
+
+def warn_no_compiler(reason: str) -> None:
+    """The process's one warning that generated C runs uncompiled (shared by the dynamics
+    binding and the closed loops)."""
+    _warn_once("uncompiled", f"rrarm: the generated C could not be compiled ({reason}); running "
+                             "uncompiled, on CasADi's serialized functions (slow)")
+
+
+# -- records ----------------------------------------------------------------------------------
+def sha256_file(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def verified(lib: Path, key: str, sources_hash: str) -> bool:
+    """True iff ``lib`` is exactly the library its folder's record vouches for, built for ``key``
+    from the sources hashing to ``sources_hash``.  The record is read before the library: the
+    writer renames them in the opposite order."""
+    try:
+        record = json.loads((lib.parent / RECORD).read_text())
+        return (isinstance(record, dict) and record.get("library") == lib.name
+                and record.get("key") == key == lib.parent.name
+                and record.get("sources_sha256") == sources_hash
+                and record.get("sha256") == sha256_file(lib))
+    except (OSError, ValueError):
+        return False
+
+
+# -- building -----------------------------------------------------------------------------------
+def build_shared_library(sources: list[Path], target: Path, include_dirs=(), flags=CFLAGS) -> Path:
+    """Compile ``sources`` into ``target`` (atomically), without cache or record; return ``target``."""
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         tmp_target = Path(tmp) / target.name
-        cmd = [cc, *flags, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(tmp_target), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise CompilerError(f"compiling generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        _compile(compiler(), sources, tmp_target, include_dirs, flags)
         os.replace(tmp_target, target)
     return target
+
+
+def _compile(cc: str, sources, output, include_dirs, flags, cwd=None) -> list[str]:
+    cmd = [cc, *flags, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(output), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
+    if proc.returncode != 0:
+        raise CompilerError(f"compiling generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    return cmd
+
+
+def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=(), written=None,
+                   include_dirs=(), flags=CFLAGS) -> Path:
+    """The verified library ``<cache>/<kind>/<key>/<name>``, built first if it is missing or fails
+    its check.  ``sources`` are compiled from where they are; ``written`` ({file name: text}) are
+    written into the build folder first and kept beside the library.  ``sources_hash`` identifies
+    all of them (and the record stores it).  Raises CompilerError when nothing can be built."""
+    lib = cache_root() / kind / key / name
+    if verified(lib, key, sources_hash):
+        return lib
+    # Checked before touching the file system: without a compiler there is nothing to rebuild.
+    job = dict(name=name, key=key, sources_hash=sources_hash, cc=shutil.which(compiler()), sources=sources,
+               written=written or {}, include_dirs=include_dirs, flags=flags)
+    try:
+        return _build(lib.parent, **job)
+    except OSError as exc:
+        folder = _process_folder(exc) / kind / key
+    if verified(folder / name, key, sources_hash):
+        return folder / name
+    try:
+        return _build(folder, **job)
+    except OSError as exc:
+        raise CompilerError(f"building in {folder} failed ({exc})") from exc
+
+
+def _build(folder: Path, name, key, sources_hash, cc, sources, written, include_dirs, flags) -> Path:
+    """Compile into a temporary folder inside ``folder``, then rename the written sources, the
+    library and its record into place, in that order.  A stale library or record is replaced,
+    never deleted first: a concurrent reader must not find the library missing."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        tmp = Path(tmp)
+        for fname, text in written.items():
+            (tmp / fname).write_text(text)
+        # Run inside the build folder on relative names, so that neither the library nor the
+        # recorded command depends on the folder's random name (builds stay byte-identical).
+        cmd = _compile(cc, [*map(os.path.abspath, sources), *written], name,
+                       [os.path.abspath(d) for d in include_dirs], flags, cwd=tmp)
+        record = {"library": name, "key": key, "sources_sha256": sources_hash,
+                  "sha256": sha256_file(tmp / name), "command": cmd}
+        (tmp / RECORD).write_text(json.dumps(record, indent=1) + "\n")
+        for fname in written:
+            os.replace(tmp / fname, folder / fname)
+        os.replace(tmp / name, folder / name)
+        os.replace(tmp / RECORD, folder / RECORD)
+    # No fsync needed: a library left truncated by a crash fails this same check at the next load.
+    if not verified(folder / name, key, sources_hash):
+        raise CompilerError(f"{folder / name} does not match its record right after being built "
+                            "(changed by another process?)")
+    return folder / name
+
+
+# -- the fallback folder --------------------------------------------------------------------------
+_process_dir: Path | None = None
+
+
+def _process_folder(reason: OSError) -> Path:
+    """This process's temporary build folder (made on first need, removed at exit), announced by
+    one warning.  Raises CompilerError if not even that can be made."""
+    global _process_dir
+    if _process_dir is None:
+        try:
+            path = Path(tempfile.mkdtemp(prefix="rrarm-"))
+        except OSError as exc:
+            raise CompilerError(f"cache folder {cache_root()} is not usable ({reason}) and neither is a "
+                                f"temporary folder ({exc})") from exc
+        atexit.register(_remove, path, os.getpid())
+        _process_dir = path
+        _warn_once("cache", f"rrarm: cache folder {cache_root()} is not usable ({reason}); building in a "
+                            "temporary folder for this process; set XDG_CACHE_HOME to a writable folder")
+    return _process_dir
+
+
+def _remove(path: Path, owner: int) -> None:
+    if os.getpid() == owner:        # a forked child exiting must not remove its parent's libraries
+        shutil.rmtree(path, ignore_errors=True)

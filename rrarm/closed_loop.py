@@ -12,15 +12,16 @@ floating point) and p holds the plant's true parameters, carried unchanged so th
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 from dataclasses import dataclass
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from .ccompile import build_shared_library, cache_root
+from .ccompile import cached_library
+
+# No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
+LOOP_FLAGS = ("-O3", "-fPIC", "-shared")
 
 
 @dataclass(frozen=True)
@@ -154,24 +155,17 @@ class ClosedLoop:
 
     def compiled(self) -> "LoopFunctions":
         """The same functions as compiled code, built once per distinct closed loop and cached by
-        the hash of the generated C."""
+        the hash of the generated C.  Raises rrarm.ccompile.CompilerError without a compiler."""
         cg = ca.CodeGenerator("rrarm_closed_loop.c")
         for f in self.functions():
             cg.add(f)
         source = cg.dump()
-        key = hashlib.sha256(source.encode()).hexdigest()[:20]
-        folder = cache_root() / "closed_loop" / key
-        lib = folder / "rrarm_closed_loop.so"
-        if not lib.exists():
-            folder.mkdir(parents=True, exist_ok=True)
-            c_file = folder / "rrarm_closed_loop.c"
-            # A name of its own per process: concurrent first runs must not rename each other's file.
-            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".c.tmp")
-            with os.fdopen(fd, "w") as fh:
-                fh.write(source)
-            os.replace(tmp, c_file)
-            # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
-            build_shared_library([c_file], lib, flags=("-O3", "-fPIC", "-shared"))
+        digest = hashlib.sha256(source.encode()).hexdigest()
+        # The full source hash goes into the record: a library copied in from another loop's
+        # folder (with or without its record) fails the check and is rebuilt before ca.external
+        # loads it.  The C file is kept beside the library for inspection.
+        lib = cached_library("closed_loop", digest[:20], "rrarm_closed_loop.so", digest,
+                             written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS)
         return LoopFunctions(*(ca.external(f.name(), str(lib)) for f in self.functions()))
 
 

@@ -69,3 +69,10 @@ def load_function(name: str) -> ca.Function:
     if full not in info:
         raise KeyError(f"no generated function {full}; have {sorted(info)}")
     return ca.Function.load(str(generated_dir() / f"{full}.casadi"))
+
+
+def files_digest(names) -> str:
+    """sha256 over the manifest's digests of the generated files ``names`` (which manifest() has
+    checked against the files): identifies what a build of them was made from, at no extra read."""
+    files = manifest()["files"]
+    return hashlib.sha256("".join(f"{n}\0{files[n]}\0" for n in names).encode()).hexdigest()

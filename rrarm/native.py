@@ -3,8 +3,9 @@
 The extension (generated/rrarm_module.c over generated/rrarm_dynamics.c) takes numpy buffers
 and calls the generated functions directly: ~0.2 us per call from Python, where CasADi's
 generic call path costs 8-50 us (argument conversion).  It is compiled with the system C
-compiler into $XDG_CACHE_HOME/rrarm/native/<manifest hash>/ (default ~/.cache) and reused; without a
-compiler, the serialized CasADi Functions are used instead, with one warning.
+compiler into $XDG_CACHE_HOME/rrarm/native/<manifest hash>/ (default ~/.cache) and reused once its
+checksum record matches (rrarm.ccompile); without a compiler, the serialized CasADi Functions are
+used instead, with one warning.
 """
 from __future__ import annotations
 
@@ -13,14 +14,13 @@ import importlib.machinery
 import importlib.util
 import os
 import sysconfig
-import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from .ccompile import CompilerError, build_shared_library, cache_root
-from .generated_files import generated_dir, load_function, manifest
+from .ccompile import CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
+from .generated_files import files_digest, generated_dir, load_function, manifest
 
 MODULE = "_rrarm_native"
 # RRARM_NO_COMPILE=1 forces the serialized-Function fallback (used by the tests of that path).
@@ -37,12 +37,22 @@ def extension_path() -> Path:
     return cache_root() / "native" / build_key() / (MODULE + sysconfig.get_config_var("EXT_SUFFIX"))
 
 
+# What the extension is compiled from (rrarm_module.c includes rrarm_dynamics.h).
+SOURCES = ("rrarm_dynamics.c", "rrarm_module.c")
+HEADERS = ("rrarm_dynamics.h",)
+
+
 def compile_extension(target: Path | None = None) -> Path:
-    """Compile generated/rrarm_module.c + rrarm_dynamics.c into the cached extension."""
+    """The cached extension, verified against its record (built first if missing or failing the
+    check); given ``target``, a fresh build there instead (no cache, no record)."""
     src = generated_dir()
-    return build_shared_library(
-        [src / "rrarm_dynamics.c", src / "rrarm_module.c"], target or extension_path(),
-        include_dirs=[str(src), sysconfig.get_paths()["include"], np.get_include()])
+    sources = [src / name for name in SOURCES]
+    include_dirs = [str(src), sysconfig.get_paths()["include"], np.get_include()]
+    if target is not None:
+        return build_shared_library(sources, target, include_dirs=include_dirs)
+    path = extension_path()
+    return cached_library("native", path.parent.name, path.name, files_digest([*SOURCES, *HEADERS]),
+                          sources=sources, include_dirs=include_dirs)
 
 
 def _import_extension(path: Path):
@@ -115,15 +125,16 @@ def native():
     if os.environ.get(NO_COMPILE_ENV):
         return SerializedFunctions()
     manifest()   # verify generated/ before building from it: a hand-edited file never reaches the cache
-    target = extension_path()
     try:
-        module = _import_extension(compile_extension(target))
+        # compile_extension verifies the cached file's checksum first: importing a truncated
+        # library can kill the process (SIGBUS in the dynamic loader), beyond any except clause.
+        path = compile_extension()
+        module = _import_extension(path)
     except (OSError, CompilerError, ImportError) as exc:
-        warnings.warn(f"rrarm: using the slow serialized CasADi functions, the generated C could "
-                      f"not be compiled ({str(exc).splitlines()[0]})", RuntimeWarning, stacklevel=3)
+        warn_no_compiler(str(exc).splitlines()[0])
         return SerializedFunctions()
     if module.input_hash != manifest()["input_hash"]:
-        raise RuntimeError(f"cached extension {target} does not match generated/: delete {target.parent}")
+        raise RuntimeError(f"cached extension {path} does not match generated/: delete {path.parent}")
     return module
 
 
