@@ -3,12 +3,11 @@ with timed events and divergence detection.  Python runs once per chunk, never p
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .ccompile import CompilerError
+from .ccompile import CompilerError, warn_no_compiler
 from .closed_loop import ClosedLoop, buffered
 from .result import SimResult
 
@@ -102,8 +101,7 @@ def _functions(loop: ClosedLoop, compiled: bool):
         try:
             return loop.compiled()
         except CompilerError as exc:
-            warnings.warn(f"rrarm: running the closed loop uncompiled (slow): {str(exc).splitlines()[0]}",
-                          RuntimeWarning, stacklevel=3)
+            warn_no_compiler(str(exc).splitlines()[0])
     return loop.functions()
 
 
