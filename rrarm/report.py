@@ -72,10 +72,14 @@ def write_timeseries(results: dict, path: Path) -> None:
 
 
 def summary(scenario, report: dict) -> str:
-    """A plain-text table of the headline numbers, the expect checks and the paper's claims."""
+    """A plain-text table of the headline numbers, the expect checks and the paper's claims.
+    Text from the scenario file (description, controller labels) goes into the rich table as
+    Text objects, never as markup: a description holding "[/bold]" would raise MarkupError, and
+    one holding "[s]" would lose those characters."""
     from rich.console import Console
     from rich.table import Table
-    table = Table(title=f"{scenario.name}: {scenario.description}")
+    from rich.text import Text
+    table = Table(title=Text(f"{scenario.name}: {scenario.description}"))
     for col in ("controller", "IAE e1", "IAE e2", "max|e| settled", "base-param rel. error", "expect"):
         table.add_column(col, justify="right" if col != "controller" else "left")
     for label, m in report["controllers"].items():
@@ -83,7 +87,7 @@ def summary(scenario, report: dict) -> str:
         checks = report["expect"].get(label, [])
         verdict = "-" if not checks else ("ok" if all(c["ok"] for c in checks) else "FAIL")
         shown = scenario.controller.type if label == "controller" else label
-        table.add_row(shown, _fmt(joints[0].get("iae")), _fmt(joints[1].get("iae")),
+        table.add_row(Text(shown), _fmt(joints[0].get("iae")), _fmt(joints[1].get("iae")),
                       _fmt(m.get("max_abs_e_settled")), _fmt(m.get("base_parameters", {}).get("relative_error")),
                       verdict)
     console = Console(width=110, record=True, file=io.StringIO())

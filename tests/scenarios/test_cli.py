@@ -1,5 +1,6 @@
 """rrarm-sim end to end (DESIGN.md §4), in a temporary folder: the files it writes, their columns,
-a rerun replacing the folder, --schema, a compare scenario, python -m rrarm."""
+a rerun replacing the folder, --schema, a compare scenario, python -m rrarm.  What it refuses to
+overwrite, signals, locking and write errors: test_cli_safety.py."""
 from __future__ import annotations
 
 import json
@@ -79,18 +80,21 @@ def test_metrics_json_is_valid_json_about_this_run(ct_run):
 
 
 def test_rerun_replaces_the_folder_cleanly(tmp_path, capsys, paths):
+    """A rerun replaces the earlier run's folder, figures included (a file the user put there
+    makes it refuse instead: test_cli_safety.py)."""
     out = tmp_path / "x"
     scenario = paths.scenarios / "computed_torque.yaml"
-    code, _ = run(capsys, scenario, "--out", out, "--t-final", "0.5", "--no-figures")
+    code, _ = run(capsys, scenario, "--out", out, "--t-final", "0.5")
     assert code == 0
-    (out / "stale.txt").write_text("from an earlier run")
+    assert pngs(out)
     first = pd.read_csv(out / "timeseries.csv")
     code, captured = run(capsys, scenario, "--out", out, "--t-final", "0.3", "--no-figures")
     assert code == 0, captured.err
-    assert not (out / "stale.txt").exists(), "the old folder's files survive the rerun"
+    assert not pngs(out), "the old folder's files survive the rerun"
     second = pd.read_csv(out / "timeseries.csv")
     assert len(first) == 51 and len(second) == 31
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["x"], "temporary or old folders left behind"
+    assert json.loads((out / ".rrarm-run").read_text())["files"] == ["metrics.json", "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x"], "temporary, old or lock files left behind"
 
 
 def test_adaptive_run_has_theta_hat_columns(tmp_path, capsys, paths):
