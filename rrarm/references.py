@@ -20,6 +20,10 @@ class Sinusoid:
         A, w = ca.DM(self.amplitude), ca.DM(self.omega)
         return {"q_d": A * ca.sin(w * t), "qd_d": A * w * ca.cos(w * t), "qdd_d": -A * w**2 * ca.sin(w * t)}
 
+    def time_scales(self) -> list:
+        """(field, seconds, what) of the shortest times the stepper must resolve (rrarm.limits)."""
+        return [("omega", 2 * math.pi / abs(w), "period (2 pi / omega)") for w in self.omega if w != 0]
+
 
 @dataclass(frozen=True)
 class Setpoint:
@@ -48,6 +52,16 @@ class Pulse:
         on = ca.logic_and(t >= self.delay, phase < self.width)
         return ca.if_else(on, self.high, self.low)
 
+    def time_scales(self) -> list:
+        return [("period", self.period, "period"), ("width", self.width, "width"),
+                ("width", self.period - self.width, "low time (period - width)")]
+
+    def switch_count(self, t_final: float) -> float:
+        """An upper bound of len(switch_times(t_final)), without listing them."""
+        if self.delay > t_final:
+            return 0
+        return 2 * (math.floor((t_final - self.delay) / self.period) + 1)
+
     def switch_times(self, t_final: float) -> list[float]:
         out, k = [], 0
         while self.delay + k * self.period <= t_final:
@@ -66,6 +80,12 @@ class PulseTrains:
 
     def signals(self, t) -> dict:
         return {"r": ca.vertcat(self.r1(t), self.r2(t))}
+
+    def pulse_trains(self) -> tuple:
+        return (("r1", self.r1), ("r2", self.r2))
+
+    def time_scales(self) -> list:
+        return [(f"{name}.{field}", s, what) for name, p in self.pulse_trains() for field, s, what in p.time_scales()]
 
 
 # -- task space and force (paper V.B, V.C) ----------------------------------------------------
@@ -86,6 +106,9 @@ class Circle:
         r = self.radius
         return {"x_d": ca.DM(self.center) + r * ca.vertcat(c, s), "xd_d": r * w * ca.vertcat(-s, c),
                 "xdd_d": -r * w**2 * ca.vertcat(c, s)}
+
+    def time_scales(self) -> list:
+        return [("period", abs(self.period), "period")]
 
 
 @dataclass(frozen=True)
@@ -144,6 +167,10 @@ class ForceProfile:
             if isinstance(seg, ForceSine) and not seg.period > 0:
                 raise ValueError(f"force sine period must be positive, got {seg.period:g}")
             last = t1
+
+    def time_scales(self) -> list:
+        return [(f"segments.{i}.period", seg.period, "period") for i, seg in enumerate(self.segments)
+                if isinstance(seg, ForceSine)]
 
     def signals(self, t) -> dict:
         f, fd, fdd = self.initial + 0 * t, 0 * t, 0 * t

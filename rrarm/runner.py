@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .scenario import Scenario
+from .simulate import SimulationDiverged
 from .simulate import simulate as simulate_loop
 
 
@@ -15,9 +16,16 @@ def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
     out = {}
     for label, controller in scenario.build_controllers().items():
         name = scenario.name if label == "controller" else f"{scenario.name}:{label}"
-        out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
-                                   output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
-                                   state_bound=sim.state_bound, progress=progress, name=name)
+        try:
+            out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
+                                       output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
+                                       state_bound=sim.state_bound, progress=progress, name=name,
+                                       max_memory_mb=scenario.max_memory_mb)
+        except SimulationDiverged as exc:
+            if label == "controller":
+                raise
+            # Which of the compared controllers diverged (the others may be fine).
+            raise SimulationDiverged(exc.time, exc.reason, where=f"compare.{label}") from None
     return out
 
 

@@ -1,16 +1,19 @@
 """Scenario files: YAML mapped to frozen, validated pydantic models (unknown keys are errors;
 defaults live in the models).  ``load_scenario(path)`` raises ScenarioError with one line naming
 the file and the field; ``Scenario.build()`` turns a scenario into plant, controller(s),
-reference and simulation settings."""
+reference and simulation settings.  Around the models: rrarm.yaml_loader reads the file
+(duplicate keys, nesting, sizes, aliases), rrarm.spec_types has the strict number types and the
+error line, rrarm.limits what a run may cost (memory, RK4 steps, reference time scales)."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import numpy as np
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, ValidationInfo, field_validator,
+                      model_validator)
 
 from .arm import ArmParameters
 from .controllers import (PD, PID, TABLE_II, ComputedTorque, LinearMRAC, ModelReference, PIDBlock,
@@ -21,6 +24,12 @@ from .controllers import ForceControl, OperationalSpace, SingularityDamping
 from .plants import ArmOnWallPlant, MassSpringPlant
 from .references import Circle, ForceProfile, ForceRamp, ForceSine, ForceStep
 from .workspace import check_path, sample_path
+from . import limits
+from .spec_types import Elbow, Flag, Gain, Number, Pair, one_line
+from .yaml_loader import YAMLRefused, load_mapping
+
+
+_LABEL = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
 
 
 class ScenarioError(ValueError):
@@ -30,10 +39,6 @@ class ScenarioError(ValueError):
 class Spec(BaseModel):
     # NaN and +-inf are bad input everywhere in a scenario.
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-Gain = Union[float, list[float], list[list[float]]]
-Pair = tuple[float, float]
 
 
 def _params(value: dict | None) -> ArmParameters:
@@ -56,7 +61,7 @@ def _gain(value, n: int, info):
 # -- plant --------------------------------------------------------------------------------
 class ArmPlantSpec(Spec):
     type: Literal["rr_arm"] = "rr_arm"
-    params: dict[str, float] = Field(default_factory=dict, description="true parameters; defaults: paper VI.B")
+    params: dict[str, Number] = Field(default_factory=dict, description="true parameters; defaults: paper VI.B")
     q0: Pair = (0.0, 0.0)
     qd0: Pair = (0.0, 0.0)
 
@@ -72,9 +77,9 @@ class ArmPlantSpec(Spec):
 
 class LinearPlantSpec(Spec):
     type: Literal["linear"]
-    a1: float = Field(3.0, description="G_p = b / (s^2 + a1 s + a0), eq. 25")
-    a0: float = 25.0
-    b: float = Field(1.0, gt=0)
+    a1: Number = Field(3.0, description="G_p = b / (s^2 + a1 s + a0), eq. 25")
+    a0: Number = 25.0
+    b: Number = Field(1.0, gt=0)
     q0: Pair = (0.0, 0.0)
     qd0: Pair = (0.0, 0.0)
 
@@ -101,11 +106,11 @@ class SetpointSpec(Spec):
 
 
 class PulseSpec(Spec):
-    low: float = 0.0
-    high: float
-    period: float = Field(gt=0)
-    width: float = Field(gt=0)
-    delay: float = Field(0.0, ge=0)
+    low: Number = 0.0
+    high: Number
+    period: Number = Field(gt=0)
+    width: Number = Field(gt=0)
+    delay: Number = Field(0.0, ge=0)
 
     @model_validator(mode="after")
     def _width(self):
@@ -128,20 +133,20 @@ class PulsesSpec(Spec):
 
 # -- controllers --------------------------------------------------------------------------
 class ReferenceModelSpec(Spec):
-    a_m1: float = Field(8.0, gt=0, description="W_m = b_m / (s^2 + a_m1 s + a_m0), eq. 24")
-    a_m0: float = Field(25.0, gt=0)
-    b_m: float = 1.0
+    a_m1: Number = Field(8.0, gt=0, description="W_m = b_m / (s^2 + a_m1 s + a_m0), eq. 24")
+    a_m0: Number = Field(25.0, gt=0)
+    b_m: Number = 1.0
 
     def build(self):
         return ReferenceModel(self.a_m1, self.a_m0, self.b_m)
 
 
 class AdaptiveLawSpec(Spec):
-    friction: bool = Field(False, description="estimate d1, d2 too (theta of 11)")
+    friction: Flag = Field(False, description="estimate d1, d2 too (theta of 11)")
     K_D: Gain = 100.0
     lam: Gain = 5.0
     Gamma: Gain = Field(10.0, description="adaptation gain, 9x9 (11x11 with friction); scalar = x I")
-    theta_hat0: Union[Literal["zeros"], list[float]] = "zeros"
+    theta_hat0: Union[Literal["zeros"], list[Number]] = "zeros"
 
     _joint_gains = field_validator("K_D", "lam")(classmethod(lambda cls, v, info: _gain(v, 2, info)))
 
@@ -160,18 +165,16 @@ class AdaptiveLawSpec(Spec):
 
     def build(self) -> SlotineLi:
         n = 11 if self.friction else 9
-        theta0 = np.zeros(n) if self.theta_hat0 == "zeros" else np.asarray(self.theta_hat0, float)
-        if theta0.shape != (n,):
-            raise ValueError(f"theta_hat0 must have {n} entries, got {theta0.size}")
+        theta0 = _theta0(self.theta_hat0, n)
         return SlotineLi(K_D=gain_matrix(self.K_D, 2, "K_D"), lam=gain_matrix(self.lam, 2, "lam"),
                          Gamma=gain_matrix(self.Gamma, n, "Gamma"), theta_hat0=theta0, friction=self.friction)
 
 
 class LinearLawSpec(Spec):
-    gamma: float = Field(10.0, gt=0)
+    gamma: Number = Field(10.0, gt=0)
     Q: Gain = 1.0
     _q = field_validator("Q")(classmethod(lambda cls, v, info: _gain(v, 2, info)))
-    k0: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    k0: tuple[Number, Number, Number] = (0.0, 0.0, 0.0)
 
     def build(self, ref: ReferenceModelSpec) -> LinearMRAC:
         Q = gain_matrix(self.Q, 2, "Q")
@@ -179,10 +182,10 @@ class LinearLawSpec(Spec):
 
 
 class PIDBlockSpec(Spec):
-    Kp: float
-    Ki: float
-    Kd: float
-    N: float = Field(gt=0)
+    Kp: Number
+    Ki: Number
+    Kd: Number
+    N: Number = Field(gt=0)
 
 
 def _table_ii():
@@ -203,8 +206,8 @@ class PDSpec(Spec):
     type: Literal["pd"]
     K_P: Gain
     K_D: Gain
-    gravity_compensation: bool = False
-    model: dict[str, float] = Field(default_factory=dict, description="controller's belief; default nominal")
+    gravity_compensation: Flag = False
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's belief; default nominal")
 
     _v = field_validator("model")(classmethod(lambda cls, v: (_params(v), v)[1]))
     _g = field_validator("K_P", "K_D")(classmethod(lambda cls, v, info: _gain(v, 2, info)))
@@ -218,7 +221,7 @@ class ComputedTorqueSpec(Spec):
     type: Literal["computed_torque"]
     K_P: Gain = 2000.0
     K_D: Gain = 1000.0
-    model: dict[str, float] = Field(default_factory=dict, description="controller's belief; default nominal")
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's belief; default nominal")
 
     _v = field_validator("model")(classmethod(lambda cls, v: (_params(v), v)[1]))
     _g = field_validator("K_P", "K_D")(classmethod(lambda cls, v, info: _gain(v, 2, info)))
@@ -275,10 +278,10 @@ class HybridSpec(MRACSpec):
 # -- operational-space and force control (paper V.B, V.C) ----------------------------------
 class MassSpringPlantSpec(Spec):
     type: Literal["mass_spring"]
-    m: float = Field(gt=0, description="end-effector mass m [kg] of eq. 16")
-    k_e: float = Field(gt=0, description="environment stiffness k_e [N/m] of eq. 16")
-    x0: float = Field(0.0, description="initial displacement from the spring's rest position [m]")
-    xd0: float = 0.0
+    m: Number = Field(gt=0, description="end-effector mass m [kg] of eq. 16")
+    k_e: Number = Field(gt=0, description="environment stiffness k_e [N/m] of eq. 16")
+    x0: Number = Field(0.0, description="initial displacement from the spring's rest position [m]")
+    xd0: Number = 0.0
 
     def build(self):
         return MassSpringPlant(self.m, self.k_e, self.x0, self.xd0)
@@ -286,8 +289,8 @@ class MassSpringPlantSpec(Spec):
 
 class ArmWallPlantSpec(ArmPlantSpec):
     type: Literal["rr_arm_wall"]
-    wall_x: float = Field(description="the wall is the line x = wall_x [m]; it pushes the tip back for x > wall_x")
-    k_e: float = Field(gt=0, description="wall stiffness k_e [N/m]")
+    wall_x: Number = Field(description="the wall is the line x = wall_x [m]; it pushes the tip back for x > wall_x")
+    k_e: Number = Field(gt=0, description="wall stiffness k_e [N/m]")
 
     def build(self):
         return ArmOnWallPlant(_params(self.params), tuple(self.q0), tuple(self.qd0), self.wall_x, self.k_e)
@@ -296,9 +299,9 @@ class ArmWallPlantSpec(ArmPlantSpec):
 class CircleSpec(Spec):
     type: Literal["circle"]
     center: Pair = Field(description="[m]")
-    radius: float = Field(gt=0, description="[m]")
-    period: float = Field(description="time per turn [s]; negative runs clockwise")
-    phase: float = Field(0.0, description="angle on the circle at t = 0 [rad], from +x")
+    radius: Number = Field(gt=0, description="[m]")
+    period: Number = Field(description="time per turn [s]; negative runs clockwise")
+    phase: Number = Field(0.0, description="angle on the circle at t = 0 [rad], from +x")
 
     @field_validator("period")
     @classmethod
@@ -313,31 +316,31 @@ class CircleSpec(Spec):
 
 class ForceStepSpec(Spec):
     type: Literal["step"]
-    time: float = Field(ge=0, description="[s]")
-    value: float = Field(description="desired force from then on [N]")
+    time: Number = Field(ge=0, description="[s]")
+    value: Number = Field(description="desired force from then on [N]")
 
 
 class ForceRampSpec(Spec):
     type: Literal["ramp"]
-    start: float = Field(ge=0, description="[s]")
-    end: float = Field(description="[s]")
-    value: float = Field(description="desired force reached at `end` [N]")
+    start: Number = Field(ge=0, description="[s]")
+    end: Number = Field(description="[s]")
+    value: Number = Field(description="desired force reached at `end` [N]")
 
 
 class ForceSineSpec(Spec):
     type: Literal["sine"]
-    start: float = Field(ge=0, description="[s]")
-    end: float = Field(description="[s]")
-    amplitude: float = Field(description="[N], added to the level at `start`")
-    period: float = Field(gt=0, description="[s]")
+    start: Number = Field(ge=0, description="[s]")
+    end: Number = Field(description="[s]")
+    amplitude: Number = Field(description="[N], added to the level at `start`")
+    period: Number = Field(gt=0, description="[s]")
 
 
 class ForceProfileSpec(Spec):
     type: Literal["force_profile"]
-    initial: float = Field(0.0, description="desired force before the first segment [N]")
+    initial: Number = Field(0.0, description="desired force before the first segment [N]")
     segments: list[Annotated[Union[ForceStepSpec, ForceRampSpec, ForceSineSpec], Field(discriminator="type")]] = \
         Field(default_factory=list, description="steps, ramps and sines in time order")
-    y_d: float | None = Field(None, description="desired tip height along the wall [m] (plant rr_arm_wall only)")
+    y_d: Number | None = Field(None, description="desired tip height along the wall [m] (plant rr_arm_wall only)")
 
     @model_validator(mode="after")
     def _in_order(self):
@@ -352,10 +355,10 @@ class ForceProfileSpec(Spec):
 
 
 class SingularitySpec(Spec):
-    w0: float = Field(0.2, gt=0, le=1, description="damped least squares (and adaptation held) inside "
+    w0: Number = Field(0.2, gt=0, le=1, description="damped least squares (and adaptation held) inside "
                                                    "|det J| < w0 L1 L2")
-    mu_max: float = Field(0.03, gt=0, description="damping mu at the singularity [m]")
-    min_distance: float = Field(0.05, ge=0, description="a desired path closer than this [m] to a singular "
+    mu_max: Number = Field(0.03, gt=0, description="damping mu at the singularity [m]")
+    min_distance: Number = Field(0.05, ge=0, description="a desired path closer than this [m] to a singular "
                                                         "configuration is rejected (rrarm.workspace)")
 
     def build(self):
@@ -372,10 +375,10 @@ def _theta0(value, n: int) -> np.ndarray:
 class TaskLawSpec(Spec):
     """What the operational-space law on the arm shares (opspace, and force on rr_arm_wall)."""
 
-    model: dict[str, float] = Field(default_factory=dict, description="controller's kinematics L1, L2; default nominal")
-    elbow: Literal[1, -1] = Field(1, description="elbow branch (sign of sin q2) of the logged joint-space q_d")
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's kinematics L1, L2; default nominal")
+    elbow: Elbow = Field(1, description="elbow branch (sign of sin q2) of the logged joint-space q_d")
     singularity: SingularitySpec = Field(default_factory=SingularitySpec)
-    theta_hat0: Union[Literal["zeros"], list[float]] = "zeros"
+    theta_hat0: Union[Literal["zeros"], list[Number]] = "zeros"
 
     _v = field_validator("model")(classmethod(lambda cls, v: (_params(v), v)[1]))
 
@@ -399,9 +402,9 @@ class ForceSpec(TaskLawSpec):
     """On mass_spring: K_D, lam, Gamma scalars, theta_hat0 = [m_hat(0)]; on rr_arm_wall: 2x2, 2x2, 9x9, 9."""
 
     type: Literal["force"]
-    k_e: float | None = Field(None, gt=0, description="environment stiffness the controller uses [N/m] "
+    k_e: Number | None = Field(None, gt=0, description="environment stiffness the controller uses [N/m] "
                               "(known, Table I); leave out on mass_spring for m and k_e both unknown")
-    wall_x: float | None = Field(None, description="wall position the controller uses [m] (plant rr_arm_wall)")
+    wall_x: Number | None = Field(None, description="wall position the controller uses [m] (plant rr_arm_wall)")
     K_D: Gain = Field(100.0, description="damping on s [N s/m]")
     lam: Gain = Field(10.0, description="lambda [1/s]")
     Gamma: Gain = Field(300.0, description="adaptation gain (1x1 for m_hat, 9x9 on the arm)")
@@ -432,10 +435,10 @@ MODEL_REFERENCE_TYPES = ("mrac", "pid", "hybrid")
 
 # -- simulation, events, expectations -------------------------------------------------------
 class SimulationSpec(Spec):
-    t_final: float = Field(gt=0, description="horizon [s]")
-    dt: float = Field(1e-3, gt=0, description="RK4 step [s]")
-    output_dt: float = Field(1e-2, gt=0, description="stored sample spacing [s] (100 Hz)")
-    tau_max: Union[float, Pair, None] = Field(None, description="torque saturation per joint, none by default")
+    t_final: Number = Field(gt=0, description="horizon [s]")
+    dt: Number = Field(1e-3, gt=0, description="RK4 step [s]")
+    output_dt: Number = Field(1e-2, gt=0, description="stored sample spacing [s] (100 Hz)")
+    tau_max: Union[Number, Pair, None] = Field(None, description="torque saturation per joint, none by default")
 
     @field_validator("tau_max")
     @classmethod
@@ -443,10 +446,15 @@ class SimulationSpec(Spec):
         if v is not None and min(np.atleast_1d(v)) <= 0:
             raise ValueError(f"must be positive, got {v}")
         return v
-    state_bound: float = Field(1e6, gt=0, description="|state| beyond this is divergence")
+    state_bound: Number = Field(1e6, gt=0, description="|state| beyond this is divergence")
 
     @model_validator(mode="after")
     def _consistent(self):
+        if not all(math.isfinite(r) for r in (self.t_final / self.dt, self.output_dt / self.dt,
+                                              self.t_final / self.output_dt)):
+            # e.g. t_final 1e308, dt 1e-300: the step counts below would overflow (rrarm.limits
+            # refuses far smaller counts, but after this validator).
+            raise ValueError(f"t_final / dt = {self.t_final:g} / {self.dt:g} is not a finite number of RK4 steps")
         if self.output_dt < self.dt:
             raise ValueError(f"output_dt ({self.output_dt}) must be >= dt ({self.dt})")
         k = round(self.output_dt / self.dt)
@@ -462,17 +470,17 @@ class SimulationSpec(Spec):
 
 class PayloadSpec(Spec):
     type: Literal["payload"]
-    time: float = Field(ge=0)
-    mass: float = Field(gt=0, description="point mass grasped at the tip [kg]")
+    time: Number = Field(ge=0)
+    mass: Number = Field(gt=0, description="point mass grasped at the tip [kg]")
 
 
 class ExpectBounds(Spec):
-    max_abs_e_after: tuple[float, float] | None = Field(None, description="(time, bound): max |e| after time")
-    base_rel_error_below: float | None = Field(None, gt=0, description="final base-parameter relative error")
-    max_abs_tau_below: float | None = Field(None, gt=0)
-    max_abs_task_e_after: tuple[float, float] | None = Field(
+    max_abs_e_after: Pair | None = Field(None, description="(time, bound): max |e| after time")
+    base_rel_error_below: Number | None = Field(None, gt=0, description="final base-parameter relative error")
+    max_abs_tau_below: Number | None = Field(None, gt=0)
+    max_abs_task_e_after: Pair | None = Field(
         None, description="(time, bound): max |x - x_d| [m] of either task axis after time (opspace, force on the arm)")
-    max_abs_force_e_after: tuple[float, float] | None = Field(
+    max_abs_force_e_after: Pair | None = Field(
         None, description="(time, bound): max |f_e - f_d| [N] after time (force)")
 
 
@@ -480,7 +488,7 @@ class ExpectSpec(ExpectBounds):
     """Bounds that make a scenario a regression test, checked on `horizon` seconds of the run;
     `controllers` gives other bounds for named controllers of a `compare` scenario."""
 
-    horizon: float | None = Field(None, gt=0, description="horizon of the regression run; default t_final")
+    horizon: Number | None = Field(None, gt=0, description="horizon of the regression run; default t_final")
     controllers: dict[str, ExpectBounds] = Field(default_factory=dict)
 
     def bounds_for(self, label: str) -> ExpectBounds:
@@ -497,11 +505,29 @@ class Scenario(Spec):
     simulation: SimulationSpec
     events: list[PayloadSpec] = Field(default_factory=list)
     expect: ExpectSpec = Field(default_factory=ExpectSpec)
+    # Set by parse_scenario: the file (for messages) and the memory budget it was checked against,
+    # which with_horizon and the runner (simulate's own check) keep using.
+    _source: str = PrivateAttr("<scenario>")
+    _max_memory_mb: float = PrivateAttr(limits.MAX_MEMORY_MB)
+
+    @field_validator("compare")
+    @classmethod
+    def _labels(cls, v):
+        if v is not None and not v:
+            raise ValueError("must name at least one controller")
+        for label in v or {}:
+            if not _LABEL.match(label):
+                # The labels name output files (<label>_q.png) and timeseries columns (<label>.q1).
+                raise ValueError(f"controller label {label!r}: use letters, digits, '_' and '-' only")
+        return v
 
     @model_validator(mode="after")
-    def _consistent(self):
+    def _consistent(self, info: ValidationInfo):
         if (self.controller is None) == (self.compare is None):
             raise ValueError("controller: give exactly one of 'controller' and 'compare'")
+        # Before anything that costs time with the horizon or the reference (the workspace check
+        # of _check_task samples the path): the step count and the reference's time scales.
+        limits.check_scenario(self)
         for key, c in self.controllers_spec().items():
             label = "controller" if key == "controller" else f"compare.{key}"
             self._check_task(label, c)
@@ -519,6 +545,7 @@ class Scenario(Spec):
                 c.build(self.plant.type)
             except ValueError as exc:
                 raise ValueError(f"{label}: {exc}") from None
+        limits.check_scenario_memory(self, (info.context or {}).get("max_memory_mb", limits.MAX_MEMORY_MB))
         for key in self.expect.controllers:
             if key not in (self.compare or {}):
                 raise ValueError(f"expect.controllers.{key}: no such controller in 'compare'")
@@ -595,10 +622,23 @@ class Scenario(Spec):
             out.append(ParameterEvent(ev.time, tuple(params.vector()), f"payload {ev.mass:g} kg"))
         return tuple(out)
 
+    @property
+    def max_memory_mb(self) -> float:
+        """The memory budget the scenario was loaded with (rrarm.limits.MAX_MEMORY_MB by default)."""
+        return self._max_memory_mb
+
     def with_horizon(self, t_final: float) -> "Scenario":
-        """The same scenario on another horizon (events after it are dropped)."""
+        """The same scenario on another horizon (events after it are dropped); a longer one must
+        still be within the limits (ScenarioError)."""
         sim = self.simulation.model_copy(update={"t_final": t_final})
-        return self.model_copy(update={"simulation": sim, "events": [e for e in self.events if e.time < t_final]})
+        out = self.model_copy(update={"simulation": sim, "events": [e for e in self.events if e.time < t_final]})
+        if t_final > self.simulation.t_final:
+            try:
+                limits.check_scenario(out)
+                limits.check_scenario_memory(out, self._max_memory_mb)
+            except limits.LimitExceeded as exc:
+                raise ScenarioError(f"{self._source}: {exc}") from None
+        return out
 
 
 _TAGS = {"rr_arm", "linear", "sinusoid", "setpoint", "pulses", "pd", "computed_torque", "adaptive",
@@ -606,44 +646,29 @@ _TAGS = {"rr_arm", "linear", "sinusoid", "setpoint", "pulses", "pd", "computed_t
          "force", "step", "ramp", "sine"}
 
 
-def _location(loc) -> str:
-    """pydantic puts the union tag into the path (controller.adaptive.K_D): drop it."""
-    parts = []
-    for i, p in enumerate(loc):
-        prev = loc[i - 1] if i > 0 else None
-        prev2 = loc[i - 2] if i > 1 else None
-        if p in _TAGS and (prev in ("plant", "reference", "controller") or prev2 in ("compare", "events", "segments")):
-            continue
-        if isinstance(p, str) and (p in ("float", "int", "str", "bool") or "[" in p):
-            continue   # the member of a Union that failed
-        parts.append(str(p))
-    return ".".join(parts)
-
-
-def parse_scenario(data, source: str = "<scenario>") -> Scenario:
+def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None = None) -> Scenario:
+    """A scenario from plain data (a mapping as YAML gives it); ScenarioError naming `source`."""
     try:
-        return Scenario.model_validate(data)
+        budget = limits.MAX_MEMORY_MB if max_memory_mb is None else limits.positive_megabytes(max_memory_mb)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    try:
+        scenario = Scenario.model_validate(data, context={"max_memory_mb": budget})
     except ValidationError as exc:
-        err = exc.errors()[0]
-        msg = err["msg"].removeprefix("Value error, ")
-        where = _location(err["loc"])
+        where, msg = one_line(exc, _TAGS)
         raise ScenarioError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
+    scenario._source, scenario._max_memory_mb = source, budget
+    return scenario
 
 
-def load_scenario(path) -> Scenario:
+def load_scenario(path, max_memory_mb: float | None = None) -> Scenario:
+    """The scenario of a YAML file, validated (ScenarioError: one line 'FILE: field: reason').
+
+    max_memory_mb: the budget for the run's stored samples, default rrarm.limits.MAX_MEMORY_MB
+    (2048 MB); a scenario that would need more is refused (rrarm-sim --max-memory MB)."""
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise ScenarioError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
-    if not isinstance(data, dict):
-        raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(data).__name__}")
-    return parse_scenario(data, str(path))
+        data = load_mapping(path)
+    except YAMLRefused as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+    return parse_scenario(data, str(path), max_memory_mb)

@@ -59,10 +59,21 @@ def certificates_hash(root: Path, files: list[str]) -> str:
 
 @lru_cache(maxsize=1)
 def load_certificates() -> dict:
-    """The document of generated/certificates.json; in a source checkout (derive/ beside
-    generated/) it must be fresh: its inputs still hash to its input_hash."""
+    """The document of generated/certificates.json, after rrarm.generated_files.manifest() has
+    checked every generated file against its sha256 (certificates.json among them); in a source
+    checkout (derive/ beside generated/) it must be fresh: its inputs still hash to its input_hash."""
+    from .generated_files import GeneratedCodeError, manifest
     path = certificates_path()
     regenerate = "run `python -m derive.certificates --out generated`"
+    try:
+        # certificates.json is one of the files manifest.json hashes: a hand edit (turning
+        # "K_D + D" into "-K_D - D") must not certify anything.
+        manifest()
+    except GeneratedCodeError as exc:
+        raise CertificatesUnavailable(str(exc)) from None
+    except (OSError, ValueError, KeyError) as exc:      # a manifest.json that is not the expected JSON
+        raise CertificatesUnavailable(f"{path.parent / 'manifest.json'} is unreadable ({type(exc).__name__}: "
+                                      f"{exc}): run `make derive`") from None
     if not path.is_file():
         raise CertificatesUnavailable(f"{path} is missing: {regenerate}")
     doc = json.loads(path.read_text())

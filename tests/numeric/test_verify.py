@@ -165,6 +165,60 @@ def test_stale_or_missing_certificates_are_refused(tmp_path, monkeypatch, capsys
     assert code == EXIT_BAD_INPUT and "missing" in err
 
 
+def test_an_empty_compare_is_bad_input(tmp_path, capsys):
+    """compare: {} used to load (and be "certified": no controller, no failure)."""
+    data = yaml.safe_load((ROOT / "scenarios" / "compare.yaml").read_text())
+    data["compare"] = {}
+    data.pop("expect", None)
+    path = tmp_path / "empty.yaml"
+    path.write_text(yaml.safe_dump(data))
+    code, out, err = run_main(capsys, path)
+    assert code == EXIT_BAD_INPUT and out == "" and "certified" not in err
+    assert err.strip().splitlines() == [f"error: {path}: compare: must name at least one controller"]
+
+
+@pytest.fixture
+def generated_copy(tmp_path, monkeypatch):
+    """rrarm.generated_files.generated_dir -> a copy of generated/ (without derive/ beside it, so
+    only the file hashes of manifest.json are checked), caches cleared before and after."""
+    import rrarm.generated_files as gf
+    folder = tmp_path / "generated"
+    shutil.copytree(ROOT / "generated", folder, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(gf, "generated_dir", lambda: folder)
+    gf.manifest.cache_clear()
+    verify.load_certificates.cache_clear()
+    yield folder
+    monkeypatch.undo()
+    gf.manifest.cache_clear()
+    verify.load_certificates.cache_clear()
+
+
+def test_hand_edited_certificates_are_refused(generated_copy, tmp_path, capsys):
+    """Turning the condition "K_D + D" into "-K_D - D" in certificates.json would certify K_D =
+    -100: manifest.json's sha256 of the file refuses it (exit 2, one line)."""
+    data = yaml.safe_load((ROOT / "scenarios" / "adaptive.yaml").read_text())
+    data["controller"]["K_D"] = -100.0
+    path = tmp_path / "negative.yaml"
+    path.write_text(yaml.safe_dump(data))
+    code, out, _ = run_main(capsys, path)
+    assert code == EXIT_NOT_CERTIFIED and "K_D + D" in out          # the copy itself is good
+
+    cert = generated_copy / "certificates.json"
+    text = cert.read_text()
+    assert '"K_D + D"' in text
+    cert.write_text(text.replace('"K_D + D"', '"-K_D - D"'))
+    verify.load_certificates.cache_clear()
+    import rrarm.generated_files as gf
+    gf.manifest.cache_clear()
+    for argv in ((path,), ()):
+        code, out, err = run_main(capsys, *argv)
+        lines = err.strip().splitlines()
+        assert code == EXIT_BAD_INPUT and "certified" not in out, out
+        assert len(lines) == 1 and "certificates.json differs from its manifest entry" in lines[0], lines
+    with pytest.raises(verify.CertificatesUnavailable, match="edited by hand"):
+        verify.load_certificates()
+
+
 # -- conditions with the scenario's numbers -------------------------------------------------------------
 def scenario_with(name, tmp_path, **changes):
     data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())

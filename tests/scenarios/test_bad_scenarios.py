@@ -42,6 +42,30 @@ def edit(**changes) -> dict:
     return out
 
 
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def shipped(name: str, **changes) -> dict:
+    """scenarios/<name>.yaml as data, with dotted keys replaced ('reference.segments.3.period')."""
+    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    for dotted, value in changes.items():
+        *head, last = dotted.split(".")
+        node = data
+        for key in head:
+            node = node[int(key)] if isinstance(node, list) else node[key]
+        node[int(last) if isinstance(node, list) else last] = value
+    return data
+
+
+def text_with(controller_lines: str) -> str:
+    """A valid scenario file as text whose controller mapping ends with the given YAML lines."""
+    return ("name: bad\nreference: {type: sinusoid}\ncontroller:\n  type: computed_torque\n"
+            f"{controller_lines}\nsimulation: {{t_final: 0.5}}\n")
+
+
+BOMB = "".join(f"x{k}: &a{k} [{', '.join([f'*a{k - 1}' if k else '1'] * 10)}]\n" for k in range(7))
+DEEP = "[" * 5000 + "]" * 5000
+
 # id -> (file content: a dict dumped as YAML or raw text/bytes, substrings the stderr line must hold)
 CASES = {
     "unknown_top_level_key": (edit(colour="red"), ["colour"]),
@@ -99,6 +123,66 @@ CASES = {
     "yaml_is_a_scalar": ("just a string\n", ["mapping"]),
     "empty_file": ("", []),
     "not_utf8": (b"\xff\xfe\x00name: bad\n", []),
+    # YAML that safe_load would accept silently or choke on (rrarm.yaml_loader)
+    "duplicate_key": (text_with("  K_D: 100\n  K_D: -5"), ["controller.K_D", "duplicate key 'K_D'", "line 5", "line 6"]),
+    "duplicate_top_level_key": ("name: bad\nname: other\n", ["name", "duplicate key 'name'", "line 1", "line 2"]),
+    "duplicate_key_in_flow_mapping": (text_with("  K_P: 1\n  model: {m1: 3, m1: 4}"), ["controller.model.m1", "twice on line 6"]),
+    "deeply_nested_list": (text_with(f"  K_P: {DEEP}"), ["controller.K_P", "nested deeper than 20"]),
+    "deeply_nested_mapping": (text_with("  model: " + "{a: " * 40 + "1" + "}" * 40), ["controller.model.a", "deeper than 20"]),
+    "list_of_20000_entries": (text_with(f"  K_P: [{', '.join(['1'] * 20000)}]"), ["controller.K_P", "more than 10000 entries"]),
+    "list_of_1e7_entries": (lambda: text_with("  K_P: [" + "0," * 10**7 + "0]"), ["larger than 1048576 bytes"]),
+    "alias_bomb": (text_with("  K_P: 1") + BOMB, ["more than 100000 values", "aliases expanded"]),
+    "recursive_alias": (text_with("  K_P: &k [1, *k]"), ["controller.K_P", "alias *k is used inside the value it names"]),
+    "python_tag": (text_with("  K_P: !!python/object/apply:os.system [echo hi]"), ["not valid YAML", "python/object"]),
+    "unknown_tag": (text_with("  K_P: !big 3"), ["not valid YAML", "!big"]),
+    # strings and booleans are not numbers (nor numbers flags)
+    "string_gain": (edit(controller={"K_D": "100"}), ["controller.K_D", "must be a number, got the string '100'"]),
+    "string_in_gain_list": (edit(controller={"K_P": [2000.0, "1000"]}), ["controller.K_P", "got the string '1000'"]),
+    "string_in_gain_matrix": (edit(controller={"K_P": [[2000.0, 0], ["0", 2000.0]]}), ["controller.K_P", "got the string '0'"]),
+    "boolean_t_final": (edit(simulation={"t_final": True}), ["simulation.t_final", "must be a number, got the boolean true"]),
+    "boolean_dt": (edit(simulation={"dt": False}), ["simulation.dt", "got the boolean false"]),
+    "string_in_pair": (edit(plant={"q0": ["0.1", 0.0]}), ["plant.q0", "got the string '0.1'"]),
+    "string_parameter": (edit(plant={"params": {"m1": "3"}}), ["plant.params.m1", "got the string '3'"]),
+    "string_tau_max": (edit(simulation={"tau_max": "50"}), ["simulation.tau_max", "got the string '50'"]),
+    "string_pid_gain": (edit(reference=PULSES, controller={"_replace": True, "type": "pid",
+                                                            "gains": {"q1": {"Kp": "1", "Ki": 1, "Kd": 1, "N": 9}}}),
+                        ["controller.gains.q1.Kp", "got the string '1'"]),
+    "string_pulse_level": (edit(reference={**PULSES, "r1": {**PULSES["r1"], "high": "12.5"}},
+                                controller={"_replace": True, "type": "pid"}), ["reference.r1.high", "string '12.5'"]),
+    "null_gain": (edit(controller={"K_P": None}), ["controller.K_P", "must be a number, got null"]),
+    "integer_flag": (edit(reference={"_replace": True, "type": "setpoint", "q_d": [0.1, 0.2]},
+                          controller={"_replace": True, "type": "pd", "K_P": 100, "K_D": 20, "gravity_compensation": 1}),
+                     ["controller.gravity_compensation", "must be true or false"]),
+    "boolean_elbow": (shipped("opspace", **{"controller.elbow": True}), ["controller.elbow", "must be 1 or -1"]),
+    "nan_theta_hat0": (edit(controller={"_replace": True, "type": "adaptive", "theta_hat0": [0.0] * 8 + [NAN]}),
+                       ["controller.theta_hat0", "must be a finite number, got nan"]),
+    "string_theta_hat0_entry": (edit(controller={"_replace": True, "type": "adaptive", "theta_hat0": [0.0] * 8 + ["1"]}),
+                                ["controller.theta_hat0", "got the string '1'"]),
+    # compare
+    "compare_empty": (edit(controller=None, compare={}), ["compare", "must name at least one controller"]),
+    "compare_label_with_slash": (edit(controller=None, compare={"../x": {"type": "computed_torque"}}),
+                                 ["compare", "'../x'"]),
+    # runs that would exhaust memory or time (rrarm.limits)
+    "t_final_1e9": (edit(simulation={"t_final": 1.0e9}), ["simulation.t_final", "RK4 steps", "MAX_RK4_STEPS"]),
+    "t_final_1e6": (edit(simulation={"t_final": 1.0e6}), ["simulation.t_final", "MB", "--max-memory MB"]),
+    "dt_1e-12": (edit(simulation={"dt": 1.0e-12}), ["simulation.dt", "RK4 steps"]),
+    "t_final_1e308": (edit(simulation={"t_final": 1.0e308}), ["simulation", "not a finite number of RK4 steps"]),
+    "dt_subnormal": (edit(simulation={"dt": 1.0e-320, "output_dt": 1.0e-320}), ["simulation", "not a finite number"]),
+    "t_final_integer_of_400_digits": (edit(simulation={"t_final": 10**400}), ["simulation.t_final", "401 digits"]),
+    "output_dt_1e-9": (edit(simulation={"dt": 1.0e-9, "output_dt": 1.0e-9}), ["simulation.t_final", "5e+08 samples", "output_dt"]),
+    "pulse_period_1e-8": (edit(reference={**PULSES, "r1": {"high": 1.0, "period": 1.0e-8, "width": 0.5e-8}},
+                               controller={"_replace": True, "type": "pid"}), ["reference.r1.period", "RK4 steps"]),
+    "pulse_width_below_20_steps": (edit(reference={**PULSES, "r2": {"high": 1.0, "period": 10.0, "width": 0.01}},
+                                        controller={"_replace": True, "type": "pid"}), ["reference.r2.width", "fewer than 20"]),
+    "pulse_low_time_below_20_steps": (edit(reference={**PULSES, "r2": {"high": 1.0, "period": 10.0, "width": 9.999}},
+                                           controller={"_replace": True, "type": "pid"}), ["reference.r2.width", "low time"]),
+    "pulse_switches_too_often": (edit(reference={**PULSES, "r1": {"high": 1.0, "period": 0.05, "width": 0.025}},
+                                      controller={"_replace": True, "type": "pid"}, simulation={"t_final": 400.0}),
+                                 ["reference.r1.period", "switches", "MAX_PULSE_SWITCHES"]),
+    "sinusoid_omega_too_fast": (edit(reference={"omega": [1.0e5, 1.0]}), ["reference.omega", "2 pi / omega"]),
+    "circle_period_below_dt": (shipped("opspace", **{"reference.period": 1.0e-4}), ["reference.period", "RK4 steps"]),
+    "force_sine_period_below_20_steps": (shipped("force", **{"reference.segments.3.period": 0.01}),
+                                         ["reference.segments.3.period", "fewer than 20"]),
 }
 
 
@@ -137,6 +221,8 @@ def write_case(tmp_path, name, content) -> Path:
     folder = tmp_path / "in"
     folder.mkdir(exist_ok=True)
     path = folder / f"{name}.yaml"
+    if callable(content):         # large contents are made when needed
+        content = content()
     if isinstance(content, dict):
         path.write_text(yaml.safe_dump(content, sort_keys=False))
     elif isinstance(content, bytes):
@@ -206,6 +292,9 @@ def test_bad_input_leaves_an_earlier_run_untouched(tmp_path, monkeypatch, capsys
 DIVERGING = {
     "pd_huge_negative_damping": edit(reference={"_replace": True, "type": "setpoint", "q_d": [0.5, -0.3]},
                                      controller={"_replace": True, "type": "pd", "K_P": 100.0, "K_D": -1.0e4}),
+    "compare_with_one_diverging": edit(reference={"_replace": True, "type": "setpoint", "q_d": [0.5, -0.3]}, controller=None,
+                                       compare={"steady": {"type": "computed_torque"},
+                                                "wild": {"type": "pd", "K_P": 100.0, "K_D": -1.0e4}}),
     "adaptive_wrong_sign_low_bound": edit(controller={"_replace": True, "type": "adaptive", "Gamma": -1.0e3},
                                           simulation={"state_bound": 10.0}),
 }
@@ -215,7 +304,8 @@ DIVERGING = {
 def test_diverging_run_exits_3_and_names_the_time(name, tmp_path, monkeypatch, capsys):
     path = write_case(tmp_path, name, DIVERGING[name])
     code, captured, out, work = run_cli(tmp_path, monkeypatch, capsys, path)
-    assert_bad_input(code, captured, out, work, [str(path), "diverged", "t = "], expect_code=3)
+    which = ["compare.wild: simulation diverged"] if "compare" in DIVERGING[name] else []
+    assert_bad_input(code, captured, out, work, [str(path), "diverged", "t = ", *which], expect_code=3)
 
 
 def test_divergence_time_is_the_first_sample_outside_the_bound(tmp_path, monkeypatch, capsys):
