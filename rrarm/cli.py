@@ -43,6 +43,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", help="output folder (default: runs/<scenario name>/); replaced only if an "
                                   "earlier rrarm-sim run wrote it")
     ap.add_argument("--t-final", type=float, help="override the scenario's horizon [s]")
+    ap.add_argument("--max-memory", type=float, metavar="MB",
+                    help="memory budget for the stored samples (default: rrarm.limits.MAX_MEMORY_MB)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--schema", action="store_true", help="print the scenario JSON Schema and exit")
@@ -78,10 +80,11 @@ def _main(argv, state: dict) -> int:
     from .outdir import OutDirError, resolve_target
     from .scenario import ScenarioError, load_scenario
     try:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
         if args.t_final is not None:
             out_dt = scenario.simulation.output_dt
-            if not (math.isfinite(args.t_final) and args.t_final >= out_dt
+            # finite first: round() of an overflowing ratio raises instead of answering False.
+            if not (math.isfinite(args.t_final) and math.isfinite(args.t_final / out_dt) and args.t_final >= out_dt
                     and math.isclose(round(args.t_final / out_dt) * out_dt, args.t_final, rel_tol=1e-9)):
                 raise ScenarioError(f"{args.scenario}: --t-final: must be a positive multiple of output_dt "
                                     f"({out_dt}), got {args.t_final}")

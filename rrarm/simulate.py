@@ -190,8 +190,10 @@ class _progress:
     def __enter__(self):
         if not self.show:
             return lambda n: None
+        from rich.markup import escape
         from rich.progress import BarColumn, Progress, TimeRemainingColumn, TextColumn
-        self.bar = Progress(TextColumn(f"[bold]{self.name}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+        # The name comes from the scenario file: text, never markup.
+        self.bar = Progress(TextColumn(f"[bold]{escape(self.name)}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                             TimeRemainingColumn(), transient=True)
         self.bar.__enter__()
         task = self.bar.add_task(self.name, total=self.total)
