@@ -14,48 +14,65 @@ from .to_casadi import check_free_symbols, to_sx
 PREFIX = "rrarm_"
 
 
-def _function(name: str, args: dict[str, list], outputs: dict[str, sp.Matrix]) -> ca.Function:
+def robot_prefix(robot: str) -> str:
+    """Function names are prefixed per robot (rrarm_rr_H, rrarm_planar3_H): two robots' C symbols
+    never clash, so both load into one process."""
+    return f"{PREFIX}{robot}_"
+
+
+def _one_function(name: str, args: dict[str, list], outputs: dict[str, sp.Matrix], prefix: str = PREFIX) -> ca.Function:
     """One Function from sympy matrices: ``args`` maps input names to symbol lists."""
     exprs, shapes = [], []
     for mat in outputs.values():
         mat = sp.Matrix(mat)
         shapes.append(mat.shape)
         exprs += list(mat)                        # row-major
-    check_free_symbols(PREFIX + name, exprs, list(args.values()))
+    check_free_symbols(prefix + name, exprs, list(args.values()))
     inputs, flat = to_sx(exprs, list(args.values()))
     outs, k = [], 0
     for rows, cols in shapes:
         block = flat[k:k + rows * cols]
         k += rows * cols
         outs.append(ca.densify(ca.reshape(ca.vertcat(*block), cols, rows).T))
-    return ca.Function(PREFIX + name, inputs, outs, list(args), list(outputs))
+    return ca.Function(prefix + name, inputs, outs, list(args), list(outputs))
 
 
-def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base: BaseParameters) -> list[ca.Function]:
+def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base: BaseParameters,
+                    prefix: str = PREFIX) -> list[ca.Function]:
+    """Every function of a robot.  The regressors take p too: a standard-parameter Y depends on
+    the known geometry L_i and g (eq. 22's Y does not, and ignores it)."""
     c = dyn.chain
     q, qd, p = list(c.q), list(c.qd), list(c.parameters)
     qrd, qrdd = list(reg.qrd), list(reg.qrdd)
     theta_of_p = sp.Matrix(reg.theta_expr)
     theta_b_of_p = base.theta_b.subs(dict(zip(reg.theta, reg.theta_expr)))
+    qdd = [sp.Symbol(f"qdd{i + 1}") for i in range(c.n)]
+    state_r = {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd, "p": p}
+
+    def _function(name, args, outputs):
+        return _one_function(name, args, outputs, prefix)
+
     funcs = [
         _function("H", {"q": q, "p": p}, {"H": dyn.H}),
         _function("C", {"q": q, "qd": qd, "p": p}, {"C": dyn.C}),
         _function("G", {"q": q, "p": p}, {"G": dyn.G}),
         _function("D", {"p": p}, {"D": dyn.D}),
-        _function("Y", {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd}, {"Y": reg.Y}),
-        _function("Y_friction", {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd}, {"Y": reg_friction.Y}),
-        _function("Y_b", {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd}, {"Y_b": base.Y_b}),
+        _function("Y", state_r, {"Y": reg.Y}),
+        _function("Y_friction", state_r, {"Y": reg_friction.Y}),
+        _function("Y_b", state_r, {"Y_b": base.Y_b}),
         _function("theta", {"p": p}, {"theta": theta_of_p}),
         _function("theta_friction", {"p": p}, {"theta": sp.Matrix(reg_friction.theta_expr)}),
         _function("theta_b", {"p": p}, {"theta_b": theta_b_of_p}),
         _function("fk", {"q": q, "p": p}, {"x": dyn.fk}),
         _function("J", {"q": q, "p": p}, {"J": dyn.J}),
         _function("Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": dyn.Jdot}),
-        _function("inverse_dynamics", {"q": q, "qd": qd, "qdd": [sp.Symbol(f"qdd{i + 1}") for i in range(c.n)], "p": p},
-                  {"tau": dyn.H * sp.Matrix([sp.Symbol(f"qdd{i + 1}") for i in range(c.n)]) + (dyn.C + dyn.D) * c.qd + dyn.G}),
+        _function("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
+                  {"tau": dyn.H * sp.Matrix(qdd) + (dyn.C + dyn.D) * c.qd + dyn.G}),
     ]
-    funcs.append(_forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3]))
-    if c.n == 2:   # operational space (eq. 13, derive/opspace.py) needs a square tip Jacobian
+    funcs.append(_forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix))
+    # Operational space (eq. 13, derive/opspace.py) needs a square tip Jacobian with
+    # det J = L1 L2 sin q2: two revolute joints without fixed angles.
+    if c.n == 2 and all(c.revolute(i) and c.angles[i] == 0 for i in range(2)):
         op = derive_opspace(dyn, reg)
         xrd, xrdd = list(op.xrd), list(op.xrdd)
         funcs += [
@@ -67,7 +84,7 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
     return funcs
 
 
-def _forward_dynamics(H, C, G, D) -> ca.Function:
+def _forward_dynamics(H, C, G, D, prefix: str) -> ca.Function:
     """qdd = H^-1 (tau - C qd - D qd - G), by an LDL^T solve of the symmetric positive definite
     H (no explicit inverse)."""
     n = H.size1_in(0)
@@ -76,4 +93,4 @@ def _forward_dynamics(H, C, G, D) -> ca.Function:
     rhs = tau - ca.mtimes(C(q, qd, p) + D(p), qd) - G(q, p)
     Dl, LT, perm = ca.ldl(H(q, p))
     qdd = ca.ldl_solve(rhs, Dl, LT, perm)
-    return ca.Function(PREFIX + "forward_dynamics", [q, qd, tau, p], [qdd], ["q", "qd", "tau", "p"], ["qdd"])
+    return ca.Function(prefix + "forward_dynamics", [q, qd, tau, p], [qdd], ["q", "qd", "tau", "p"], ["qdd"])

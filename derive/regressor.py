@@ -1,4 +1,8 @@
-"""Linear parametrisation  Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G (+ D qrd).
+"""Linear parametrisation  Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G (+ D qrd), paper eq. 21.
+
+Two parametrisations (docs/robots.md):
+- "paper": the distinct products of physical parameters (below);
+- "standard": mass, first moment and inertia about the origin of each link (standard_theta).
 
 theta is the list of distinct products of physical parameters that the dynamics contain; for the
 RR arm it is exactly paper eq. 22:
@@ -24,6 +28,8 @@ class Regressor:
     qrd: sp.Matrix
     qrdd: sp.Matrix
     friction: bool
+    names: tuple = ()      # short names of theta (theta1.. for eq. 22; m1 mx1 Izz1.. standard)
+    kind: str = "paper"    # "paper" (eq. 22 products) | "standard" (inertial parameters per link)
 
 
 def canonical_theta(chain: PlanarChain, friction: bool = False) -> list:
@@ -65,7 +71,46 @@ def derive_regressor(dyn: Dynamics, friction: bool = False, theta_expr: list | N
 
     tau_theta = tau_r.applyfunc(in_theta)
     Y = tau_theta.jacobian(theta)
-    return Regressor(tuple(theta_expr), theta, Y, qrd, qrdd, friction)
+    names = tuple(str(t) for t in theta)
+    return Regressor(tuple(theta_expr), theta, Y, qrd, qrdd, friction, names, "paper")
+
+
+def standard_theta(chain: PlanarChain) -> tuple[list, list]:
+    """The standard inertial parameters of each link with its geometry and gravity known (as in
+    Pinocchio's and SymPyBotics' regressors, restricted to the plane and to centres of mass on
+    the link axes): mass m_i, first moment mx_i = m_i lc_i, inertia about the link origin
+    Izz_i = I_i + m_i lc_i^2.  Returns (expressions in the physical parameters, names)."""
+    exprs, names = [], []
+    for i in range(chain.n):
+        m, lc, inertia = chain.m[i], chain.lc[i], chain.I[i]
+        exprs += [m, m * lc, inertia + m * lc**2]
+        names += [f"m{i + 1}", f"mx{i + 1}", f"Izz{i + 1}"]
+    return exprs, names
+
+
+def derive_standard_regressor(dyn: Dynamics) -> Regressor:
+    """Y with Y theta = H qrdd + C qrd + G over the standard parameters (standard_theta); Y
+    depends on the state and on the known geometry L_i and g, not on m, lc, I.
+
+    The dynamics are linear in (m_i, mx_i, Izz_i): substituting I_i = Izz_i - m_i lc_i^2 cancels
+    every m_i lc_i^2, and then lc_i = mx_i / m_i leaves products m_i mx_i / m_i = mx_i only."""
+    chain = dyn.chain
+    qrd, qrdd = chain.vector("qrd"), chain.vector("qrdd")
+    exprs, names = standard_theta(chain)
+    mx = sp.symbols(f"mx1:{chain.n + 1}", real=True)
+    Izz = sp.symbols(f"Izz1:{chain.n + 1}", real=True)
+    tau_r = dyn.H * qrdd + dyn.C * qrd + dyn.G
+    sub_I = {chain.I[i]: Izz[i] - chain.m[i] * chain.lc[i] ** 2 for i in range(chain.n)}
+    sub_lc = {chain.lc[i]: mx[i] / chain.m[i] for i in range(chain.n)}
+    tau_std = tau_r.applyfunc(lambda e: sp.expand(sp.expand(e.xreplace(sub_I)).xreplace(sub_lc)))
+    standard = [s for i in range(chain.n) for s in (chain.m[i], mx[i], Izz[i])]
+    theta = sp.Matrix(sp.symbols(f"theta1:{len(standard) + 1}", real=True))
+    tau_theta = tau_std.xreplace(dict(zip(standard, theta)))
+    Y = tau_theta.jacobian(theta)
+    left = set().union(*(e.free_symbols for e in Y)) & {*chain.m, *chain.lc, *chain.I, *mx, *Izz}
+    if left:
+        raise ArithmeticError(f"the dynamics are not linear in the standard parameters: Y still has {sorted(map(str, left))}")
+    return Regressor(tuple(exprs), theta, Y, qrd, qrdd, False, tuple(names), "standard")
 
 
 def with_friction(reg: Regressor, dyn: Dynamics) -> Regressor:
@@ -77,5 +122,6 @@ def with_friction(reg: Regressor, dyn: Dynamics) -> Regressor:
     n_theta = len(reg.theta_expr)
     theta = sp.Matrix(sp.symbols(f"theta1:{n_theta + len(d) + 1}", real=True))
     Y = reg.Y.row_join((dyn.D * reg.qrd).jacobian(sp.Matrix(d)))
-    return Regressor((*reg.theta_expr, *d), theta, Y, reg.qrd, reg.qrdd, True)
+    names = (*reg.names, *(str(s) for s in d)) if reg.kind == "standard" else tuple(str(t) for t in theta)
+    return Regressor((*reg.theta_expr, *d), theta, Y, reg.qrd, reg.qrdd, True, names, reg.kind)
 

@@ -3,8 +3,8 @@
     H(q) qdd + C(q, qd) qd + D qd + G(q) = tau                                 (paper eq. 5)
     Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G,  theta of eq. 22
 
-Every method takes and returns float numpy arrays and calls the compiled C directly; each has a
-``*_batch`` twin that evaluates N states stacked along a leading axis in one call.
+RRArm is the Robot 'rr' (rrarm/robot.py) with the paper's keywords and the operational-space
+functions of eq. 13, which exist for this arm (a square tip Jacobian).
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .native import native
+from .robot import Robot
 
 # Paper VI.B: L1 = 1, L2 = 0.5 m, m1 = 10, m2 = 2.5 kg.  The paper gives no centres of mass or
 # inertias: the default is uniform rods, lc = L/2 and I = m L^2 / 12.  No friction.
@@ -77,9 +77,9 @@ class ArmParameters:
         return replace(self, m2=m, lc2=lc, I2=inertia)
 
 
-class RRArm:
-    """The planar RR arm of the paper.  ``RRArm(**params)`` with keywords m1 m2 L1 L2 lc1 lc2 I1 I2
-    g d1 d2 (defaults: paper VI.B, uniform rods, g = 9.81, no friction)."""
+class RRArm(Robot):
+    """The planar RR arm of the paper, the shipped robot 'rr'.  ``RRArm(**params)`` with keywords
+    m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2 (defaults: paper VI.B, uniform rods, g = 9.81, no friction)."""
 
     n = 2
 
@@ -88,86 +88,16 @@ class RRArm:
         if unknown:
             raise ValueError(f"unknown parameter {unknown[0]!r} (known: {' '.join(ArmParameters.names())})")
         self.params = replace(params, **kwargs) if params is not None else ArmParameters(**kwargs)
-        self._p = self.params.vector()
-        self._fn = native()
+        super().__init__("rr", **{k: getattr(self.params, k) for k in ArmParameters.names()})
 
     def __repr__(self) -> str:
         return "RRArm(" + ", ".join(f"{n}={getattr(self.params, n):g}" for n in ArmParameters.names()) + ")"
 
-    @property
-    def p(self) -> np.ndarray:
-        """(11,) physical parameters m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2 (a copy)."""
-        return self._p.copy()
-
     def with_payload(self, mass: float) -> "RRArm":
         return RRArm(self.params.with_payload(mass))
 
-    # -- dynamics ------------------------------------------------------------------------
-    def H(self, q):
-        """H : (2, 2) joint-space inertia at q (2,)."""
-        return self._fn.H(q, self._p)
-
-    def C(self, q, qd):
-        """C : (2, 2) Coriolis/centripetal matrix (Christoffel form; Hdot - 2C is skew)."""
-        return self._fn.C(q, qd, self._p)
-
-    def G(self, q):
-        """G : (2,) gravity torque."""
-        return self._fn.G(q, self._p)
-
-    @property
-    def D(self) -> np.ndarray:
-        """D : (2, 2) viscous friction diag(d1, d2)."""
-        return self._fn.D(self._p)
-
-    def forward_dynamics(self, q, qd, tau):
-        """qdd : (2,) = H^-1 (tau - C qd - D qd - G), by an LDL^T solve."""
-        return self._fn.forward_dynamics(q, qd, tau, self._p)
-
-    def inverse_dynamics(self, q, qd, qdd):
-        """tau : (2,) = H qdd + C qd + D qd + G."""
-        return self._fn.inverse_dynamics(q, qd, qdd, self._p)
-
-    # -- regressor (eqs. 21-22) ----------------------------------------------------------
-    def Y(self, q, qd, qrd, qrdd):
-        """Y : (2, 9) with Y theta = H qrdd + C qrd + G."""
-        return self._fn.Y(q, qd, qrd, qrdd)
-
-    def Y_friction(self, q, qd, qrd, qrdd):
-        """Y : (2, 11) with Y theta_friction = H qrdd + C qrd + G + D qrd."""
-        return self._fn.Y_friction(q, qd, qrd, qrdd)
-
-    def Y_b(self, q, qd, qrd, qrdd):
-        """Y_b : (2, 5) base regressor, full column rank: Y_b theta_b = Y theta."""
-        return self._fn.Y_b(q, qd, qrd, qrdd)
-
-    @property
-    def theta(self) -> np.ndarray:
-        """theta : (9,) paper eq. 22 for these parameters."""
-        return self._fn.theta(self._p)
-
-    @property
-    def theta_friction(self) -> np.ndarray:
-        """(11,) theta followed by d1, d2."""
-        return self._fn.theta_friction(self._p)
-
-    @property
-    def theta_b(self) -> np.ndarray:
-        """(5,) base parameters theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9."""
-        return self._fn.theta_b(self._p)
-
-    # -- kinematics ----------------------------------------------------------------------
-    def fk(self, q):
-        """x : (2,) tip position in the plane."""
-        return self._fn.fk(q, self._p)
-
-    def J(self, q):
-        """J : (2, 2) tip Jacobian dx/dq."""
-        return self._fn.J(q, self._p)
-
-    def Jdot(self, q, qd):
-        """Jdot : (2, 2) time derivative of J along qd."""
-        return self._fn.Jdot(q, qd, self._p)
+    def with_parameters(self, **params) -> "RRArm":
+        return RRArm(self.params, **params)
 
     # -- operational space (eq. 13), derive/opspace.py --------------------------------------
     def _regular(self, q) -> None:
@@ -210,40 +140,6 @@ class RRArm:
         the lengths L1, L2 too); ValueError near a singularity."""
         self._regular(q)
         return self._fn.Yx(q, qd, xrd, xrdd, self._p)
-
-    # -- batched forms: N states in one call, leading axis N --------------------------------
-    def H_batch(self, q):
-        return self._fn.H_batch(q, self._p)
-
-    def C_batch(self, q, qd):
-        return self._fn.C_batch(q, qd, self._p)
-
-    def G_batch(self, q):
-        return self._fn.G_batch(q, self._p)
-
-    def forward_dynamics_batch(self, q, qd, tau):
-        return self._fn.forward_dynamics_batch(q, qd, tau, self._p)
-
-    def inverse_dynamics_batch(self, q, qd, qdd):
-        return self._fn.inverse_dynamics_batch(q, qd, qdd, self._p)
-
-    def Y_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_batch(q, qd, qrd, qrdd)
-
-    def Y_friction_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_friction_batch(q, qd, qrd, qrdd)
-
-    def Y_b_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_b_batch(q, qd, qrd, qrdd)
-
-    def fk_batch(self, q):
-        return self._fn.fk_batch(q, self._p)
-
-    def J_batch(self, q):
-        return self._fn.J_batch(q, self._p)
-
-    def Jdot_batch(self, q, qd):
-        return self._fn.Jdot_batch(q, qd, self._p)
 
     def Mx_batch(self, q):
         self._regular(q)

@@ -6,12 +6,19 @@ with these stays one flat expression graph that the simulator compiles as a whol
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 from types import SimpleNamespace
 
-from .generated_files import load_function, manifest
+from .generated_files import DEFAULT_ROBOT, load_function, manifest, robot_folder
 
 
-@lru_cache(maxsize=1)
-def functions() -> SimpleNamespace:
-    """rrarm_H(q, p), rrarm_Y(q, qd, qrd, qrdd), ... by their short names: functions().H."""
-    return SimpleNamespace(**{name.removeprefix("rrarm_"): load_function(name) for name in manifest()["functions"]})
+def functions(robot=DEFAULT_ROBOT) -> SimpleNamespace:
+    """rrarm_rr_H(q, p), rrarm_rr_Y(q, qd, qrd, qrdd, p), ... by their short names: functions().H."""
+    return _functions(robot_folder(robot))
+
+
+@lru_cache(maxsize=None)
+def _functions(folder: Path) -> SimpleNamespace:
+    info = manifest(folder)
+    return SimpleNamespace(**{name.removeprefix(info["prefix"]): load_function(name, folder)
+                              for name in info["functions"]})

@@ -1,6 +1,7 @@
 """The compiled inner loop: generated C built once into a cached CPython extension.
 
-The extension (generated/rrarm_module.c over generated/rrarm_dynamics.c) takes numpy buffers
+One extension per robot (generated/<robot>/<prefix>module.c over <prefix>dynamics.c, module
+_rrarm_native_<robot>), so several robots load into one process.  It takes numpy buffers
 and calls the generated functions directly: ~0.2 us per call from Python, where CasADi's
 generic call path costs 8-50 us (argument conversion).  It is compiled with the system C
 compiler into $XDG_CACHE_HOME/rrarm/native/<manifest hash>/ (default ~/.cache) and reused once its
@@ -20,44 +21,42 @@ from pathlib import Path
 import numpy as np
 
 from .ccompile import CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
-from .generated_files import files_digest, generated_dir, load_function, manifest
+from .generated_files import DEFAULT_ROBOT, files_digest, load_function, manifest, robot_folder
 
-MODULE = "_rrarm_native"
 # RRARM_NO_COMPILE=1 forces the serialized-Function fallback (used by the tests of that path).
 NO_COMPILE_ENV = "RRARM_NO_COMPILE"
 
 
-def build_key() -> str:
+def build_key(robot=DEFAULT_ROBOT) -> str:
     """The manifest's hash plus the interpreter ABI: a new derivation or Python gets a new build."""
-    text = (generated_dir() / "manifest.json").read_bytes() + sysconfig.get_config_var("EXT_SUFFIX").encode()
+    text = (robot_folder(robot) / "manifest.json").read_bytes() + sysconfig.get_config_var("EXT_SUFFIX").encode()
     return hashlib.sha256(text).hexdigest()[:16]
 
 
-def extension_path() -> Path:
-    return cache_root() / "native" / build_key() / (MODULE + sysconfig.get_config_var("EXT_SUFFIX"))
+def extension_path(robot=DEFAULT_ROBOT) -> Path:
+    module = manifest(robot)["module"]
+    return cache_root() / "native" / build_key(robot) / (module + sysconfig.get_config_var("EXT_SUFFIX"))
 
 
-# What the extension is compiled from (rrarm_module.c includes rrarm_dynamics.h).
-SOURCES = ("rrarm_dynamics.c", "rrarm_module.c")
-HEADERS = ("rrarm_dynamics.h",)
-
-
-def compile_extension(target: Path | None = None) -> Path:
-    """The cached extension, verified against its record (built first if missing or failing the
+def compile_extension(target: Path | None = None, robot=DEFAULT_ROBOT) -> Path:
+    """The robot's cached extension (<prefix>module.c, which includes <prefix>dynamics.h, over
+    <prefix>dynamics.c), verified against its record (built first if missing or failing the
     check); given ``target``, a fresh build there instead (no cache, no record)."""
-    src = generated_dir()
-    sources = [src / name for name in SOURCES]
+    src, prefix = robot_folder(robot), manifest(robot)["prefix"]
+    sources = [src / f"{prefix}dynamics.c", src / f"{prefix}module.c"]
+    headers = [f"{prefix}dynamics.h"]
     include_dirs = [str(src), sysconfig.get_paths()["include"], np.get_include()]
     if target is not None:
         return build_shared_library(sources, target, include_dirs=include_dirs)
-    path = extension_path()
-    return cached_library("native", path.parent.name, path.name, files_digest([*SOURCES, *HEADERS]),
+    path = extension_path(robot)
+    return cached_library("native", path.parent.name, path.name,
+                          files_digest([*(s.name for s in sources), *headers], robot),
                           sources=sources, include_dirs=include_dirs)
 
 
-def _import_extension(path: Path):
-    loader = importlib.machinery.ExtensionFileLoader(MODULE, str(path))
-    spec = importlib.util.spec_from_file_location(MODULE, str(path), loader=loader)
+def _import_extension(path: Path, module_name: str):
+    loader = importlib.machinery.ExtensionFileLoader(module_name, str(path))
+    spec = importlib.util.spec_from_file_location(module_name, str(path), loader=loader)
     module = importlib.util.module_from_spec(spec)
     loader.exec_module(module)
     return module
@@ -66,11 +65,12 @@ def _import_extension(path: Path):
 class SerializedFunctions:
     """Fallback with the extension's interface, over CasADi's generic call path (slow)."""
 
-    def __init__(self):
-        self.input_hash = manifest()["input_hash"]
-        for name, info in manifest()["functions"].items():
-            short = name.removeprefix("rrarm_")
-            f = load_function(name)
+    def __init__(self, robot=DEFAULT_ROBOT):
+        info_all = manifest(robot)
+        self.input_hash = info_all["input_hash"]
+        for name, info in info_all["functions"].items():
+            short = name.removeprefix(info_all["prefix"])
+            f = load_function(name, robot)
             setattr(self, short, self._single(f, info))
             setattr(self, short + "_batch", self._batch(f, info))
 
@@ -119,23 +119,27 @@ class SerializedFunctions:
         return call
 
 
-@lru_cache(maxsize=1)
-def native():
-    """The compiled extension (built on first use, cached), or the serialized fallback."""
+def native(robot=DEFAULT_ROBOT):
+    """The robot's compiled extension (built on first use, cached), or the serialized fallback."""
+    return _native(robot_folder(robot))
+
+
+@lru_cache(maxsize=None)
+def _native(folder: Path):
     if os.environ.get(NO_COMPILE_ENV):
-        return SerializedFunctions()
-    manifest()   # verify generated/ before building from it: a hand-edited file never reaches the cache
+        return SerializedFunctions(folder)
+    info = manifest(folder)   # verify the folder before building from it: a hand-edited file never reaches the cache
     try:
         # compile_extension verifies the cached file's checksum first: importing a truncated
         # library can kill the process (SIGBUS in the dynamic loader), beyond any except clause.
-        path = compile_extension()
-        module = _import_extension(path)
+        path = compile_extension(robot=folder)
+        module = _import_extension(path, info["module"])
     except (OSError, CompilerError, ImportError) as exc:
         warn_no_compiler(str(exc).splitlines()[0])
-        return SerializedFunctions()
-    if module.input_hash != manifest()["input_hash"]:
-        raise RuntimeError(f"cached extension {path} does not match generated/: delete {path.parent}")
+        return SerializedFunctions(folder)
+    if module.input_hash != info["input_hash"]:
+        raise RuntimeError(f"cached extension {path} does not match {folder}: delete {path.parent}")
     return module
 
 
-__all__ = ["native", "compile_extension", "extension_path", "SerializedFunctions"]
+native.cache_clear = _native.cache_clear   # tests switch backends between calls

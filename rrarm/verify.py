@@ -45,8 +45,8 @@ class CertificatesUnavailable(RuntimeError):
 
 # -- the certificates as data ---------------------------------------------------------------------
 def certificates_path() -> Path:
-    from .generated_files import generated_dir
-    return generated_dir() / FILENAME
+    from .generated_files import robot_folder
+    return robot_folder("rr") / FILENAME
 
 
 def certificates_hash(root: Path, files: list[str]) -> str:
@@ -68,7 +68,7 @@ def load_certificates() -> dict:
     doc = json.loads(path.read_text())
     if doc.get("format") != FORMAT:
         raise CertificatesUnavailable(f"{path} has format {doc.get('format')}, expected {FORMAT}: {regenerate}")
-    root = path.parent.parent
+    root = path.parent.parent.parent          # generated/rr/certificates.json -> the project root
     if (root / "derive" / "certificates").is_dir():
         files = doc["inputs"]
         missing = [f for f in files if not (root / f).is_file()]

@@ -33,7 +33,7 @@ def _keep_manifest_consistent(out: Path, path: Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive.certificates", description=__doc__)
-    ap.add_argument("--out", type=Path, default=ROOT / "generated", help="output folder (default: generated/)")
+    ap.add_argument("--out", type=Path, default=ROOT / "generated" / "rr", help="output folder (default: generated/rr/)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     certs = all_certificates()

@@ -1,5 +1,5 @@
 /* Thin CPython binding over the generated CasADi functions: numpy buffers in, numpy arrays out,
- * no CasADi runtime on the call path.  The function table SPECS is generated (rrarm_module_table.h);
+ * no CasADi runtime on the call path.  The function table SPECS is generated (rrarm_module_table.h, rrarm_module_names.h);
  * this file is the fixed part, copied verbatim by `make derive`.
  *
  * Every entry point F(a0, a1, ...) evaluates one state; F_batch(a0, a1, ...) evaluates N states
@@ -7,10 +7,12 @@
  * Bad input raises ValueError naming the argument: wrong shape, NaN or Inf. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+/* RRARM_DYNAMICS_HEADER and RRARM_MODULE_NAME are defined by the generated table. */
+#include "rrarm_module_names.h"
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 #include <math.h>
-#include "rrarm_dynamics.h"
+#include RRARM_DYNAMICS_HEADER
 
 #define MAX_ARGS 8
 typedef int (*casadi_fn)(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -119,9 +121,9 @@ static PyMethodDef methods[] = {
   {NULL, NULL, 0, NULL}
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_rrarm_native", NULL, -1, methods};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, RRARM_MODULE_NAME, NULL, -1, methods};
 
-PyMODINIT_FUNC PyInit__rrarm_native(void) {
+PyMODINIT_FUNC RRARM_MODULE_INIT(void) {
   import_array();
   PyObject* m = PyModule_Create(&module);
   if (m) PyModule_AddStringConstant(m, "input_hash", RRARM_INPUT_HASH);

@@ -14,6 +14,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from ..arm import ArmParameters
 from ..model import functions
 from .base import register, trajectory_desired
 
@@ -55,7 +56,8 @@ class SlotineLi:
 
     def law(self, t, q, qd, xc, ref):
         s, qrd, qrdd = self.sliding(q, qd, ref)
-        Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd)
+        # Eq. 22's Y does not depend on the physical parameters: p is the nominal arm's, unused.
+        Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd, _NOMINAL_P)
         tau = ca.mtimes(Y, xc) - ca.mtimes(ca.DM(self.K_D), s)
         theta_hat_dot = -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Y.T, s))
         return tau, theta_hat_dot

@@ -162,7 +162,7 @@ class OperationalSpace:
         Jp = damped_inverse(J, mu2)
         qrd = ca.mtimes(Jp, xrd)
         qrdd = ca.mtimes(Jp, xrdd - ca.mtimes(Jdot, qrd))
-        Y_damped = ca.mtimes(Jp.T, fn.Y(q, qd, qrd, qrdd))
+        Y_damped = ca.mtimes(Jp.T, fn.Y(q, qd, qrd, qrdd, p))
         Yx = ca.if_else(mu2 > 0, Y_damped, fn.Yx(q, qd, xrd, xrdd, p))
         F = ca.mtimes(Yx, theta_hat) - ca.mtimes(ca.DM(self.K_D), s)
         # Adaptation is held inside the band: there Y_x ~ |J#|^2 is large and the estimates would

@@ -1,0 +1,22 @@
+"""One robot, description to generated folder: derive, build the Functions, write them."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .emit import write_generated
+from .pipeline import derive_robot
+
+# The Lyapunov certificates (derive/certificates/) are proved on the RR derivation; the robot
+# that carries them in its folder.
+CERTIFIED_ROBOT = "rr"
+
+
+def write_robot(description, description_bytes: bytes, out: Path, command: str = "make derive") -> int:
+    """Derive ``description`` and write its folder ``out``; returns the number of functions."""
+    der = derive_robot(description)
+    funcs = der.functions()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "description.yaml").write_bytes(description_bytes)
+    write_generated(funcs, out, der.manifest_extra(), description.name, der.prefix, description_bytes,
+                    certificates=description.name == CERTIFIED_ROBOT, command=command)
+    return len(funcs)
