@@ -24,8 +24,11 @@ test: $(STAMP)
 derive: $(STAMP)
 	$(PY) -m derive
 
-# generated/ must be what `make derive` writes from the current derive/.
+# generated/ (every robot folder generated/<robot>/) must be what `make derive` writes from the
+# current derive/ and robots/.  The check folder is emptied first: `python -m derive` never removes
+# a robot folder, so one left from an earlier check would hide a robot removed from robots/.
 check-generated: $(STAMP)
+	rm -rf $(VENV)/generated-check
 	$(PY) -m derive --out $(VENV)/generated-check >/dev/null
 	diff -r --exclude=__pycache__ generated $(VENV)/generated-check
 

@@ -1,5 +1,5 @@
 """The base (identifiable) parameters theta_b = B_full theta, read from the manifest that the
-derivation wrote (generated/manifest.json: 'theta_b', e.g. 'theta1 + theta2 + theta5')."""
+derivation wrote (generated/rr/manifest.json: 'theta_b', e.g. 'theta1 + theta2 + theta5')."""
 from __future__ import annotations
 
 import re

@@ -66,6 +66,10 @@ def robot_folder(robot=DEFAULT_ROBOT) -> Path:
     if not isinstance(robot, str):
         raise GeneratedCodeError(f"a robot is a name, a folder or a description file, got {type(robot).__name__}")
     folder = generated_dir() / robot
+    if not (folder / "manifest.json").is_file() and ((folder / "description.yaml").is_file()
+                                                     or any(folder.glob("rrarm_*"))):
+        # a robot folder without its manifest (deleted or never written): not "no such robot"
+        raise GeneratedCodeError(f"{folder / 'manifest.json'} is missing: run `make derive`")
     if not (folder / "manifest.json").is_file():
         raise GeneratedCodeError(f"no shipped robot {robot!r} (shipped: {', '.join(shipped_robots())}); "
                                  "a description file needs `rrarm-derive FILE` first")
@@ -113,6 +117,9 @@ def _check_fresh(folder: Path, data: dict) -> None:
 def manifest(robot=DEFAULT_ROBOT) -> dict:
     """The verified manifest of a robot's generated folder (checked once per process)."""
     return _verified_manifest(robot_folder(robot))
+
+
+manifest.cache_clear = _verified_manifest.cache_clear   # tests point the runtime at other folders
 
 
 def derivation_input_hash(derive: Path) -> str:

@@ -52,7 +52,7 @@ def _eps(t: np.ndarray) -> float:
 
 # -- base parameters ----------------------------------------------------------------------------
 def base_names() -> list[str]:
-    """The base combinations as written in generated/manifest.json, e.g. 'theta1 + theta2 + theta5'."""
+    """The base combinations as written in generated/rr/manifest.json, e.g. 'theta1 + theta2 + theta5'."""
     from .generated_files import manifest
     return list(manifest()["theta_b"])
 

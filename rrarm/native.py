@@ -76,6 +76,8 @@ class SerializedFunctions:
 
     @staticmethod
     def _check(f, args, info, batch):
+        if len(args) != len(info["inputs"]):      # as the extension: zip() below would drop or ignore arguments
+            raise TypeError(f"{f.name()}() takes {len(info['inputs'])} arguments, got {len(args)}")
         out = []
         n_states = None
         for a, spec in zip(args, info["inputs"]):

@@ -1,18 +1,18 @@
 """rrarm-verify [SCENARIO.yaml]: stability certificates of a scenario's controllers.
 
 For each controller of the scenario: the Lyapunov certificate that derive/certificates/ proved
-symbolically (read from generated/certificates.json -- the runtime never imports sympy): V, the
+symbolically (read from generated/rr/certificates.json -- the runtime never imports sympy): V, the
 derived Vdot, whether the identity Vdot == expected holds exactly, and every condition of the
 certificate evaluated with the scenario's numbers (gains, the plant's parameters in every phase
 between payload events, the controller's model).  For the hybrid PID + MRAC and the linear-plant
 MRAC it adds the hyperstability conditions (paper VII.A, eq. 26): rrarm.stability.positive_real
 on the MRAC error block and on the hybrid error model of each joint (rrarm.linear).  Without a
-file: every certificate of generated/certificates.json, with its symbolic verdicts.
+file: every certificate of generated/rr/certificates.json, with its symbolic verdicts.
 
 Exit codes: 0 every certificate holds and every condition is met; 1 not certified (a certificate
 is refused, a condition is not met, or there is no certificate for a controller); 2 bad input (a
 scenario file that does not load -- rrarm's one-line ScenarioError message -- or a missing or stale
-generated/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
+generated/rr/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
 failure (exit 1), not a warning: the paper's hybrid claim does not follow for it, so the
 scenario is not certified.  rrarm-sim only warns (``verify_warning``).
 
@@ -40,7 +40,7 @@ _TOL = 1e-12
 
 
 class CertificatesUnavailable(RuntimeError):
-    """generated/certificates.json is missing, of another format, or stale."""
+    """generated/rr/certificates.json is missing, of another format, or stale."""
 
 
 # -- the certificates as data ---------------------------------------------------------------------
@@ -59,10 +59,10 @@ def certificates_hash(root: Path, files: list[str]) -> str:
 
 @lru_cache(maxsize=1)
 def load_certificates() -> dict:
-    """The document of generated/certificates.json; in a source checkout (derive/ beside
+    """The document of generated/rr/certificates.json; in a source checkout (derive/ beside
     generated/) it must be fresh: its inputs still hash to its input_hash."""
     path = certificates_path()
-    regenerate = "run `python -m derive.certificates --out generated`"
+    regenerate = "run `python -m derive.certificates --out generated/rr`"
     if not path.is_file():
         raise CertificatesUnavailable(f"{path} is missing: {regenerate}")
     doc = json.loads(path.read_text())

@@ -18,6 +18,10 @@ from ..arm import ArmParameters
 from ..model import functions
 from .base import register, trajectory_desired
 
+# Eq. 22's Y (and Y_friction) do not depend on the physical parameters; their input p is given
+# the nominal arm's (any valid p gives the same Y).
+_NOMINAL_P = ca.DM(ArmParameters().vector())
+
 
 @register
 @dataclass(frozen=True)
@@ -56,7 +60,6 @@ class SlotineLi:
 
     def law(self, t, q, qd, xc, ref):
         s, qrd, qrdd = self.sliding(q, qd, ref)
-        # Eq. 22's Y does not depend on the physical parameters: p is the nominal arm's, unused.
         Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd, _NOMINAL_P)
         tau = ca.mtimes(Y, xc) - ca.mtimes(ca.DM(self.K_D), s)
         theta_hat_dot = -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Y.T, s))

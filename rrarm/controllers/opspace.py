@@ -6,7 +6,7 @@ DESIGN.md §3 carried over to the task space:
     F = Y_x(q, qd, xrd, xrdd) theta_hat - K_D s_x,   tau = J^T F                       (eqs. 6, 12)
     theta_hat_dot = -Gamma Y_x^T s_x                                                    (eq. 7)
 
-Y_x theta = M_x xrdd + V_x xrd + G_x (generated rrarm_Yx, derive/opspace.py), theta the 9 entries
+Y_x theta = M_x xrdd + V_x xrd + G_x (generated rrarm_rr_Yx, derive/opspace.py), theta the 9 entries
 of eq. 22.  With the plant M_x xdd + V_x xd + G_x = F (eq. 13) the error dynamics are
 M_x s_x_dot + (V_x + K_D) s_x = Y_x theta_tilde, theta_tilde = theta_hat - theta, and with
 
