@@ -137,8 +137,8 @@ def batch_lambdify(args: list, matrix):
 @pytest.fixture(scope="session")
 def sympy_reference(rr):
     """name -> reference(inputs: dict of arrays) -> (N, rows, cols) for every generated function
-    of the RR arm, straight from the SymPy derivation (no CasADi involved).  Inputs are the
-    generated functions' inputs: state arrays (N, 2) and p (11,)."""
+    of the RR arm (generated/rr/), straight from the SymPy derivation (no CasADi involved).  Inputs
+    are the generated functions' inputs: state arrays (N, 2) and p (11,)."""
     import sympy as sp
     c, dyn, reg, reg_f, base = rr.chain, rr.dynamics, rr.regressor, rr.regressor_friction, rr.base
     q, qd, p = list(c.q), list(c.qd), list(c.parameters)
@@ -151,9 +151,10 @@ def sympy_reference(rr):
         "C": (["q", "qd", "p"], [q, qd, p], dyn.C),
         "G": (["q", "p"], [q, p], dyn.G),
         "D": (["p"], [p], dyn.D),
-        "Y": (["q", "qd", "qrd", "qrdd"], [q, qd, qrd, qrdd], reg.Y),
-        "Y_friction": (["q", "qd", "qrd", "qrdd"], [q, qd, qrd, qrdd], reg_f.Y),
-        "Y_b": (["q", "qd", "qrd", "qrdd"], [q, qd, qrd, qrdd], base.Y_b),
+        # The regressors take p too (eq. 22's Y does not depend on it; a standard-parameter Y would).
+        "Y": (["q", "qd", "qrd", "qrdd", "p"], [q, qd, qrd, qrdd, p], reg.Y),
+        "Y_friction": (["q", "qd", "qrd", "qrdd", "p"], [q, qd, qrd, qrdd, p], reg_f.Y),
+        "Y_b": (["q", "qd", "qrd", "qrdd", "p"], [q, qd, qrd, qrdd, p], base.Y_b),
         "theta": (["p"], [p], sp.Matrix(reg.theta_expr)),
         "theta_friction": (["p"], [p], sp.Matrix(reg_f.theta_expr)),
         "theta_b": (["p"], [p], theta_b),

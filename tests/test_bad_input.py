@@ -167,7 +167,20 @@ def test_backend_bad_q_names_it(backend):
     with pytest.raises(ValueError, match="'qd'"):
         backend.C_batch(np.zeros((N, 2)), np.zeros((N, 3)), p)
     with pytest.raises(ValueError, match="'qrdd'"):
-        backend.Y(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0.0, np.nan]))
+        backend.Y(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0.0, np.nan]), p)
+
+
+@pytest.mark.parametrize("batch", [False, True], ids=["single", "batch"])
+def test_backend_wrong_argument_count_is_a_type_error(backend, batch):
+    """Both backends refuse a call with an argument missing (the regressors' p, added with robots
+    as data) or one too many, instead of evaluating without it."""
+    p = rrarm.RRArm().p
+    z = np.zeros((N, 2)) if batch else np.zeros(2)
+    Y = backend.Y_batch if batch else backend.Y
+    with pytest.raises(TypeError, match="takes 5 arguments, got 4"):
+        Y(z, z, z, z)
+    with pytest.raises(TypeError, match="takes 2 arguments, got 3"):
+        (backend.H_batch if batch else backend.H)(z, p, p)
 
 
 def test_unknown_parameter_keyword_is_a_value_error_naming_it():

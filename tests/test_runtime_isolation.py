@@ -149,13 +149,14 @@ def test_compiled_cache_location_and_reuse(tmp_path, compiled_run):
     assert source_tree_libraries() == before, "compiled files were written into the source tree"
 
 
-# Points the runtime at a copy of generated/ (argv[1]) and reports D(p) from the compiled path.
+# Points the runtime at a copy of generated/ (argv[1]; the shipped robots are looked up there, the
+# default robot 'rr' in its folder rr/) and reports D(p) from the compiled path.
 POISON_PROBE = r"""
 import json, sys, pathlib
 folder = pathlib.Path(sys.argv[1])
 import rrarm.generated_files as gf, rrarm.native as rn
 gf.generated_dir = lambda: folder
-rn.generated_dir = lambda: folder
+assert gf.robot_folder() == folder / "rr"
 p = [1.0] * 9 + [0.25, 0.5]
 try:
     fn = rn.native()
@@ -167,21 +168,21 @@ print(json.dumps(out))
 
 
 def test_hand_edited_generated_never_poisons_the_cache(tmp_path):
-    """A hand edit of generated/rrarm_dynamics.c is refused -- and after the edit is undone, the
+    """A hand edit of generated/rr/rrarm_rr_dynamics.c is refused -- and after the edit is undone, the
     compiled extension must compute the committed code, not the edited one."""
     folder = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", folder, ignore=shutil.ignore_patterns("__pycache__"))
-    source = folder / "rrarm_dynamics.c"
+    source = folder / "rr" / "rrarm_rr_dynamics.c"
     original = source.read_text()
-    marker = "a0=arg[0]? arg[0][9] : 0;"      # D11 = p[9] = d1 in rrarm_D
-    assert original.count(marker) == 1, "the generated rrarm_D changed shape: update this test's edit"
+    marker = "a0=arg[0]? arg[0][9] : 0;"      # D11 = p[9] = d1 in rrarm_rr_D
+    assert original.count(marker) == 1, "the generated rrarm_rr_D changed shape: update this test's edit"
     source.write_text(original.replace(marker, "a0=2.*(arg[0]? arg[0][9] : 0);"))
     cache = tmp_path / "cache"
 
     edited = run_probe(tmp_path, POISON_PROBE.replace("sys.argv[1]", repr(str(folder))), XDG_CACHE_HOME=cache)
     assert edited.get("error") == "GeneratedCodeError", f"hand-edited generated/ was accepted: {edited}"
 
-    source.write_text(original)                 # e.g. `git checkout generated/`
+    source.write_text(original)                 # e.g. `git checkout generated/rr/`
     restored = run_probe(tmp_path, POISON_PROBE.replace("sys.argv[1]", repr(str(folder))), XDG_CACHE_HOME=cache)
     assert "error" not in restored, restored
     assert restored["backend"] == "module"

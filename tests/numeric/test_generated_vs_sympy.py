@@ -4,6 +4,9 @@
     serialized fallback (SerializedFunctions)       -- the .casadi files behind the same interface
     the .casadi files loaded with casadi.Function.load and evaluated by CasADi itself
 
+for the shipped robot 'rr' (generated/rr/, function prefix rrarm_rr_; the other robots are
+checked against Pinocchio in test_robots_vs_pinocchio.py)
+
 at >= 1000 seeded random states with random positive parameters (the batch forms share one p,
 so the states come in blocks of STATES_PER_DRAW per parameter draw), relative error <= 1e-12.
 """
@@ -13,55 +16,58 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from rrarm.generated_files import generated_dir, manifest
+from rrarm.generated_files import manifest, robot_folder
+
+ROBOT, PREFIX = "rr", "rrarm_rr_"
 
 EXPECTED_SIGNATURES = {
-    "rrarm_H": ["q", "p"],
-    "rrarm_C": ["q", "qd", "p"],
-    "rrarm_G": ["q", "p"],
-    "rrarm_D": ["p"],
-    "rrarm_Y": ["q", "qd", "qrd", "qrdd"],
-    "rrarm_Y_friction": ["q", "qd", "qrd", "qrdd"],
-    "rrarm_Y_b": ["q", "qd", "qrd", "qrdd"],
-    "rrarm_theta": ["p"],
-    "rrarm_theta_friction": ["p"],
-    "rrarm_theta_b": ["p"],
-    "rrarm_fk": ["q", "p"],
-    "rrarm_J": ["q", "p"],
-    "rrarm_Jdot": ["q", "qd", "p"],
-    "rrarm_inverse_dynamics": ["q", "qd", "qdd", "p"],
-    "rrarm_forward_dynamics": ["q", "qd", "tau", "p"],
+    "rrarm_rr_H": ["q", "p"],
+    "rrarm_rr_C": ["q", "qd", "p"],
+    "rrarm_rr_G": ["q", "p"],
+    "rrarm_rr_D": ["p"],
+    "rrarm_rr_Y": ["q", "qd", "qrd", "qrdd", "p"],              # eq. 22's Y ignores p (a standard Y uses L, g)
+    "rrarm_rr_Y_friction": ["q", "qd", "qrd", "qrdd", "p"],
+    "rrarm_rr_Y_b": ["q", "qd", "qrd", "qrdd", "p"],
+    "rrarm_rr_theta": ["p"],
+    "rrarm_rr_theta_friction": ["p"],
+    "rrarm_rr_theta_b": ["p"],
+    "rrarm_rr_fk": ["q", "p"],
+    "rrarm_rr_J": ["q", "p"],
+    "rrarm_rr_Jdot": ["q", "qd", "p"],
+    "rrarm_rr_inverse_dynamics": ["q", "qd", "qdd", "p"],
+    "rrarm_rr_forward_dynamics": ["q", "qd", "tau", "p"],
 }
 OUTPUT_SHAPES = {
     "H": (2, 2), "C": (2, 2), "G": (2, 1), "D": (2, 2), "Y": (2, 9), "Y_friction": (2, 11), "Y_b": (2, 5),
     "theta": (9, 1), "theta_friction": (11, 1), "theta_b": (5, 1), "fk": (2, 1), "J": (2, 2), "Jdot": (2, 2),
     "inverse_dynamics": (2, 1), "forward_dynamics": (2, 1),
 }
-NAMES = [k.removeprefix("rrarm_") for k in EXPECTED_SIGNATURES]
+NAMES = [k.removeprefix(PREFIX) for k in EXPECTED_SIGNATURES]
 # The operational-space functions (eq. 13) are checked against SymPy in tests/numeric/test_opspace.py.
-OPSPACE_FUNCTIONS = {"rrarm_Mx", "rrarm_Vx", "rrarm_Gx", "rrarm_Yx"}
+OPSPACE_FUNCTIONS = {"rrarm_rr_Mx", "rrarm_rr_Vx", "rrarm_rr_Gx", "rrarm_rr_Yx"}
 DRAWS, STATES_PER_DRAW = 40, 30          # 1200 states
 RTOL = 1e-12
 STATE_SCALE = {"q": 3.0, "qd": 3.0, "qrd": 3.0, "qrdd": 5.0, "qdd": 5.0, "tau": 20.0}
 
 
 def test_generated_function_set_and_signatures():
-    info = manifest()["functions"]
+    info = manifest(ROBOT)["functions"]
     assert sorted(set(info) - OPSPACE_FUNCTIONS) == sorted(EXPECTED_SIGNATURES), f"generated functions: {sorted(info)}"
     for name, inputs in EXPECTED_SIGNATURES.items():
         got = [i["name"] for i in info[name]["inputs"]]
         assert got == inputs, f"{name} inputs {got}, expected {inputs}"
-        short = name.removeprefix("rrarm_")
+        short = name.removeprefix(PREFIX)
         out = info[name]["outputs"]
         assert len(out) == 1 and tuple(out[0]["shape"]) == OUTPUT_SHAPES[short], f"{name} outputs {out}"
-    assert manifest()["parameters"] == ["m1", "m2", "L1", "L2", "lc1", "lc2", "I1", "I2", "g", "d1", "d2"]
+    assert manifest(ROBOT)["prefix"] == PREFIX
+    assert manifest(ROBOT)["parameters"] == ["m1", "m2", "L1", "L2", "lc1", "lc2", "I1", "I2", "g", "d1", "d2"]
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_casadi_file_signature(name):
-    f = ca.Function.load(str(generated_dir() / f"rrarm_{name}.casadi"))
-    assert f.name() == f"rrarm_{name}"
-    assert f.name_in() == EXPECTED_SIGNATURES[f"rrarm_{name}"]
+    f = ca.Function.load(str(robot_folder(ROBOT) / f"{PREFIX}{name}.casadi"))
+    assert f.name() == f"{PREFIX}{name}"
+    assert f.name_in() == EXPECTED_SIGNATURES[f"{PREFIX}{name}"]
     assert (f.size1_out(0), f.size2_out(0)) == OUTPUT_SHAPES[name]
 
 
@@ -83,7 +89,7 @@ def reference(data, sympy_reference):
     flat["p"] = np.repeat(P, STATES_PER_DRAW, axis=0)
     out = {}
     for name in NAMES:
-        ins = EXPECTED_SIGNATURES[f"rrarm_{name}"]
+        ins = EXPECTED_SIGNATURES[f"{PREFIX}{name}"]
         args = {k: flat[k] for k in ins if k in flat}
         if ins == ["p"]:                       # parameter-only: one value per draw
             args = {"p": P}
@@ -103,7 +109,7 @@ def _as_matrix(a, name):
 def evaluate_runtime(fns, name, data):
     """All states through a runtime backend's batch form (one call per parameter draw)."""
     P, states = data
-    ins = EXPECTED_SIGNATURES[f"rrarm_{name}"]
+    ins = EXPECTED_SIGNATURES[f"{PREFIX}{name}"]
     batch = getattr(fns, f"{name}_batch")
     single = getattr(fns, name)
     if ins == ["p"]:
@@ -115,8 +121,8 @@ def evaluate_runtime(fns, name, data):
 def evaluate_casadi_file(name, data):
     """The .casadi file through CasADi's own evaluation, all states in one mapped call."""
     P, states = data
-    f = ca.Function.load(str(generated_dir() / f"rrarm_{name}.casadi"))
-    ins = EXPECTED_SIGNATURES[f"rrarm_{name}"]
+    f = ca.Function.load(str(robot_folder(ROBOT) / f"{PREFIX}{name}.casadi"))
+    ins = EXPECTED_SIGNATURES[f"{PREFIX}{name}"]
     if ins == ["p"]:
         cols = [P.T]
         n = DRAWS
@@ -136,9 +142,9 @@ def test_generated_equals_sympy(request, reference, data, helpers, name, path):
     else:
         got = evaluate_runtime(request.getfixturevalue(path), name, data)
     ref = reference[name]
-    assert got.shape[0] >= (DRAWS if EXPECTED_SIGNATURES[f"rrarm_{name}"] == ["p"] else 1000)
+    assert got.shape[0] >= (DRAWS if EXPECTED_SIGNATURES[f"{PREFIX}{name}"] == ["p"] else 1000)
     err = helpers.relative_error(got, ref)
-    assert err <= RTOL, f"{path} rrarm_{name}: relative error {err:.3g} against SymPy (tolerance {RTOL:g})"
+    assert err <= RTOL, f"{path} {PREFIX}{name}: relative error {err:.3g} against SymPy (tolerance {RTOL:g})"
 
 
 @pytest.mark.parametrize("name", ["D", "theta", "theta_friction", "theta_b"])
@@ -150,16 +156,16 @@ def test_parameter_functions_at_1000_draws(request, sympy_reference, helpers, na
     P = np.stack([helpers.random_parameters(rng) for _ in range(1000)])
     got = _as_matrix(np.stack([getattr(fns, name)(p) for p in P]), name)
     err = helpers.relative_error(got, sympy_reference[name]({"p": P}))
-    assert err <= RTOL, f"{path} rrarm_{name}: relative error {err:.3g}"
+    assert err <= RTOL, f"{path} {PREFIX}{name}: relative error {err:.3g}"
 
 
-@pytest.mark.parametrize("name", [n for n in NAMES if EXPECTED_SIGNATURES[f"rrarm_{n}"] != ["p"]])
+@pytest.mark.parametrize("name", [n for n in NAMES if EXPECTED_SIGNATURES[f"{PREFIX}{n}"] != ["p"]])
 def test_compiled_equals_casadi_evaluation(compiled, data, helpers, name):
     """CasADi's check_codegen pattern: the generated C agrees with CasADi's own evaluation of the
     same Function to rounding (-O3 without -ffast-math)."""
     got = evaluate_runtime(compiled, name, data)
     err = helpers.relative_error(got, evaluate_casadi_file(name, data))
-    assert err <= 1e-14, f"compiled rrarm_{name} vs CasADi VM: relative error {err:.3g}"
+    assert err <= 1e-14, f"compiled {PREFIX}{name} vs CasADi VM: relative error {err:.3g}"
 
 
 def test_comparison_detects_a_perturbed_parameter(compiled, data, reference, helpers):

@@ -1,4 +1,4 @@
-"""The generated operational-space functions (rrarm_Mx, rrarm_Vx, rrarm_Gx, rrarm_Yx) against the
+"""The generated operational-space functions (rrarm_rr_Mx, rrarm_rr_Vx, rrarm_rr_Gx, rrarm_rr_Yx) against the
 lambdified SymPy derivation and against numpy products of arm.H, arm.J; the singular-configuration
 errors; and the operational-space and force laws checked numerically (Vdot = -s^T K_D s at random
 states, the damped branch, inverse kinematics, the path check)."""
@@ -59,7 +59,7 @@ def test_generated_signatures():
     from rrarm.generated_files import manifest
     info = manifest()["functions"]
     for name, (inputs, shape) in SIGNATURES.items():
-        f = info[f"rrarm_{name}"]
+        f = info[f"rrarm_rr_{name}"]
         assert [i["name"] for i in f["inputs"]] == inputs
         assert [tuple(o["shape"]) for o in f["outputs"]] == [shape] and f["outputs"][0]["name"] == name
 
@@ -178,7 +178,7 @@ def test_opspace_law_Vdot_is_minus_s_KD_s_at_random_states():
 
 
 def test_opspace_regular_branch_is_the_generated_Yx_and_the_damped_branch_agrees_at_mu_0():
-    """Outside the band the law uses rrarm_Yx; the damped formula J#^T Y(q, qd, J# xrd, J#(xrdd -
+    """Outside the band the law uses rrarm_rr_Yx; the damped formula J#^T Y(q, qd, J# xrd, J#(xrdd -
     Jdot J# xrd)) equals it when mu = 0."""
     arm, ctl, fn = rrarm.RRArm(), _opspace(), functions()
     p = ca.DM(arm.p)
@@ -188,7 +188,7 @@ def test_opspace_regular_branch_is_the_generated_Yx_and_the_damped_branch_agrees
         J, Jdot = fn.J(q, p), fn.Jdot(q, qd, p)
         Jp = damped_inverse(J, 0.0)
         qrd = ca.mtimes(Jp, xrd)
-        Y_damped = np.array(ca.mtimes(Jp.T, fn.Y(q, qd, qrd, ca.mtimes(Jp, xrdd - ca.mtimes(Jdot, qrd)))))
+        Y_damped = np.array(ca.mtimes(Jp.T, fn.Y(q, qd, qrd, ca.mtimes(Jp, xrdd - ca.mtimes(Jdot, qrd)), p)))
         assert np.allclose(Y_damped, arm.Yx(q, qd, xrd, xrdd), rtol=1e-9, atol=1e-9)
         _, _, aux = ctl.task_law(q, qd, np.zeros(9), arm.fk(q), xrd, xrdd)
         assert float(aux["mu2"]) == 0.0

@@ -1,4 +1,4 @@
-"""rrarm-verify and rrarm.verify: the certificates of generated/certificates.json checked against
+"""rrarm-verify and rrarm.verify: the certificates of generated/rr/certificates.json checked against
 each scenario's numbers, the hyperstability conditions of the hybrid loop, the exit codes, and a
 numeric check that the controllers rrarm runs are the laws that were certified.
 
@@ -144,7 +144,7 @@ def test_bad_scenario_file(tmp_path, capsys):
 def copy_checkout(tmp_path):
     shutil.copytree(ROOT / "generated", tmp_path / "generated", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "derive", tmp_path / "derive", ignore=shutil.ignore_patterns("__pycache__"))
-    return tmp_path / "generated"
+    return tmp_path / "generated" / "rr"          # the certificates belong to the robot 'rr'
 
 
 def test_stale_or_missing_certificates_are_refused(tmp_path, monkeypatch, capsys):

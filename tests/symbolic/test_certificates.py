@@ -267,7 +267,7 @@ def test_explicit_model_is_the_derivation(der):
     assert all(lem.holds for lem in m.lemmas)
 
 
-# -- generated/certificates.json -----------------------------------------------------------------------
+# -- generated/rr/certificates.json --------------------------------------------------------------------
 def test_json_records_are_machine_checkable(certs):
     doc = json.loads(dumps(certificates_document(list(certs.values()))))
     rec = doc["certificates"]["adaptive_joint_space"]
@@ -299,10 +299,13 @@ def test_regeneration_is_deterministic(regenerated):
 
 
 def test_regenerated_equals_committed(regenerated):
-    committed = ROOT / "generated" / FILENAME
-    assert committed.is_file(), "generated/certificates.json is missing: run `python -m derive.certificates`"
+    """The certificates are proved on the RR derivation and ship in the folder of the robot 'rr' only."""
+    committed = ROOT / "generated" / "rr" / FILENAME
+    assert committed.is_file(), "generated/rr/certificates.json is missing: run `python -m derive.certificates`"
     assert regenerated[0].read_bytes() == committed.read_bytes(), (
-        "generated/certificates.json is stale: run `python -m derive.certificates --out generated`")
+        "generated/rr/certificates.json is stale: run `python -m derive.certificates --out generated/rr`")
+    others = sorted(p.parent.name for p in (ROOT / "generated").glob(f"*/{FILENAME}"))
+    assert others == ["rr"], f"certificates.json in robot folders other than rr/: {others}"
 
 
 def test_simplify_agrees_with_the_normal_form(der):

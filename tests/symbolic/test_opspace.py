@@ -118,7 +118,7 @@ def test_Yx_is_the_joint_regressor_at_the_mapped_references(rr, op, sym):
 
 def test_theta_is_eq22_and_lengths_are_kinematic_parameters(rr, op):
     """theta stays eq. 22; Y_x depends on the state and on the lengths L1, L2 only (no mass,
-    centre of mass, inertia or g), which is why rrarm_Yx takes p."""
+    centre of mass, inertia or g), which is why rrarm_rr_Yx takes p."""
     c = rr.chain
     assert op.theta == rr.regressor.theta and op.Yx.shape == (2, 9)
     state = {*c.q, *c.qd, *op.xrd, *op.xrdd}
