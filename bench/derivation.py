@@ -1,11 +1,12 @@
 """Derivation time: derive/ (SymPy -> CasADi) against sympy.physics.mechanics.LagrangesMethod.
 
-For n = 2, 3 and 6 planar links:
+For n = 2 ... 8 planar links:
 - rrarm dynamics: ``derive_dynamics(planar_chain(n))``, i.e. H, C (Christoffel), G, D, fk, J, Jdot:
   the part that matches what LagrangesMethod produces;
-- rrarm derive: ``derive_chain(n)`` (dynamics + regressors with and without friction + base
+- rrarm derive: ``derive_chain(n, theta)`` (dynamics + regressors with and without friction + base
   parameters) and then ``.functions()`` (CSE and the CasADi Functions): what ``python -m derive``
-  does before writing files;
+  does before writing files, with the standard inertial parameters (the default of a new robot)
+  and with eq. 22's products (up to PAPER_MAX_LINKS links: their count grows as n^3);
 - LagrangesMethod: the same chain built from ReferenceFrames, Points and RigidBodies with its
   potential energy, ``LagrangesMethod(L, q).form_lagranges_equations()`` plus ``.mass_matrix``
   and ``.forcing`` (PyDy's derivation is this same sympy.physics.mechanics code).
@@ -24,9 +25,10 @@ from ._common import ROOT, Section, fmt_ratio, fmt_s, markdown_table
 
 ORDER = 20
 
-LINKS = (2, 3, 6)
-SLOW_LINKS = 6          # from this many links on, fewer repetitions
+LINKS = (2, 3, 4, 5, 6, 7, 8)
+SLOW_LINKS = 5          # from this many links on, fewer repetitions
 SLOW_REPEATS = 3
+PAPER_MAX_LINKS = 6
 
 
 def add_arguments(group) -> None:
@@ -115,13 +117,16 @@ def _child(kind: str, n: int, repeats: int, out) -> None:
             t0 = time.perf_counter()
             derive_dynamics(planar_chain(n))
             t_dyn = time.perf_counter() - t0
-            clear_cache()
-            t0 = time.perf_counter()
-            d = derive_chain(n)
-            t_chain = time.perf_counter() - t0
-            d.functions()
-            t_all = time.perf_counter() - t0
-            out.put(("rep", (t_dyn, t_chain, t_all)))
+            times = [t_dyn]
+            for theta in ("standard", "paper"):
+                if theta == "paper" and n > PAPER_MAX_LINKS:
+                    times.append(float("nan"))
+                    continue
+                clear_cache()
+                t0 = time.perf_counter()
+                derive_chain(n, theta).functions()
+                times.append(time.perf_counter() - t0)
+            out.put(("rep", tuple(times)))
         else:
             clear_cache()
             t0 = time.perf_counter()
@@ -166,15 +171,16 @@ def run(args):
         ours, ours_out = measure("rrarm", n, repeats, limit)
         theirs, theirs_out = measure("lagranges", n, repeats, limit)
         med = [statistics.median(x) for x in zip(*ours)] if ours else [None, None, None]
-        t_dyn, t_chain, t_all = med
+        med = [None if (x is not None and x != x) else x for x in med]          # NaN: not run
+        t_dyn, t_std, t_paper = med
         t_lm = statistics.median(r[0] for r in theirs) if theirs else None
         lm_text = f"> {limit:g} s" if (theirs_out and not theirs) else fmt_s(t_lm)
-        ours_text = [fmt_s(x) if x is not None else (f"> {limit:g} s" if ours_out else "—") for x in (t_dyn, t_chain, t_all)]
+        ours_text = [fmt_s(x) if x is not None else (f"> {limit:g} s" if ours_out else "—") for x in (t_dyn, t_std, t_paper)]
         lm_ref = t_lm if t_lm is not None else (limit if theirs_out else None)
         prefix = "< " if (theirs_out and t_lm is None) else ""
         rows.append([n, f"{len(ours)}/{len(theirs)}", *ours_text, lm_text,
                      (prefix + fmt_ratio(t_dyn, lm_ref)) if t_dyn is not None else "—",
-                     (prefix + fmt_ratio(t_all, lm_ref)) if t_all is not None else "—"])
+                     (prefix + fmt_ratio(t_std, lm_ref)) if t_std is not None else "—"])
         if ours_out:
             notes.append(f"rrarm, {n} links: a repetition exceeded the limit ({limit:g} s per derivation).")
         if theirs_out and theirs:
@@ -183,15 +189,15 @@ def run(args):
         check = f"{same_dynamics(2):.1e}"
     except Exception as exc:                       # reported, never fatal: this is a benchmark
         check = f"not checked ({type(exc).__name__}: {exc})"
-    header = ["links", "reps (rrarm/LM)", "rrarm dynamics s", "rrarm derive_chain s", "rrarm derive + .functions() s",
-              "LagrangesMethod s", "dynamics / LM", "derive + functions / LM"]
+    header = ["links", "reps (rrarm/LM)", "rrarm dynamics s", "rrarm derive + functions, standard theta s",
+              "rrarm derive + functions, eq. 22 theta s", "LagrangesMethod s", "dynamics / LM", "derive standard / LM"]
     notes = [
-        "Median over the repetitions (fewer for 6 links); each in a fresh spawned process, SymPy's cache cleared "
-        "before each derivation; imports not included.",
+        f"Median over the repetitions (fewer from {SLOW_LINKS} links on); each in a fresh spawned process, SymPy's "
+        "cache cleared before each derivation; imports not included.",
         "'rrarm dynamics' (H, C, G, D, fk, J, Jdot) is the like-for-like comparison with LagrangesMethod (mass matrix "
-        "and forcing, no C matrix, no simplification).  'derive_chain' adds the regressors Y (with and without "
-        "friction) and the base parameters; '+ .functions()' adds CSE and the CasADi Functions (the part of "
-        "`python -m derive` before writing files).",
+        "and forcing, no C matrix, no simplification).  'derive + functions' adds the regressors Y (with and "
+        "without friction), the base parameters, CSE and the CasADi Functions (the part of `python -m derive` "
+        f"before writing files); eq. 22's theta only up to {PAPER_MAX_LINKS} links.",
         f"Same result: for 2 links LagrangesMethod's mass matrix and forcing equal derive/'s H and -(C qd + G) "
         f"(max difference at a random point: {check}).",
         *notes,
