@@ -1,18 +1,18 @@
 """rrarm-verify [SCENARIO.yaml]: stability certificates of a scenario's controllers.
 
 For each controller of the scenario: the Lyapunov certificate that derive/certificates/ proved
-symbolically (read from generated/certificates.json -- the runtime never imports sympy): V, the
+symbolically (read from generated/rr/certificates.json -- the runtime never imports sympy): V, the
 derived Vdot, whether the identity Vdot == expected holds exactly, and every condition of the
 certificate evaluated with the scenario's numbers (gains, the plant's parameters in every phase
 between payload events, the controller's model).  For the hybrid PID + MRAC and the linear-plant
 MRAC it adds the hyperstability conditions (paper VII.A, eq. 26): rrarm.stability.positive_real
 on the MRAC error block and on the hybrid error model of each joint (rrarm.linear).  Without a
-file: every certificate of generated/certificates.json, with its symbolic verdicts.
+file: every certificate of generated/rr/certificates.json, with its symbolic verdicts.
 
 Exit codes: 0 every certificate holds and every condition is met; 1 not certified (a certificate
 is refused, a condition is not met, or there is no certificate for a controller); 2 bad input (a
 scenario file that does not load -- rrarm's one-line ScenarioError message -- or a missing or stale
-generated/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
+generated/rr/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
 failure (exit 1), not a warning: the paper's hybrid claim does not follow for it, so the
 scenario is not certified.  rrarm-sim only warns (``verify_warning``).
 
@@ -40,13 +40,13 @@ _TOL = 1e-12
 
 
 class CertificatesUnavailable(RuntimeError):
-    """generated/certificates.json is missing, of another format, or stale."""
+    """generated/rr/certificates.json is missing, of another format, or stale."""
 
 
 # -- the certificates as data ---------------------------------------------------------------------
 def certificates_path() -> Path:
-    from .generated_files import generated_dir
-    return generated_dir() / FILENAME
+    from .generated_files import robot_folder
+    return robot_folder("rr") / FILENAME
 
 
 def certificates_hash(root: Path, files: list[str]) -> str:
@@ -59,16 +59,16 @@ def certificates_hash(root: Path, files: list[str]) -> str:
 
 @lru_cache(maxsize=1)
 def load_certificates() -> dict:
-    """The document of generated/certificates.json, after rrarm.generated_files.manifest() has
-    checked every generated file against its sha256 (certificates.json among them); in a source
-    checkout (derive/ beside generated/) it must be fresh: its inputs still hash to its input_hash."""
+    """The document of generated/rr/certificates.json, after rrarm.generated_files.manifest() has
+    checked every file of generated/rr/ against its sha256 (certificates.json among them); in a
+    source checkout (derive/ beside generated/) it must be fresh: its inputs still hash to its input_hash."""
     from .generated_files import GeneratedCodeError, manifest
     path = certificates_path()
-    regenerate = "run `python -m derive.certificates --out generated`"
+    regenerate = "run `python -m derive.certificates --out generated/rr`"
     try:
         # certificates.json is one of the files manifest.json hashes: a hand edit (turning
         # "K_D + D" into "-K_D - D") must not certify anything.
-        manifest()
+        manifest("rr")
     except GeneratedCodeError as exc:
         raise CertificatesUnavailable(str(exc)) from None
     except (OSError, ValueError, KeyError) as exc:      # a manifest.json that is not the expected JSON
@@ -79,7 +79,7 @@ def load_certificates() -> dict:
     doc = json.loads(path.read_text())
     if doc.get("format") != FORMAT:
         raise CertificatesUnavailable(f"{path} has format {doc.get('format')}, expected {FORMAT}: {regenerate}")
-    root = path.parent.parent
+    root = path.parent.parent.parent          # generated/rr/certificates.json -> the project root
     if (root / "derive" / "certificates").is_dir():
         files = doc["inputs"]
         missing = [f for f in files if not (root / f).is_file()]

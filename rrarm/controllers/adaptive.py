@@ -14,8 +14,13 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from ..arm import ArmParameters
 from ..model import functions
 from .base import register, trajectory_desired
+
+# Eq. 22's Y (and Y_friction) do not depend on the physical parameters; their input p is given
+# the nominal arm's (any valid p gives the same Y).
+_NOMINAL_P = ca.DM(ArmParameters().vector())
 
 
 @register
@@ -55,7 +60,7 @@ class SlotineLi:
 
     def law(self, t, q, qd, xc, ref):
         s, qrd, qrdd = self.sliding(q, qd, ref)
-        Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd)
+        Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd, _NOMINAL_P)
         tau = ca.mtimes(Y, xc) - ca.mtimes(ca.DM(self.K_D), s)
         theta_hat_dot = -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Y.T, s))
         return tau, theta_hat_dot
