@@ -7,8 +7,8 @@ ones ROUNDS times per repetition):
 
 - ``rrarm.simulate(rrarm.load_scenario(path))`` with a warm compile cache, timers wrapped around
   its parts (the time breakdown); its first call with an empty cache (SX graph, codegen, gcc) apart;
-- the bare chunk: rrarm.simulate's chunk loop alone, the compiled chunk of
-  ``ClosedLoop(...).compiled()`` through ``rrarm.closed_loop.buffered`` into one (N + 1, nz) array;
+- the bare chunk: rrarm.sim.simulate's chunk loop alone, the compiled chunk of
+  ``ClosedLoop(...).compiled()`` through ``rrarm.sim.closed_loop.buffered`` into one (N + 1, nz) array;
 - CasADi step in C: bench/c/closed_loop_driver.c, a plain C loop around CasADi's generated RK4
   step alone (no fold, no mapaccum, no Python);
 - hand C: bench/c/closed_loop_hand.c (closed-form H, C, G, Y of eqs. 21-22, Slotine-Li, RK4),
@@ -94,14 +94,14 @@ def make_case(name: str, t_final: float | None) -> Case:
     import numpy as np
 
     import rrarm
-    from rrarm.closed_loop import ClosedLoop
+    from rrarm.sim.closed_loop import ClosedLoop
 
     scenario = rrarm.load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     if t_final is not None:
         scenario = scenario.with_horizon(t_final)
     sim = scenario.simulation
     k, n_samples = round(sim.output_dt / sim.dt), round(sim.t_final / sim.output_dt)
-    # As rrarm.simulate.simulate builds it (same generated C, so the warm cache serves it).
+    # As rrarm.sim.simulate.simulate builds it (same generated C, so the warm cache serves it).
     loop = ClosedLoop(scenario.plant.build(), scenario.build_controllers()["controller"], scenario.reference.build(),
                       dt=sim.dt, steps_per_sample=k, samples_per_chunk=min(500, n_samples),
                       tau_max=None if sim.tau_max is None else tuple(np.broadcast_to(sim.tau_max, (2,))))
@@ -110,7 +110,7 @@ def make_case(name: str, t_final: float | None) -> Case:
 
 def _law(case):
     """(inner Slotine-Li law, is model reference)."""
-    from rrarm.controllers import ModelReference
+    from rrarm.control import ModelReference
     c = case.loop.controller
     return (c.inner, True) if isinstance(c, ModelReference) else (c, False)
 
@@ -119,8 +119,8 @@ def hand_config(case) -> tuple[str | None, str]:
     """The numbers closed_loop_hand.c reads on stdin, or (None, why not)."""
     import numpy as np
 
-    from rrarm.controllers import SlotineLi
-    from rrarm.plants import ArmPlant
+    from rrarm.control import SlotineLi
+    from rrarm.sim.plants import ArmPlant
 
     law, mrac = _law(case)
     if not isinstance(law, SlotineLi) or not isinstance(case.loop.plant, ArmPlant) or law.friction:
@@ -194,12 +194,12 @@ def run_binary(exe: Path, args: list[str], stdin: str) -> tuple[float, list[floa
 
 # -- the Python candidates ----------------------------------------------------------------------
 def chunk_loop(fns, loop, n_samples: int):
-    """rrarm.simulate's chunk loop alone: the compiled chunk through buffers into one preallocated
+    """rrarm.sim.simulate's chunk loop alone: the compiled chunk through buffers into one preallocated
     C-order (N + 1, nz) array (allocation included), no divergence check, no signals.  Whole
     chunks only.  (seconds, steps done, Z)."""
     import numpy as np
 
-    from rrarm.closed_loop import buffered
+    from rrarm.sim.closed_loop import buffered
 
     M = loop.samples_per_chunk
     t0 = _pc()
@@ -295,16 +295,16 @@ def timed(T: dict, patches):
 SIM_PARTS = ("closed-loop graph (ClosedLoop.functions: SX ODE, step, fold, mapaccum, signals)",
              "compiled(): generated C for the cache key (CodeGenerator.dump + sha256), lookup, ca.external",
              "chunk loop: chunks through buffers + divergence checks (by difference)",
-             "logged signals per chunk (rrarm.simulate._signals)",
+             "logged signals per chunk (rrarm.sim.simulate._signals)",
              "SimResult.from_states")
 
 
 def simulate_patches():
     import importlib
 
-    from rrarm.closed_loop import ClosedLoop
-    from rrarm.result import SimResult
-    sim = importlib.import_module("rrarm.simulate")      # the module: rrarm.simulate is the function
+    from rrarm.sim.closed_loop import ClosedLoop
+    from rrarm.sim.result import SimResult
+    sim = importlib.import_module("rrarm.sim.simulate")      # the module: rrarm.sim.simulate is the function
     return [(ClosedLoop, "functions", "_graph"), (sim, "_functions", "_functions"), (sim, "_signals", "_signals"),
             (SimResult, "from_states", "_from_states")]
 
@@ -339,7 +339,7 @@ def cold_cache():
 # -- the command line ---------------------------------------------------------------------------
 def _rrarm_sim() -> list[str]:
     exe = Path(sys.executable).with_name("rrarm-sim")
-    return [str(exe)] if exe.is_file() else [sys.executable, "-m", "rrarm.cli"]
+    return [str(exe)] if exe.is_file() else [sys.executable, "-m", "rrarm.cli.sim"]
 
 
 def _time_command(cmd: list[str]) -> float:
@@ -385,34 +385,34 @@ def phases(runs: int, horizon: list[str], tmp: Path, figures: bool) -> dict[str,
 
 
 def _phases_main(argv: list[str]) -> None:
-    """In a fresh process: rrarm.cli.main(argv) with timers around its phases, printed as one JSON
+    """In a fresh process: rrarm.cli.sim.main(argv) with timers around its phases, printed as one JSON
     line.  argv: SCENARIO OUT [--no-figures] [--t-final T]."""
     T: dict[str, float] = {}
     t0 = _pc()
     import rrarm
     t1 = _pc()
-    import rrarm.cli
-    import rrarm.report
-    import rrarm.runner
-    import rrarm.scenario
-    import rrarm.verify
+    import rrarm.cli.sim
+    import rrarm.analysis.report
+    import rrarm.scenario.runner
+    import rrarm.scenario.schema
+    import rrarm.stability.verify
     t2 = _pc()
-    T["import rrarm"], T["import rrarm.cli, rrarm.report, rrarm.verify"] = t1 - t0, t2 - t1
+    T["import rrarm"], T["import rrarm.cli, rrarm.analysis.report, rrarm.stability.verify"] = t1 - t0, t2 - t1
     figures = "--no-figures" not in argv
-    patches = [*simulate_patches(), (rrarm.runner, "run_scenario", "_run"),
-               (rrarm.scenario, "load_scenario", "load_scenario (YAML + pydantic)"),
-               (rrarm.verify, "verify_warning", "stability certificates (verify_warning)"),
-               (rrarm.report, "build_report", "metrics (build_report)"),
-               (rrarm.report, "write_timeseries", "timeseries.csv (write_timeseries, np.savetxt)"),
-               (rrarm.report, "summary", "summary table (rich)")]
+    patches = [*simulate_patches(), (rrarm.scenario.runner, "run_scenario", "_run"),
+               (rrarm.scenario.schema, "load_scenario", "load_scenario (YAML + pydantic)"),
+               (rrarm.stability.verify, "verify_warning", "stability certificates (verify_warning)"),
+               (rrarm.analysis.report, "build_report", "metrics (build_report)"),
+               (rrarm.analysis.report, "write_timeseries", "timeseries.csv (write_timeseries, np.savetxt)"),
+               (rrarm.analysis.report, "summary", "summary table (rich)")]
     if figures:
         t0 = _pc()
-        import rrarm.plots  # matplotlib
-        T["import matplotlib (rrarm.plots)"] = _pc() - t0
-        patches += [(rrarm.plots, "figures_for", "figures: draw"), (rrarm.plots, "save_figures", "figures: save PNG")]
+        import rrarm.analysis.plots  # matplotlib
+        T["import matplotlib (rrarm.analysis.plots)"] = _pc() - t0
+        patches += [(rrarm.analysis.plots, "figures_for", "figures: draw"), (rrarm.analysis.plots, "save_figures", "figures: save PNG")]
     with timed(T, patches), contextlib.redirect_stdout(io.StringIO()):
         t0 = _pc()
-        rc = rrarm.cli.main([argv[0], "--out", argv[1], *argv[2:]])
+        rc = rrarm.cli.sim.main([argv[0], "--out", argv[1], *argv[2:]])
         cli_main = _pc() - t0
     if rc != 0:
         raise SystemExit(f"rrarm-sim exited {rc}")
@@ -427,7 +427,7 @@ def _phases_main(argv: list[str]) -> None:
     print(json.dumps(T))
 
 
-PHASE_ORDER = ("import rrarm", "import rrarm.cli, rrarm.report, rrarm.verify", "import matplotlib (rrarm.plots)",
+PHASE_ORDER = ("import rrarm", "import rrarm.cli, rrarm.analysis.report, rrarm.stability.verify", "import matplotlib (rrarm.analysis.plots)",
                "load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", *SIM_PARTS,
                "metrics (build_report)", "timeseries.csv (write_timeseries, np.savetxt)", "figures: draw",
                "figures: save PNG", "summary table (rich)",
@@ -553,10 +553,10 @@ def run(args):
         f"and the C loops, then one NumPy loop over {numpy_steps:,} steps (per step extrapolated to the horizon, so "
         f"its 's' column is an estimate); the first call in the first {n_cold} repetitions.  '/ hand C' is the median "
         "of the per-round ratios, the two measured within a second (first call, NumPy: the ratio of the medians): "
-        "this shared 2-core VM slows any of them by up to ~1.8x for a moment.  rrarm.simulate = `rrarm.simulate(rrarm.load_scenario(path))` whole: ClosedLoop graph, cache "
+        "this shared 2-core VM slows any of them by up to ~1.8x for a moment.  rrarm.sim.simulate = `rrarm.simulate(rrarm.load_scenario(path))` whole: ClosedLoop graph, cache "
         "key and load, the chunk loop with its divergence checks, the logged signals, SimResult.from_states; timers "
         "wrapped around those parts (table below) add four Python calls per run.  Bare chunk: the same compiled "
-        "chunk called as simulate() calls it (`rrarm.closed_loop.buffered`, into one (N + 1, nz) array), nothing "
+        "chunk called as simulate() calls it (`rrarm.sim.closed_loop.buffered`, into one (N + 1, nz) array), nothing "
         "else.  C loops: their own clock around the loop (process start excluded), one sample stored every 10 "
         f"steps as the compiled path does; hand C `{hand_info}`, CasADi's step `gcc -O3 -fPIC` as rrarm builds it."
         + (f"  --quick: every horizon cut to {QUICK_T_FINAL:g} s." if quick else "")
@@ -579,7 +579,7 @@ def run(args):
         r_np = None if n["numpy"] is None or n["simulate"] is None else n["numpy"] / n["simulate"]
         trows.append([f"{name}: compiled path >= {TARGET_NUMPY:g}x faster than the NumPy loop", _fr(r_np),
                       met(None if r_np is None else r_np >= TARGET_NUMPY)])
-        for key, what in (("simulate", "compiled path (rrarm.simulate, warm cache)"), ("chunk", "bare compiled chunk")):
+        for key, what in (("simulate", "compiled path (rrarm.sim.simulate, warm cache)"), ("chunk", "bare compiled chunk")):
             trows.append([f"{name}: {what} <= {TARGET_HAND:g}x hand C per step", _fr(p[key]),
                           met(None if p[key] is None else p[key] <= TARGET_HAND)])
     if cli is not None:
@@ -588,7 +588,7 @@ def run(args):
             trows.append([f"rrarm-sim scenarios/mrac.yaml{extra} within a small multiple (<= {SMALL_MULTIPLE:g}x, our "
                           "reading) of python + import casadi", f"{fmt_ratio(cli[key], base)} ({fmt_s(cli[key])} vs "
                           f"{fmt_s(base)} s)", met(cli[key] <= SMALL_MULTIPLE * base)])
-    # What the bare loops (no per-run costs) do against the NumPy loop: the ceiling for rrarm.simulate.
+    # What the bare loops (no per-run costs) do against the NumPy loop: the ceiling for rrarm.sim.simulate.
     loops = {"hand": "hand C", "driver": "CasADi step in C", "chunk": "bare chunk"}
     ceiling = "; ".join(f"{name} " + ", ".join(f"{what} {fmt_ratio(ns[name]['numpy'], ns[name][k])}" for k, what in loops.items()
                                                if ns[name][k]) for name in cases)
@@ -596,13 +596,13 @@ def run(args):
     tnotes = [f"Why >= {TARGET_NUMPY:g}x the NumPy loop "
               + ("cannot be met by any implementation here" if below else "is at the limit of any implementation here")
               + f": NumPy loop / the bare loops = {ceiling}.  The hand-written C is as direct as this loop can be written, rrarm's compiled code runs "
-              "at about its speed, and rrarm.simulate is such a loop plus per-run costs (graph, cache key, signals, "
+              "at about its speed, and rrarm.sim.simulate is such a loop plus per-run costs (graph, cache key, signals, "
               "SimResult), so it can only approach these ratios from below.  The NumPy loop is not a naive one: it "
               "already calls rrarm's fast per-call binding (~0.3 µs per `Y` / `forward_dynamics`), so its " + ", ".join(
                   f"{ns[name]['numpy'] / 1e3:.0f}" for name in cases if ns[name]["numpy"]) + " µs per "
               "step are mostly NumPy's small-array overhead; the ratio is capped by that, not by the generated code.  "
               "The target would need restating, e.g. as the per-step bound against the hand C (the '<= 1.2x' rows).",
-              "'/ hand C' = per step, same horizon, same stored samples; '<= 1.2x' for the whole rrarm.simulate "
+              "'/ hand C' = per step, same horizon, same stored samples; '<= 1.2x' for the whole rrarm.sim.simulate "
               "includes its per-run fixed costs (graph, cache key, signals, SimResult), which a shorter horizon "
               "weighs more."]
     yield Section("Targets (issue)", markdown_table(["target", "measured", "status"], trows, "lrl"), tnotes)
@@ -620,8 +620,8 @@ def run(args):
     yield Section("Where rrarm.simulate(scenario)'s time goes (ms per run, warm cache)",
                   markdown_table(["part", *(c for name in cases for c in (f"{name} ms", "share"))], prow),
                   [f"Median of the {repeats * ROUNDS} timed runs of the table above, per part (so the parts need not add up to the "
-                   "whole exactly).  Timers wrapped around `ClosedLoop.functions`, `rrarm.simulate._functions` (which "
-                   "calls `loop.compiled()`), `rrarm.simulate._signals` and `SimResult.from_states`; the chunk loop is "
+                   "whole exactly).  Timers wrapped around `ClosedLoop.functions`, `rrarm.sim.simulate._functions` (which "
+                   "calls `loop.compiled()`), `rrarm.sim.simulate._signals` and `SimResult.from_states`; the chunk loop is "
                    "the rest: " + "; ".join(f"{name} {prow[2][1 + 2 * i]} ms against {chunk_ms[name]:.1f} ms for the "
                                             "bare chunk loop alone" for i, name in enumerate(cases))
                    + " (the difference: `_check` per chunk, ~1 ms per run measured apart, buffer setup, and the noise "
@@ -653,7 +653,7 @@ def run(args):
     prow.append(["whole command (table above)", fmt_s(cli["figures"]), fmt_s(cli["no-figures"])])
     yield Section("Where rrarm-sim scenarios/mrac.yaml spends its time (s)",
                   markdown_table(["phase", "figures", "--no-figures"], prow),
-                  [f"Median of {min(cli_runs, 3)} fresh processes running rrarm.cli.main with timers wrapped around its "
+                  [f"Median of {min(cli_runs, 3)} fresh processes running rrarm.cli.sim.main with timers wrapped around its "
                    "phases (bench/closed_loop.py::_phases_main), the simulation split as in the table above (its chunk "
                    "loop, by difference, also holds building the plant, controller and reference).  No pandas on this "
                    "path any more (timeseries.csv is np.savetxt).  The sum and the whole command come from separate "

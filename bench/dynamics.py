@@ -1,7 +1,7 @@
 """Dynamics per call: generated C, rrarm from Python, CasADi, lambdify and Pinocchio, same arm.
 
 Quantities: H (inertia), C (Coriolis), G (gravity), Y (regressor), forward and inverse dynamics
-of the RR arm with the paper's default parameters (DESIGN.md §2).  Candidates, all timed in the
+of the RR arm with the paper's default parameters (docs/design.md §2).  Candidates, all timed in the
 same run:
 
 - C loop: bench/c/dynamics_loop.c over generated/rrarm_dynamics.c, gcc -O3, 10^6 calls over 65536
@@ -214,8 +214,8 @@ def lambdified():
 
 def run(args):
     import rrarm
-    from rrarm.generated_files import load_function
-    from rrarm.native import native
+    from rrarm.model.generated import load_function
+    from rrarm.model.native import native
 
     repeats = args.repeats
     calls = args.calls or (200_000 if args.quick else 1_000_000)
@@ -304,7 +304,7 @@ def run(args):
         "`computeJointTorqueRegressor(q, v, a)` is (2, 20) over 10 inertial parameters per body and has no separate "
         "reference velocity (qrd = qd): a different parametrisation of the same torque, not the same output.",
         "lambdify forward_dynamics = lambdified H, C, D, G + `np.linalg.solve` (composed as a user would); "
-        "the others are single lambdified matrices.  CasADi call = `rrarm.generated_files.load_function(k)(q, ..., p)` "
+        "the others are single lambdified matrices.  CasADi call = `rrarm.model.generated.load_function(k)(q, ..., p)` "
         "(generic path: numpy -> DM conversion of each argument, DM result).",
     ]
     if checks.get("c") and checks.get("pin"):

@@ -47,16 +47,16 @@ def chain_n(request, rr, chain3):
 def compiled():
     """The compiled CPython extension.  A test of the compiled path must not silently run on
     the fallback, so a missing compiler is a failure here, not a skip."""
-    import rrarm.native as rn
+    import rrarm.model.native as rn
     module = rn.native()
     assert not isinstance(module, rn.SerializedFunctions), (
-        "rrarm.native.native() fell back to the serialized functions: the compiled path is not tested")
+        "rrarm.model.native.native() fell back to the serialized functions: the compiled path is not tested")
     return module
 
 
 @pytest.fixture(scope="session")
 def serialized():
-    from rrarm.native import SerializedFunctions
+    from rrarm.model.native import SerializedFunctions
     return SerializedFunctions()
 
 
@@ -70,7 +70,7 @@ def backend(request):
 def arm_backend(request, monkeypatch):
     """Makes rrarm.RRArm() use the compiled path or (RRARM_NO_COMPILE=1) the fallback.
     Yields the backend's name; native()'s per-process cache is cleared on both sides."""
-    import rrarm.native as rn
+    import rrarm.model.native as rn
     if request.param == "serialized":
         monkeypatch.setenv(rn.NO_COMPILE_ENV, "1")
     else:

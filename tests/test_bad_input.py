@@ -1,4 +1,4 @@
-"""Bad input raises ValueError naming the argument (DESIGN.md §4), on the compiled path and on
+"""Bad input raises ValueError naming the argument (docs/design.md §4), on the compiled path and on
 the serialized fallback alike: physical parameters, per-call arrays and batch arrays."""
 from __future__ import annotations
 

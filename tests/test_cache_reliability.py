@@ -1,4 +1,4 @@
-"""Every cached compiled artifact is verified before it is loaded (rrarm.ccompile).
+"""Every cached compiled artifact is verified before it is loaded (rrarm.model.ccompile).
 
     truncated / junk / foreign library in the cache     rebuilt once, same numbers, no warning
     record missing, of another key, unreadable          rebuilt once, same numbers, no warning
@@ -27,7 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rrarm import ccompile
+from rrarm.model import ccompile
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = {"pd": ROOT / "scenarios" / "pd.yaml", "ct": ROOT / "scenarios" / "computed_torque.yaml"}
@@ -36,7 +36,7 @@ SCENARIOS = {"pd": ROOT / "scenarios" / "pd.yaml", "ct": ROOT / "scenarios" / "c
 # interpreter's default handling (stderr), as the CLI does.
 PROBE = r"""
 import json, sys
-import rrarm, rrarm.ccompile as cc, rrarm.native as rn
+import rrarm, rrarm.model.ccompile as cc, rrarm.model.native as rn
 H = rrarm.RRArm().H([0.1, 0.2]).tolist()
 r = rrarm.simulate(rrarm.load_scenario(sys.argv[1]).with_horizon(0.1))
 print(json.dumps({"H": H, "q": r.q.tolist(), "qd": r.qd.tolist(), "tau": r.tau.tolist(),

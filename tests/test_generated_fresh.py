@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-import rrarm.generated_files as gf
+import rrarm.model.generated as gf
 from rrarm import GeneratedCodeError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -165,7 +165,7 @@ def test_manifest_records_the_description(robot):
 # -- the runtime's checks of the robot folders -----------------------------------------------------
 @pytest.fixture
 def use_generated(monkeypatch):
-    """Point rrarm.generated_files at another generated/ (the parent of the robot folders);
+    """Point rrarm.model.generated at another generated/ (the parent of the robot folders);
     manifest()'s per-process cache is cleared before and after."""
     def use(folder: Path):
         monkeypatch.setattr(gf, "generated_dir", lambda: folder)

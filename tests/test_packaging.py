@@ -1,5 +1,5 @@
 """A plain (non-editable) install must carry every runtime module and the generated files of every
-shipped robot (DESIGN.md §1: generated/<robot>/ ships as package data), and derive/ with its
+shipped robot (docs/design.md §1: generated/<robot>/ ships as package data), and derive/ with its
 templates for rrarm-derive (SymPy only as the optional extra).  Checked on the wheel that `pip` builds."""
 import shutil
 import subprocess
@@ -39,7 +39,7 @@ def test_wheel_contains_every_runtime_module_and_generated_file(tmp_path):
     assert not any(n.startswith("generated/") for n in names), "generated/ ships inside rrarm/ (rrarm.generated)"
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     text = zipfile.ZipFile(wheel).read(entry_points).decode()
-    assert "rrarm-sim = rrarm.cli:main" in text and "rrarm-verify = rrarm.verify:main" in text
+    assert "rrarm-sim = rrarm.cli.sim:main" in text and "rrarm-verify = rrarm.cli.verify:main" in text
     assert "rrarm-derive = derive.cli:main" in text
     # derive/ ships for rrarm-derive, but SymPy stays an optional extra: the runtime never needs it.
     metadata = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()

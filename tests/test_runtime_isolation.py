@@ -28,7 +28,7 @@ warnings.simplefilter("always")
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
     import rrarm
-    import rrarm.native as rn
+    import rrarm.model.native as rn
     arm = rrarm.RRArm(m1=3.0, m2=1.5, L1=0.8, L2=0.6, lc1=0.3, lc2=0.25, I1=0.1, I2=0.03, g=9.0, d1=0.2, d2=0.1)
     arm2 = rrarm.RRArm()                       # a second arm: the warning must not repeat
     q, qd, x = [0.3, -0.7], [1.1, 0.4], [2.0, -3.0]
@@ -154,7 +154,7 @@ def test_compiled_cache_location_and_reuse(tmp_path, compiled_run):
 POISON_PROBE = r"""
 import json, sys, pathlib
 folder = pathlib.Path(sys.argv[1])
-import rrarm.generated_files as gf, rrarm.native as rn
+import rrarm.model.generated as gf, rrarm.model.native as rn
 gf.generated_dir = lambda: folder
 assert gf.robot_folder() == folder / "rr"
 p = [1.0] * 9 + [0.25, 0.5]

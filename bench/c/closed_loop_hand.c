@@ -2,7 +2,7 @@
  * C: the floor that bench/closed_loop.py compares rrarm's compiled path with.  No CasADi, no
  * generated code: the RR arm's H, C, G in closed form (link i: L_i, lc_i, m_i, I_i; gravity
  * along -y), the regressor Y of paper eqs. 21-22 (theta of eq. 22, with lc and I), the
- * Slotine-Li law (DESIGN.md §3, corrected signs), the reference model of eq. 24, classical RK4.
+ * Slotine-Li law (docs/design.md §3, corrected signs), the reference model of eq. 24, classical RK4.
  *
  *   ./closed_loop_hand STEPS STEPS_PER_SAMPLE < config
  *

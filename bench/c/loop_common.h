@@ -29,7 +29,7 @@ typedef struct { double q[2], qd[2], u[2], a[2]; } state_t;
 static state_t* states;
 static volatile double warmup_sink;   /* where the untimed warm-up pass puts its sum */
 
-/* Paper defaults (DESIGN.md §2): m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2. */
+/* Paper defaults (docs/design.md §2): m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2. */
 static const double P[11] = {10.0, 2.5, 1.0, 0.5, 0.5, 0.25, 10.0 / 12, 2.5 * 0.25 / 12, 9.81, 0.0, 0.0};
 
 static double lcg_uniform(unsigned long long* s, double lo, double hi) {

@@ -88,7 +88,7 @@ def _D_text(model):
 def adaptive(model: MechanicalModel, *, friction_in_theta=True, law_sign=-1, printed_s=False,
              paper_s_consistent=False, regressor_terms=None, u_extra=False, lam_scalar=False,
              expected_with=None, v="s", environment=False):
-    """Slotine-Li: tau = Y theta_hat - K_D s, theta_hat_dot = -Gamma Y^T s (DESIGN.md 3);
+    """Slotine-Li: tau = Y theta_hat - K_D s, theta_hat_dot = -Gamma Y^T s (docs/design.md 3);
     V = 1/2 (s^T H s + theta_tilde^T Gamma^-1 theta_tilde).
 
     printed_s: the paper's printed s = edot - lambda e with qrd = qd_d - lambda e (as printed, so

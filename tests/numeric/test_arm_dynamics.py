@@ -1,6 +1,6 @@
 """rrarm.RRArm on both runtime paths (compiled extension, serialized fallback):
 
-- the paper's default parameters (DESIGN.md §2);
+- the paper's default parameters (docs/design.md §2);
 - H positive definite at random states;
 - forward dynamics inverts inverse dynamics, both ways;
 - the regressor and base parameters reproduce the dynamics numerically;
@@ -30,7 +30,7 @@ def arms(arm_backend, helpers):
 
 def test_backend_selection(arm_backend):
     """The fixture does select the path it claims (otherwise the tests below prove nothing)."""
-    from rrarm.native import SerializedFunctions
+    from rrarm.model.native import SerializedFunctions
     fn = rrarm.RRArm()._fn
     assert isinstance(fn, SerializedFunctions) == (arm_backend == "serialized"), type(fn)
 
@@ -39,7 +39,7 @@ def test_default_parameters_are_the_paper_s(arm_backend):
     arm = rrarm.RRArm()
     m1, m2, L1, L2 = 10.0, 2.5, 1.0, 0.5
     expected = [m1, m2, L1, L2, L1 / 2, L2 / 2, m1 * L1**2 / 12, m2 * L2**2 / 12, 9.81, 0.0, 0.0]
-    np.testing.assert_allclose(arm.p, expected, rtol=1e-15, err_msg="defaults of DESIGN.md §2 (paper VI.B, uniform rods)")
+    np.testing.assert_allclose(arm.p, expected, rtol=1e-15, err_msg="defaults of docs/design.md §2 (paper VI.B, uniform rods)")
     # theta of eq. 22 at these values.
     lc1, lc2, I1, I2, g = expected[4:9]
     eq22 = [m1 * lc1**2, m2 * L1**2, m2 * lc2**2, m2 * L1 * lc2, I1, I2, m1 * lc1 * g, m2 * L1 * g, m2 * lc2 * g]
@@ -113,7 +113,7 @@ def test_regressor_reproduces_dynamics(arms, helpers):
 
 
 def test_theta_b_combinations(arms):
-    """theta_b = [theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9] (DESIGN.md §2)."""
+    """theta_b = [theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9] (docs/design.md §2)."""
     for arm in arms:
         t = arm.theta
         np.testing.assert_allclose(arm.theta_b, [t[0] + t[1] + t[4], t[2] + t[5], t[3], t[6] + t[7], t[8]], rtol=1e-14)

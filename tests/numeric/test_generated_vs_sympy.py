@@ -1,6 +1,6 @@
 """Every generated function, on every evaluation path, against the lambdified SymPy derivation:
 
-    compiled extension (rrarm.native.native())     -- generated C through the buffer binding
+    compiled extension (rrarm.model.native.native())     -- generated C through the buffer binding
     serialized fallback (SerializedFunctions)       -- the .casadi files behind the same interface
     the .casadi files loaded with casadi.Function.load and evaluated by CasADi itself
 
@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from rrarm.generated_files import manifest, robot_folder
+from rrarm.model.generated import manifest, robot_folder
 
 ROBOT, PREFIX = "rr", "rrarm_rr_"
 

@@ -1,5 +1,5 @@
-"""rrarm.metrics against answers worked out by hand: integrals of known signals, step responses
-with closed-form overshoot and settling time, the base-parameter combinations of DESIGN.md §2,
+"""rrarm.analysis.metrics against answers worked out by hand: integrals of known signals, step responses
+with closed-form overshoot and settling time, the base-parameter combinations of docs/design.md §2,
 the comparison of paper VII.C on constructed responses, and one short real adaptive run."""
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import pytest
 from scipy.optimize import brentq
 
 from rrarm import ArmParameters, RRArm
-from rrarm import metrics as M
-from rrarm.result import SimResult
-from rrarm.simulate import ParameterEvent
+from rrarm.analysis import metrics as M
+from rrarm.sim.result import SimResult
+from rrarm.sim.simulate import ParameterEvent
 
 
 def make_result(t, q, q_d, xc=None, xc_names=(), p=None, events=(), name="synthetic") -> SimResult:
@@ -141,7 +141,7 @@ def test_switch_without_a_step_and_switch_outside_the_run():
 
 
 def test_switch_times_of_pulse_trains():
-    from rrarm.references import Pulse, PulseTrains, Sinusoid
+    from rrarm.sim.references import Pulse, PulseTrains, Sinusoid
     ref = PulseTrains(Pulse(0.0, 12.5, 100.0, 50.0, 0.0), Pulse(0.0, -12.5, 100.0, 50.0, 10.0))
     assert M.switch_times_of(ref, 210.0) == {0: [0.0, 50.0, 100.0, 150.0, 200.0],
                                              1: [10.0, 60.0, 110.0, 160.0, 210.0]}
@@ -150,7 +150,7 @@ def test_switch_times_of_pulse_trains():
 
 # -- base parameters ----------------------------------------------------------------------------------
 def design_base(th: np.ndarray) -> np.ndarray:
-    """DESIGN.md §2: theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9 (1-based)."""
+    """docs/design.md §2: theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9 (1-based)."""
     t = th.T
     return np.stack([t[0] + t[1] + t[4], t[2] + t[5], t[3], t[6] + t[7], t[8]], axis=-1)
 
@@ -215,10 +215,10 @@ def test_parameter_errors_and_event_segments_on_constructed_data():
 
 
 def test_metrics_of_a_real_adaptive_run_base_error_shrinks():
-    from rrarm.controllers import SlotineLi
-    from rrarm.plants import ArmPlant
-    from rrarm.references import Sinusoid
-    from rrarm.simulate import simulate
+    from rrarm.control import SlotineLi
+    from rrarm.sim.plants import ArmPlant
+    from rrarm.sim.references import Sinusoid
+    from rrarm.sim.simulate import simulate
     c = SlotineLi(K_D=100 * np.eye(2), lam=5 * np.eye(2), Gamma=10 * np.eye(9), theta_hat0=np.zeros(9))
     r = simulate(ArmPlant(), c, Sinusoid(), t_final=20.0)
     m = M.metrics(r)

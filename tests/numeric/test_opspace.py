@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 import rrarm
-from rrarm.arm import SINGULAR_DET_J, ArmParameters
-from rrarm.controllers import ForceControl, OperationalSpace, SingularityDamping
-from rrarm.controllers.opspace import damped_inverse, inverse_kinematics
-from rrarm.model import functions
-from rrarm.workspace import check_path
+from rrarm.model.arm import SINGULAR_DET_J, ArmParameters
+from rrarm.control import ForceControl, OperationalSpace, SingularityDamping
+from rrarm.control.opspace import damped_inverse, inverse_kinematics
+from rrarm.model.symbolic import functions
+from rrarm.model.workspace import check_path
 
 RTOL = 1e-10
 N = 400
@@ -56,7 +56,7 @@ SIGNATURES = {"Mx": (["q", "p"], (2, 2)), "Vx": (["q", "qd", "p"], (2, 2)), "Gx"
 
 
 def test_generated_signatures():
-    from rrarm.generated_files import manifest
+    from rrarm.model.generated import manifest
     info = manifest()["functions"]
     for name, (inputs, shape) in SIGNATURES.items():
         f = info[f"rrarm_rr_{name}"]
@@ -143,7 +143,7 @@ def test_bad_input_still_names_the_argument():
 
 # -- the laws, numerically -------------------------------------------------------------------------------
 def _circle_ref(t=0.7):
-    from rrarm.references import Circle
+    from rrarm.sim.references import Circle
     sig = Circle(center=(0.8, 0.2), radius=0.25, period=4.0).signals(ca.DM(t))
     return {k: np.array(v).ravel() for k, v in sig.items()}
 

@@ -1,4 +1,4 @@
-"""rrarm.plots: figures of short real runs are written as non-empty PNGs, show the right data, and
+"""rrarm.analysis.plots: figures of short real runs are written as non-empty PNGs, show the right data, and
 leave pyplot and the backend alone."""
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from rrarm import ArmParameters, RRArm
-from rrarm import plots
-from rrarm.controllers import PID, TABLE_II, ModelReference, SlotineLi, Sum
-from rrarm.metrics import base_of
-from rrarm.plants import ArmPlant
-from rrarm.references import Pulse, PulseTrains, Sinusoid
-from rrarm.simulate import ParameterEvent, simulate
+from rrarm.analysis import plots
+from rrarm.control import PID, TABLE_II, ModelReference, SlotineLi, Sum
+from rrarm.analysis.metrics import base_of
+from rrarm.sim.plants import ArmPlant
+from rrarm.sim.references import Pulse, PulseTrains, Sinusoid
+from rrarm.sim.simulate import ParameterEvent, simulate
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

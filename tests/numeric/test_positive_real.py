@@ -1,4 +1,4 @@
-"""PR / SPR test (rrarm.stability) and the linear systems of paper VI.C / VII (rrarm.linear).
+"""PR / SPR test (rrarm.stability) and the linear systems of paper VI.C / VII (rrarm.stability.linear).
 
 Every expected number below comes from a closed form written next to it, not from a run.
 """
@@ -12,7 +12,7 @@ import control
 import numpy as np
 import pytest
 
-from rrarm.linear import (
+from rrarm.stability.linear import (
     TABLE_II,
     A_m,
     JointPID,
@@ -246,7 +246,7 @@ def test_agrees_with_control_ispassive_when_cvxopt_is_installed():
         assert r.lmi_pr == r.is_pr
 
 
-# --- rrarm.linear -----------------------------------------------------------------------------
+# --- rrarm.stability.linear -----------------------------------------------------------------------------
 
 
 def test_reference_model_and_plant_match_eqs_24_25():
@@ -366,7 +366,7 @@ def test_hybrid_without_position_integral_is_spr():
 
 
 def test_runtime_modules_do_not_import_sympy():
-    code = ("import sys, rrarm.linear, rrarm.stability; "
+    code = ("import sys, rrarm.stability.linear, rrarm.stability; "
             "sys.exit(1 if 'sympy' in sys.modules else 0)")
     root = Path(__file__).resolve().parents[2]  # python -c puts the cwd on sys.path
     assert subprocess.run([sys.executable, "-c", code], cwd=root).returncode == 0

@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 import rrarm
-from rrarm.generated_files import robot_folder, shipped_robots
-from rrarm.robot import Robot
+from rrarm.model.generated import robot_folder, shipped_robots
+from rrarm.model.robot import Robot
 
 pin = pytest.importorskip("pinocchio")
 

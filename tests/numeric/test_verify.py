@@ -1,4 +1,4 @@
-"""rrarm-verify and rrarm.verify: the certificates of generated/rr/certificates.json checked against
+"""rrarm-verify and rrarm.stability.verify: the certificates of generated/rr/certificates.json checked against
 each scenario's numbers, the hyperstability conditions of the hybrid loop, the exit codes, and a
 numeric check that the controllers rrarm runs are the laws that were certified.
 
@@ -19,8 +19,11 @@ import pytest
 import yaml
 
 import rrarm
-import rrarm.verify as verify
-from rrarm.verify import EXIT_BAD_INPUT, EXIT_NOT_CERTIFIED, EXIT_OK, verify_scenario, verify_warning
+import rrarm.cli.verify as verify_cli
+import rrarm.stability.certificates as certs
+import rrarm.stability.verify as verify
+from rrarm.cli.verify import EXIT_BAD_INPUT, EXIT_NOT_CERTIFIED, EXIT_OK
+from rrarm.stability.verify import verify_scenario, verify_warning
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -44,16 +47,16 @@ EXPECTED = {
 
 
 def run_main(capsys, *argv):
-    code = verify.main([str(a) for a in argv])
+    code = verify_cli.main([str(a) for a in argv])
     out = capsys.readouterr()
     return code, out.out, out.err
 
 
 @pytest.fixture(autouse=True)
 def fresh_cache():
-    verify.load_certificates.cache_clear()
+    certs.load_certificates.cache_clear()
     yield
-    verify.load_certificates.cache_clear()
+    certs.load_certificates.cache_clear()
 
 
 # -- every scenario file ----------------------------------------------------------------------------
@@ -104,7 +107,7 @@ def test_linear_mrac_error_block_is_spr():
 
 def test_cli_in_a_subprocess():
     """The console entry point's module, as rrarm-verify runs it."""
-    proc = subprocess.run([sys.executable, "-m", "rrarm.verify", str(ROOT / "scenarios" / "hybrid.yaml")],
+    proc = subprocess.run([sys.executable, "-m", "rrarm.cli.verify", str(ROOT / "scenarios" / "hybrid.yaml")],
                           capture_output=True, text=True, cwd=ROOT, timeout=120, env={"COLUMNS": "200",
                                                                                      **_env()})
     assert proc.returncode == EXIT_NOT_CERTIFIED, proc.stderr
@@ -121,7 +124,7 @@ def test_all_certificates_listing(capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "400")
     code, out, _ = run_main(capsys)
     assert code == EXIT_OK
-    doc = verify.load_certificates()
+    doc = certs.load_certificates()
     for name in doc["order"]:
         assert name[:20] in out
     assert "refused (as it must)" in out and "every broken variant is refused" in out
@@ -149,17 +152,17 @@ def copy_checkout(tmp_path):
 
 def test_stale_or_missing_certificates_are_refused(tmp_path, monkeypatch, capsys):
     folder = copy_checkout(tmp_path)
-    monkeypatch.setattr(verify, "certificates_path", lambda: folder / "certificates.json")
-    assert verify.load_certificates()["format"] == 1          # the copy is fresh
-    verify.load_certificates.cache_clear()
+    monkeypatch.setattr(certs, "certificates_path", lambda: folder / "certificates.json")
+    assert certs.load_certificates()["format"] == 1          # the copy is fresh
+    certs.load_certificates.cache_clear()
     core = tmp_path / "derive" / "certificates" / "core.py"
     core.write_text(core.read_text() + "\n# an edit\n")
-    with pytest.raises(verify.CertificatesUnavailable, match="stale.*python -m derive.certificates"):
-        verify.load_certificates()
-    verify.load_certificates.cache_clear()
+    with pytest.raises(certs.CertificatesUnavailable, match="stale.*python -m derive.certificates"):
+        certs.load_certificates()
+    certs.load_certificates.cache_clear()
     code, _, err = run_main(capsys)
     assert code == EXIT_BAD_INPUT and "stale" in err
-    verify.load_certificates.cache_clear()
+    certs.load_certificates.cache_clear()
     (folder / "certificates.json").unlink()
     code, _, err = run_main(capsys, ROOT / "scenarios" / "pd.yaml")
     assert code == EXIT_BAD_INPUT and "missing" in err
@@ -179,18 +182,18 @@ def test_an_empty_compare_is_bad_input(tmp_path, capsys):
 
 @pytest.fixture
 def generated_copy(tmp_path, monkeypatch):
-    """rrarm.generated_files.generated_dir -> a copy of generated/ (without derive/ beside it, so
+    """rrarm.model.generated.generated_dir -> a copy of generated/ (without derive/ beside it, so
     only the file hashes of manifest.json are checked), caches cleared before and after."""
-    import rrarm.generated_files as gf
+    import rrarm.model.generated as gf
     folder = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", folder, ignore=shutil.ignore_patterns("__pycache__"))
     monkeypatch.setattr(gf, "generated_dir", lambda: folder)
     gf.manifest.cache_clear()
-    verify.load_certificates.cache_clear()
+    certs.load_certificates.cache_clear()
     yield folder
     monkeypatch.undo()
     gf.manifest.cache_clear()
-    verify.load_certificates.cache_clear()
+    certs.load_certificates.cache_clear()
 
 
 def test_hand_edited_certificates_are_refused(generated_copy, tmp_path, capsys):
@@ -207,16 +210,16 @@ def test_hand_edited_certificates_are_refused(generated_copy, tmp_path, capsys):
     text = cert.read_text()
     assert '"K_D + D"' in text
     cert.write_text(text.replace('"K_D + D"', '"-K_D - D"'))
-    verify.load_certificates.cache_clear()
-    import rrarm.generated_files as gf
+    certs.load_certificates.cache_clear()
+    import rrarm.model.generated as gf
     gf.manifest.cache_clear()
     for argv in ((path,), ()):
         code, out, err = run_main(capsys, *argv)
         lines = err.strip().splitlines()
         assert code == EXIT_BAD_INPUT and "certified" not in out, out
         assert len(lines) == 1 and "certificates.json differs from its manifest entry" in lines[0], lines
-    with pytest.raises(verify.CertificatesUnavailable, match="edited by hand"):
-        verify.load_certificates()
+    with pytest.raises(certs.CertificatesUnavailable, match="edited by hand"):
+        certs.load_certificates()
 
 
 # -- conditions with the scenario's numbers -------------------------------------------------------------
@@ -305,7 +308,7 @@ def test_verify_warning(monkeypatch):
 
 
 def test_import_does_not_import_sympy(tmp_path):
-    code = ("import sys, rrarm.verify as v; v.load_certificates(); "
+    code = ("import sys, rrarm.stability.verify as v; v.load_certificates(); "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('sympy', 'derive')]; "
             "print(bad); sys.exit(1 if bad else 0)")
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
@@ -325,7 +328,7 @@ def _hdot(arm, q, qd, h=1e-6):
 def test_slotine_li_vdot_at_random_states(seed):
     """Vdot of V = 1/2 (s^T H s + theta_tilde^T Gamma^-1 theta_tilde) along rrarm's SlotineLi and
     the plant with friction (theta with d1, d2), computed numerically: -s^T (K_D + D) s."""
-    from rrarm.controllers import SlotineLi
+    from rrarm.control import SlotineLi
     rng = np.random.default_rng(seed)
     arm = rrarm.RRArm(d1=0.7, d2=0.3)
     A = rng.standard_normal((11, 11))
@@ -351,8 +354,8 @@ def test_slotine_li_vdot_at_random_states(seed):
 
 
 def test_pd_and_computed_torque_at_random_states():
-    from rrarm.arm import ArmParameters
-    from rrarm.controllers import PD, ComputedTorque
+    from rrarm.model.arm import ArmParameters
+    from rrarm.control import PD, ComputedTorque
     rng = np.random.default_rng(5)
     params = ArmParameters(d1=0.4, d2=0.9)
     arm = rrarm.RRArm(params)
@@ -375,8 +378,8 @@ def test_pd_and_computed_torque_at_random_states():
 def test_mass_dependent_bound_is_checked_after_a_payload_too():
     """PD without gravity compensation needs min eig K_P above a bound that grows with the masses
     (80.4 for the default arm): K_P = 90 holds before a 5 kg grasp and fails after it."""
-    from rrarm.scenario import parse_scenario
-    from rrarm.verify import verify_scenario
+    from rrarm.scenario.schema import parse_scenario
+    from rrarm.stability.verify import verify_scenario
 
     def scenario(events):
         return parse_scenario({"name": "pd_payload", "reference": {"type": "setpoint", "q_d": [0.3, 0.2]},

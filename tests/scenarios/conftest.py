@@ -17,7 +17,7 @@ SCENARIO_DIR = ROOT / "scenarios"
 
 
 def lyapunov(result, arm, theta, lam: float, Gamma: float, theta_slice: slice) -> np.ndarray:
-    """V(t) = 1/2 (s^T H s + theta_tilde^T Gamma^-1 theta_tilde) at every sample (DESIGN.md §3),
+    """V(t) = 1/2 (s^T H s + theta_tilde^T Gamma^-1 theta_tilde) at every sample (docs/design.md §3),
     with s = edot + lam e (the corrected sign), H of the TRUE arm at the sampled q, theta_tilde =
     theta_hat - theta, and e, edot against result.desired (the reference model's output under
     ModelReference).  lam and Gamma are the intended scalar gains (lam I, Gamma I): a broken

@@ -1,4 +1,4 @@
-"""Bad input to rrarm-sim (DESIGN.md §4): exit code 2, exactly one line on stderr that names the
+"""Bad input to rrarm-sim (docs/design.md §4): exit code 2, exactly one line on stderr that names the
 file and the field, no traceback, nothing written (neither the --out folder nor a temporary
 folder beside it, nor a default runs/ folder in the working directory).  A diverging run exits 3,
 names the time, and writes nothing either."""
@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import rrarm.cli
+import rrarm.cli.sim
 import yaml
 
-from rrarm.cli import main
+from rrarm.cli.sim import main
 
 BASE = {
     "name": "bad",
@@ -123,7 +123,7 @@ CASES = {
     "yaml_is_a_scalar": ("just a string\n", ["mapping"]),
     "empty_file": ("", []),
     "not_utf8": (b"\xff\xfe\x00name: bad\n", []),
-    # YAML that safe_load would accept silently or choke on (rrarm.yaml_loader)
+    # YAML that safe_load would accept silently or choke on (rrarm.scenario.yaml_loader)
     "duplicate_key": (text_with("  K_D: 100\n  K_D: -5"), ["controller.K_D", "duplicate key 'K_D'", "line 5", "line 6"]),
     "duplicate_top_level_key": ("name: bad\nname: other\n", ["name", "duplicate key 'name'", "line 1", "line 2"]),
     "duplicate_key_in_flow_mapping": (text_with("  K_P: 1\n  model: {m1: 3, m1: 4}"), ["controller.model.m1", "twice on line 6"]),
@@ -162,7 +162,7 @@ CASES = {
     "compare_empty": (edit(controller=None, compare={}), ["compare", "must name at least one controller"]),
     "compare_label_with_slash": (edit(controller=None, compare={"../x": {"type": "computed_torque"}}),
                                  ["compare", "'../x'"]),
-    # runs that would exhaust memory or time (rrarm.limits)
+    # runs that would exhaust memory or time (rrarm.sim.limits)
     "t_final_1e9": (edit(simulation={"t_final": 1.0e9}), ["simulation.t_final", "RK4 steps", "MAX_RK4_STEPS"]),
     "t_final_1e6": (edit(simulation={"t_final": 1.0e6}), ["simulation.t_final", "MB", "--max-memory MB"]),
     "dt_1e-12": (edit(simulation={"dt": 1.0e-12}), ["simulation.dt", "RK4 steps"]),
@@ -204,7 +204,7 @@ def assert_bad_input(code, captured, out, work, must_name, expect_code=2):
     lines = err.splitlines()
     if expect_code == 3:
         # A diverging run may first have been warned about by the stability check
-        # (rrarm.verify); the error itself is still one line, the last.
+        # (rrarm.stability.verify); the error itself is still one line, the last.
         warnings = [ln for ln in lines[:-1] if ln.startswith("warning: ")]
         assert len(warnings) == len(lines) - 1, f"only warnings may precede the error, got {lines}"
         lines = lines[-1:]
@@ -272,7 +272,7 @@ def test_unwritable_out_folder_exits_2_before_running(tmp_path, monkeypatch, cap
     path = write_case(tmp_path, "base", BASE)
     blocker = tmp_path / "file"
     blocker.write_text("not a folder\n")
-    code = rrarm.cli.main([str(path), "--out", str(blocker / "x"), "--no-progress"])
+    code = rrarm.cli.sim.main([str(path), "--out", str(blocker / "x"), "--no-progress"])
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and "--out" in err[-1] and str(path) in err[-1] and "Traceback" not in "\n".join(err)
 
@@ -313,10 +313,10 @@ def test_divergence_time_is_the_first_sample_outside_the_bound(tmp_path, monkeyp
     the second compiled chunk (a chunk is 500 samples = 5 s).  The CLI names that time; the run to
     the sample before stays inside the bound and the next sample leaves it."""
     import rrarm
-    from rrarm.controllers import PD
-    from rrarm.plants import ArmPlant
-    from rrarm.references import Setpoint
-    from rrarm.simulate import SimulationDiverged, simulate
+    from rrarm.control import PD
+    from rrarm.sim.plants import ArmPlant
+    from rrarm.sim.references import Setpoint
+    from rrarm.sim.simulate import SimulationDiverged, simulate
 
     scenario = edit(plant={"q0": [0.01, 0.0]},
                     reference={"_replace": True, "type": "setpoint", "q_d": [0.0, 0.0]},

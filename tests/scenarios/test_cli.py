@@ -1,4 +1,4 @@
-"""rrarm-sim end to end (DESIGN.md §4), in a temporary folder: the files it writes, their columns,
+"""rrarm-sim end to end (docs/design.md §4), in a temporary folder: the files it writes, their columns,
 a rerun replacing the folder, --schema, a compare scenario, python -m rrarm.  What it refuses to
 overwrite, signals, locking and write errors: test_cli_safety.py."""
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import rrarm
-from rrarm.cli import main
+from rrarm.cli.sim import main
 
 ARM_COLUMNS = ["q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2", "tau1", "tau2"]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -1,11 +1,11 @@
-"""rrarm-sim's own limits: --max-memory raises the stored-sample budget of rrarm.limits, an
+"""rrarm-sim's own limits: --max-memory raises the stored-sample budget of rrarm.sim.limits, an
 absurd --t-final is one line, and text from the scenario is never rich markup in the progress bar."""
 from __future__ import annotations
 
 import pytest
 
-from rrarm import limits
-from rrarm.cli import main
+from rrarm.sim import limits
+from rrarm.cli.sim import main
 
 
 def run(capsys, *argv):
@@ -45,7 +45,7 @@ def test_progress_bar_shows_markup_as_text():
     """A compare label or name with rich markup ('[/x]') must not raise MarkupError in the bar."""
     from rich.console import Console
 
-    from rrarm.simulate import _progress
+    from rrarm.sim.simulate import _progress
     bar = _progress(True, 10, "run:[/x][s]")
     advance = bar.__enter__()
     try:

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-import rrarm.outdir as outdir
-from rrarm.cli import main
+import rrarm.cli.outdir as outdir
+from rrarm.cli.sim import main
 
 RRARM_SIM = Path(sys.executable).with_name("rrarm-sim")
 QUICK = ("--t-final", "0.1", "--no-figures", "--no-progress")
@@ -53,7 +53,7 @@ def no_run(monkeypatch):
     """Refusals happen before any work: the simulation must not start."""
     def fail(*a, **k):
         raise AssertionError("the simulation ran")
-    monkeypatch.setattr("rrarm.runner.run_scenario", fail)
+    monkeypatch.setattr("rrarm.scenario.runner.run_scenario", fail)
 
 
 # -- 1. data loss: the marker, and what an existing folder may hold ------------------------------
@@ -115,13 +115,13 @@ def test_file_dropped_into_the_folder_during_the_run_is_kept(tmp_path, capsys, p
     """Checked before the run and again, under the lock, when the run is swapped in."""
     out = tmp_path / "r"
     assert run(capsys, pd_yaml, "--out", out)[0] == 0
-    import rrarm.report
-    write = rrarm.report.write_outputs
+    import rrarm.analysis.report
+    write = rrarm.analysis.report.write_outputs
 
     def write_and_meddle(scenario, results, folder, figures=True):
         (out / "late.txt").write_text("written while rrarm ran")
         return write(scenario, results, folder, figures)
-    monkeypatch.setattr(rrarm.report, "write_outputs", write_and_meddle)
+    monkeypatch.setattr(rrarm.analysis.report, "write_outputs", write_and_meddle)
     before = snapshot(out)
     code, cap = run(capsys, pd_yaml, "--out", out)
     assert code == 2 and "(late.txt)" in one_line(cap.err)
@@ -248,7 +248,7 @@ def test_signal_during_the_swap_waits_until_it_is_complete(tmp_path, capsys, pd_
 
 @pytest.mark.parametrize("exc, code", [("diverged", 3), ("bug", None), ("interrupt", 130)])
 def test_exceptions_remove_the_temporary_folder(tmp_path, capsys, pd_yaml, monkeypatch, exc, code):
-    from rrarm.simulate import SimulationDiverged
+    from rrarm.sim.simulate import SimulationDiverged
     out = tmp_path / "r"
     assert run(capsys, pd_yaml, "--out", out)[0] == 0
     before = snapshot(out)
@@ -258,7 +258,7 @@ def test_exceptions_remove_the_temporary_folder(tmp_path, capsys, pd_yaml, monke
         seen.extend(stages(tmp_path, "r"))
         raise {"diverged": SimulationDiverged(0.05, "state is NaN/Inf"), "bug": RuntimeError("a bug"),
                "interrupt": KeyboardInterrupt()}[exc]
-    monkeypatch.setattr("rrarm.runner.run_scenario", fail)
+    monkeypatch.setattr("rrarm.scenario.runner.run_scenario", fail)
     if code is None:                                       # a bug keeps its traceback
         with pytest.raises(RuntimeError):
             run(capsys, pd_yaml, "--out", out)
@@ -321,7 +321,7 @@ def test_disk_full_is_one_line_and_leaves_no_partial_output(tmp_path, capsys, pd
     def full(results, path):
         path.write_text("t,q1\n0,")                        # half a file, then the disk is full
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-    monkeypatch.setattr("rrarm.report.write_timeseries", full)
+    monkeypatch.setattr("rrarm.analysis.report.write_timeseries", full)
     code, cap = run(capsys, pd_yaml, "--out", out)
     assert code == 2
     assert one_line(cap.err) == f"error: {pd_yaml}: --out: cannot write {out}: No space left on device"
@@ -332,7 +332,7 @@ def test_disk_full_is_one_line_and_leaves_no_partial_output(tmp_path, capsys, pd
 def test_missing_parent_folders_are_removed_again_on_failure(tmp_path, capsys, pd_yaml, monkeypatch):
     def broken(results, path):
         raise OSError(errno.EIO, os.strerror(errno.EIO))
-    monkeypatch.setattr("rrarm.report.write_timeseries", broken)
+    monkeypatch.setattr("rrarm.analysis.report.write_timeseries", broken)
     code, cap = run(capsys, pd_yaml, "--out", tmp_path / "new" / "deeper" / "r")
     assert code == 2 and "Input/output error" in one_line(cap.err)
     assert list(tmp_path.iterdir()) == []
@@ -355,7 +355,7 @@ def test_markup_in_the_description_is_printed_as_it_is(tmp_path, capsys, pd_yaml
 def test_a_failing_summary_is_one_warning_after_complete_outputs(tmp_path, capsys, pd_yaml, monkeypatch):
     def broken(scenario, report):
         raise ValueError("the table broke\nsecond line")
-    monkeypatch.setattr("rrarm.report.summary", broken)
+    monkeypatch.setattr("rrarm.analysis.report.summary", broken)
     out = tmp_path / "r"
     code, cap = run(capsys, pd_yaml, "--out", out)
     assert code == 0

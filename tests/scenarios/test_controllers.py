@@ -14,11 +14,11 @@ import pytest
 
 import rrarm
 from rrarm import ArmParameters, RRArm
-from rrarm.base_parameters import base_of
-from rrarm.controllers import PID, TABLE_II, ComputedTorque, ModelReference, SlotineLi
-from rrarm.plants import ArmPlant, LinearPlant
-from rrarm.references import Setpoint, Sinusoid
-from rrarm.simulate import ParameterEvent, SimulationDiverged, simulate
+from rrarm.model.base_parameters import base_of
+from rrarm.control import PID, TABLE_II, ComputedTorque, ModelReference, SlotineLi
+from rrarm.sim.plants import ArmPlant, LinearPlant
+from rrarm.sim.references import Setpoint, Sinusoid
+from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
 
 I2, I9 = np.eye(2), np.eye(9)
 K_P_CT, K_D_CT = 2000.0, 1000.0

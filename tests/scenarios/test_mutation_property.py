@@ -4,7 +4,7 @@ traceback or leave output behind on failure.
 Each example takes a shipped scenario (its horizon first cut to a few samples, so a valid
 mutation runs in milliseconds), changes one value somewhere in it (a number to an absurd one, a
 string, a list, a deep nesting, rich markup, a deleted or unknown key, ...), writes it as YAML
-and runs ``rrarm.cli.main`` in-process.  Whatever the mutation: the exit code is 0, 2 or 3; an
+and runs ``rrarm.cli.sim.main`` in-process.  Whatever the mutation: the exit code is 0, 2 or 3; an
 exception escaping main() is a failure; on 2 there is exactly one 'error:' line; on 2 and 3 the
 output folder does not exist and nothing (no hidden temporary folder) is left beside it.
 
@@ -26,7 +26,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from rrarm.cli import main  # noqa: E402
+from rrarm.cli.sim import main  # noqa: E402
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
 SHORT = 0.05          # seconds of simulated time per example

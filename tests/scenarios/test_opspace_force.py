@@ -14,11 +14,11 @@ import pytest
 import yaml
 
 import rrarm
-from rrarm.arm import ArmParameters
-from rrarm.base_parameters import base_of
-from rrarm.cli import main as cli_main
-from rrarm.runner import run_scenario
-from rrarm.scenario import ScenarioError, parse_scenario
+from rrarm.model.arm import ArmParameters
+from rrarm.model.base_parameters import base_of
+from rrarm.cli.sim import main as cli_main
+from rrarm.scenario.runner import run_scenario
+from rrarm.scenario.schema import ScenarioError, parse_scenario
 
 
 def load(paths, name) -> dict:
@@ -105,7 +105,7 @@ def test_opspace_outputs(opspace_run, tmp_path):
     frame = opspace_run.to_pandas()
     for col in ("x1", "x2", "x_d1", "x_d2", "det_J", "mu2", "theta_hat9"):
         assert col in frame.columns
-    from rrarm.plots import save_figures
+    from rrarm.analysis.plots import save_figures
     paths = save_figures(opspace_run.plot(), tmp_path)
     names = {p.name for p in paths}
     assert {"task_path.png", "task_errors.png", "singularity.png", "theta_hat.png"} <= names
@@ -165,7 +165,7 @@ def test_force_mass_estimate_converges_during_the_oscillation(force_run):
 def test_force_outputs(force_run, tmp_path):
     frame = force_run.to_pandas()
     assert {"f_d", "f_e", "m_hat"} <= set(frame.columns)
-    from rrarm.plots import save_figures
+    from rrarm.analysis.plots import save_figures
     names = {p.name for p in save_figures(force_run.plot(), tmp_path)}
     assert {"force.png", "m_hat.png"} <= names
     assert force_run.metrics()["force"]["max_abs_force_error_settled"] is not None
@@ -284,8 +284,8 @@ def test_force_control_with_mass_and_stiffness_unknown():
     """The law on the measured force never reads k_e: the same controller drives two springs of
     different stiffness to the desired force, and a_hat -> m / k_e for each."""
     import rrarm
-    from rrarm.plants import MassSpringPlant
-    from rrarm.simulate import simulate
+    from rrarm.sim.plants import MassSpringPlant
+    from rrarm.sim.simulate import simulate
     s = rrarm.load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "force_unknown_stiffness.yaml")
     (controller,) = s.build_controllers().values()
     assert controller.k_e is None
@@ -303,8 +303,8 @@ def test_force_control_with_mass_and_stiffness_unknown():
 def test_unknown_stiffness_needs_a_force_sensor():
     """On a plant that measures no contact force the unknown-k_e law refuses to build."""
     import rrarm
-    from rrarm.plants import ArmPlant
-    from rrarm.simulate import simulate
+    from rrarm.sim.plants import ArmPlant
+    from rrarm.sim.simulate import simulate
     s = rrarm.load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "force_unknown_stiffness.yaml")
     (controller,) = s.build_controllers().values()
     with pytest.raises(ValueError, match="measures the contact force"):

@@ -1,5 +1,5 @@
 """The compiled closed loop against a plain NumPy RK4 stepper written here from the textbook
-equations (the module docstrings of rrarm.controllers and DESIGN.md §3), independent of CasADi:
+equations (the module docstrings of rrarm.control and docs/design.md §3), independent of CasADi:
 the arm enters only through rrarm.RRArm()'s per-call methods (forward_dynamics, H, C, G, D, Y),
 every control law, reference model, pulse train and the RK4 scheme itself are re-typed in NumPy.
 
@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from rrarm import ArmParameters, RRArm
-from rrarm.controllers import (PD, PID, TABLE_II, ComputedTorque, LinearMRAC, ModelReference, PIDBlock,
+from rrarm.control import (PD, PID, TABLE_II, ComputedTorque, LinearMRAC, ModelReference, PIDBlock,
                                ReferenceModel, SlotineLi, Sum)
-from rrarm.plants import ArmPlant, LinearPlant
-from rrarm.references import Pulse, PulseTrains, Setpoint, Sinusoid
-from rrarm.simulate import ParameterEvent, simulate
+from rrarm.sim.plants import ArmPlant, LinearPlant
+from rrarm.sim.references import Pulse, PulseTrains, Setpoint, Sinusoid
+from rrarm.sim.simulate import ParameterEvent, simulate
 
 T_FINAL, DT, OUTPUT_DT = 2.0, 1e-3, 1e-2
 TOL = 1e-9

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import rrarm
-from rrarm.expect import check_expect
-from rrarm.runner import run_scenario
+from rrarm.analysis.expect import check_expect
+from rrarm.scenario.runner import run_scenario
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
 

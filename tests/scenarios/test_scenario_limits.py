@@ -1,4 +1,4 @@
-"""rrarm.limits, rrarm.yaml_loader and rrarm.spec_types through the Python API: the memory
+"""rrarm.sim.limits, rrarm.scenario.yaml_loader and rrarm.scenario.spec_types through the Python API: the memory
 budget of load_scenario(max_memory_mb=...) and simulate(), the step and time-scale limits of
 simulate(), with_horizon, the memory a run holds, the YAML shape limits at their boundaries, and
 the numbers that must stay accepted.  (The one-line messages of the CLI: test_bad_scenarios.py.)"""
@@ -12,13 +12,13 @@ import pytest
 import yaml
 
 import rrarm
-from rrarm import limits
-from rrarm.controllers import PD
-from rrarm.plants import ArmPlant
-from rrarm.references import Circle, ForceProfile, ForceSine, Pulse, PulseTrains, Setpoint, Sinusoid
-from rrarm.scenario import parse_scenario
-from rrarm.simulate import ParameterEvent, SimulationDiverged, simulate
-from rrarm.yaml_loader import YAMLRefused, load_yaml
+from rrarm.sim import limits
+from rrarm.control import PD
+from rrarm.sim.plants import ArmPlant
+from rrarm.sim.references import Circle, ForceProfile, ForceSine, Pulse, PulseTrains, Setpoint, Sinusoid
+from rrarm.scenario.schema import parse_scenario
+from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
+from rrarm.scenario.yaml_loader import YAMLRefused, load_yaml
 
 BASE = {"name": "lim", "reference": {"type": "sinusoid"}, "controller": {"type": "computed_torque"},
         "simulation": {"t_final": 20.0}}
@@ -69,10 +69,10 @@ def test_a_longer_horizon_is_checked_too(tmp_path):
 
 
 def test_the_runner_passes_the_budget_to_simulate(tmp_path, monkeypatch):
-    import rrarm.runner
+    import rrarm.scenario.runner
     seen = []
-    monkeypatch.setattr(rrarm.runner, "simulate_loop", lambda *a, **kw: seen.append(kw["max_memory_mb"]))
-    rrarm.runner.run_scenario(rrarm.load_scenario(write(tmp_path, BASE), max_memory_mb=3.0))
+    monkeypatch.setattr(rrarm.scenario.runner, "simulate_loop", lambda *a, **kw: seen.append(kw["max_memory_mb"]))
+    rrarm.scenario.runner.run_scenario(rrarm.load_scenario(write(tmp_path, BASE), max_memory_mb=3.0))
     assert seen == [3.0]
 
 

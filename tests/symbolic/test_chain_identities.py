@@ -1,4 +1,4 @@
-"""Identities of the derived dynamics, for 2 and 3 links (DESIGN.md §2):
+"""Identities of the derived dynamics, for 2 and 3 links (docs/design.md §2):
 
     Y theta == H qrdd + C qrd + G            (+ D qrd with the friction parameters)
     H == H^T,   Hdot - 2C skew-symmetric    (C from Christoffel symbols of the first kind)

@@ -1,4 +1,4 @@
-"""The RR arm against the paper (section VI.A, eqs. 19, 20, 22; DESIGN.md §2) and against an
+"""The RR arm against the paper (section VI.A, eqs. 19, 20, 22; docs/design.md §2) and against an
 independent textbook closed form (Spong, Hutchinson & Vidyasagar, "Robot Modeling and
 Control", §7.4.2 "planar elbow manipulator")."""
 from __future__ import annotations
@@ -102,14 +102,14 @@ def test_paper_comparison_needs_the_special_case(rr, s, sym):
     assert not sym.is_identically_zero(dyn.H * qdd + dyn.C * rr.chain.qd + dyn.G - paper_eqs_19_20(s), [s["q1"], s["q2"]])
 
 
-# -- base parameters (DESIGN.md §2) --------------------------------------------------------------
+# -- base parameters (docs/design.md §2) --------------------------------------------------------------
 def test_base_parameters_are_the_design_combinations(rr):
     t = rr.regressor.theta     # theta1..theta9 (0-based below)
     expected = [t[0] + t[1] + t[4], t[2] + t[5], t[3], t[6] + t[7], t[8]]
     got = list(rr.base.theta_b)
     assert len(got) == 5, f"{len(got)} base parameters: {got}"
     for k, (a, b) in enumerate(zip(got, expected)):
-        assert sp.expand(a - b) == 0, f"theta_b[{k}] = {a}, DESIGN.md §2 has {b} (theta_b = {got})"
+        assert sp.expand(a - b) == 0, f"theta_b[{k}] = {a}, docs/design.md §2 has {b} (theta_b = {got})"
 
 
 # -- independent textbook closed form (Spong et al., planar elbow manipulator) --------------------

@@ -1,0 +1,121 @@
+"""The outputs of one scenario run: timeseries.csv, metrics.json, figures, and the terminal table."""
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from rrarm.analysis.expect import check_expect
+from rrarm.analysis.metrics import plain_json
+
+
+def comparison_switches(switches: dict, t_final: float) -> tuple:
+    """The two switches compared in paper VII.C: r1's at 200 s and r2's at 210 s when the
+    references have them, otherwise r1's first switch after mid-run and r2's next one."""
+    paper = (200.0, 210.0)
+    r1, r2 = switches.get(0, []), switches.get(1, [])
+    if paper[0] in r1 and paper[1] in r2:
+        return paper
+    first = next((s for s in r1 if s >= t_final / 2), None)
+    second = next((s for s in r2 if first is not None and first < s < t_final), None)
+    # Without such a pair (a short run), the paper's times: windows past the end report None.
+    return (first, second) if second is not None else paper
+
+
+def build_report(scenario, results: dict) -> dict:
+    from rrarm.analysis.metrics import compare, metrics, paper_claims, switch_times_of
+    reference = scenario.reference.build()
+    switches = switch_times_of(reference, scenario.simulation.t_final)
+    report = {"scenario": scenario.name, "description": scenario.description, "controllers": {}, "expect": {}}
+    for label, result in results.items():
+        report["controllers"][label] = metrics(result, switch_times=switches)
+        checks = check_expect(scenario.expect.bounds_for(label), result)
+        report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok) for c in checks]
+    if len(results) > 1 and scenario.reference.type == "pulses":
+        cmp = compare(results, switches=comparison_switches(switches, scenario.simulation.t_final))
+        report["comparison"] = cmp
+        report["paper_claims"] = paper_claims(cmp)
+    return plain_json(report)
+
+
+def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -> dict:
+    report = build_report(scenario, results)
+    write_timeseries(results, folder / "timeseries.csv")
+    (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
+    if figures:
+        from rrarm.analysis.plots import compare_q1, figures_for, save_figures
+        figs = {}
+        for label, result in results.items():
+            prefix = "" if len(results) == 1 else f"{label}_"
+            figs.update({prefix + name: fig for name, fig in figures_for(result).items()})
+        if len(results) > 1:
+            figs["compare_q1.png"] = compare_q1(results)
+        save_figures(figs, folder)
+    return report
+
+
+def write_timeseries(results: dict, path: Path) -> None:
+    """timeseries.csv: column t, then the named columns of each run (prefixed `label.` when a
+    scenario compares several controllers on the same time grid)."""
+    runs = list(results.items())
+    header, data = ["t"], [runs[0][1].t]
+    for label, result in runs:
+        for name, values in result.columns().items():
+            if name == "t":
+                continue
+            header.append(name if len(runs) == 1 else f"{label}.{name}")
+            data.append(values)
+    # np.savetxt rather than pandas: 3x faster for these sizes, and no pandas import on the CLI path.
+    np.savetxt(path, np.column_stack(data), fmt="%.10g", delimiter=",", header=",".join(header), comments="")
+
+
+def summary(scenario, report: dict) -> str:
+    """A plain-text table of the headline numbers, the expect checks and the paper's claims.
+    Text from the scenario file (description, controller labels) goes into the rich table as
+    Text objects, never as markup: a description holding "[/bold]" would raise MarkupError, and
+    one holding "[s]" would lose those characters."""
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+    table = Table(title=Text(f"{scenario.name}: {scenario.description}"))
+    for col in ("controller", "IAE e1", "IAE e2", "max|e| settled", "base-param rel. error", "expect"):
+        table.add_column(col, justify="right" if col != "controller" else "left")
+    for label, m in report["controllers"].items():
+        joints = m.get("joints", [{}, {}])
+        checks = report["expect"].get(label, [])
+        verdict = "-" if not checks else ("ok" if all(c["ok"] for c in checks) else "FAIL")
+        shown = scenario.controller.type if label == "controller" else label
+        table.add_row(Text(shown), _fmt(joints[0].get("iae")), _fmt(joints[1].get("iae")),
+                      _fmt(m.get("max_abs_e_settled")), _fmt(m.get("base_parameters", {}).get("relative_error")),
+                      verdict)
+    console = Console(width=110, record=True, file=io.StringIO())
+    console.print(table)
+    lines = [console.export_text()]
+    for label, checks in report["expect"].items():
+        for c in checks:
+            lines.append(f"  [{label}] {'ok  ' if c['ok'] else 'FAIL'} {c['name']} = {_fmt(c['value'])} (bound {_fmt(c['bound'])})")
+    for label, m in report["controllers"].items():      # operational-space and force runs
+        if "task_space" in m:
+            lines.append(f"  [{label}] task space: max |x - x_d| settled = {_fmt(m['task_space']['max_abs_x_e_settled'])} m")
+        if "force" in m:
+            lines.append(f"  [{label}] force: max |f_e - f_d| settled = {_fmt(m['force']['max_abs_force_error_settled'])} N, "
+                         f"final f_e = {_fmt(m['force']['final_force'])} N (f_d {_fmt(m['force']['final_desired_force'])} N)")
+        if "mass_estimate" in m:
+            e = m["mass_estimate"]
+            lines.append(f"  [{label}] mass estimate: m_hat = {_fmt(e['final'])} kg (m = {_fmt(e['true'])} kg)")
+        if "singularity" in m:
+            g = m["singularity"]
+            lines.append(f"  [{label}] singularity: min |det J| = {_fmt(g['min_abs_det_J'])} m^2 at t = "
+                         f"{_fmt(g['min_abs_det_J_time'])} s, damped for {_fmt(g['damped_time'])} s (max mu {_fmt(g['max_mu'])} m)")
+    if "comparison" in report:
+        from rrarm.analysis.metrics import comparison_rows, format_table
+        lines += ["", "Comparison of paper VII.C (joint 1):", format_table(comparison_rows(report["comparison"])), ""]
+    for claim in report.get("paper_claims", []):
+        lines.append(f"  paper: {claim['claim']}: {'confirmed' if claim['confirmed'] else 'NOT confirmed'} ({claim['evidence']})")
+    return "\n".join(lines)
+
+
+def _fmt(x) -> str:
+    return "-" if x is None else f"{x:.3g}"

@@ -1,0 +1,217 @@
+"""The output folder of rrarm-sim: where it may write, and how a new run replaces an old one
+without ever deleting a file that rrarm did not write.
+
+Every run folder holds a marker, `.rrarm-run`, a small JSON file naming the tool, its version
+and the files of the run.  An existing folder is replaced only when it is recognisably a run
+folder (the marker, and no file beyond those it lists) or empty.  The run is written into a
+hidden folder `.NAME.XXXXXXXX/run` beside the target and swapped into place at the end, under
+a lock `.NAME.lock` in the same parent folder, so that two runs onto the same target follow one
+another; the lock file is removed on release.
+"""
+from __future__ import annotations
+
+import ctypes
+import errno
+import fcntl
+import json
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+from rrarm.cli.interrupts import signals_deferred
+
+MARKER = ".rrarm-run"
+TOOL = "rrarm-sim"
+
+
+class OutDirError(Exception):
+    """The output folder may not be used; the message is one line naming it."""
+
+
+def resolve_target(raw: str, shown: str) -> Path:
+    """The absolute folder that `--out raw` names, or OutDirError before any work is done.
+    Refused: "", the current folder or any parent of it (".", ".."), the home folder or a parent
+    of it, the root, an existing file, and a symbolic link of any kind: replacing a link would
+    either turn it into a folder or write into a folder the user did not name."""
+    if raw == "":
+        raise OutDirError('"" is not a folder name')
+    given = Path(raw)
+    if given.is_symlink():
+        dangling = "" if given.exists() else "dangling "
+        raise OutDirError(f"{shown} is a {dangling}symbolic link (to {os.readlink(given)}); "
+                          "rrarm-sim does not write through links: name the folder itself")
+    # Links higher up the path are resolved; the last part stays the name that is replaced.
+    target = given.resolve() if given.name in ("", "..") else given.parent.resolve() / given.name
+    cwd = Path.cwd().resolve()
+    if target.parent == target:
+        raise OutDirError(f"{shown} is the root of the file system")
+    if target == cwd or target in cwd.parents:
+        raise OutDirError(f"{shown} is the current folder or a parent of it; name a folder of its own")
+    home = _home()
+    if home is not None and (target == home or target in home.parents):
+        raise OutDirError(f"{shown} is the home folder or a parent of it; name a folder of its own")
+    check_replaceable(target, shown)
+    return target
+
+
+def check_replaceable(target: Path, shown: str) -> None:
+    """OutDirError unless `target` is absent, an empty folder, or an rrarm run folder."""
+    if target.is_symlink() or (target.exists() and not target.is_dir()):
+        raise OutDirError(f"{shown} exists and is not a folder")
+    if foreign := foreign_files(target):
+        raise _foreign_error(shown, foreign)
+
+
+def _foreign_error(shown: str, foreign: list[str]) -> OutDirError:
+    names = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    return OutDirError(f"{shown} exists and holds files rrarm did not write ({names}); "
+                       "choose another folder or remove them")
+
+
+def foreign_files(folder: Path) -> list[str]:
+    """Sorted relative paths in `folder` that its marker does not list (every entry when the
+    marker is missing or unreadable); [] for a missing or empty folder."""
+    if not folder.is_dir():
+        return []
+    try:
+        marker = json.loads((folder / MARKER).read_text())
+        listed = set(marker["files"]) if marker.get("tool") == TOOL else None
+    except (OSError, ValueError, TypeError, KeyError, AttributeError):
+        listed = None
+    if listed is None:
+        return sorted(os.listdir(folder))
+    foreign = []
+    for root, dirs, files in os.walk(folder):
+        rel = Path(root).relative_to(folder)
+        links = [d for d in dirs if os.path.islink(os.path.join(root, d))]   # not walked into
+        foreign += [(rel / f).as_posix() for f in files + links if (rel / f).as_posix() not in listed]
+    return sorted(f for f in foreign if f != MARKER)
+
+
+def write_marker(run: Path, scenario: str) -> None:
+    """The marker of a finished run folder, listing every file in it: written last."""
+    from rrarm import __version__
+    files = sorted(p.relative_to(run).as_posix() for p in run.rglob("*") if p.is_file())
+    (run / MARKER).write_text(json.dumps({"tool": TOOL, "version": __version__, "scenario": scenario,
+                                          "files": files}, indent=1) + "\n")
+
+
+class Stage:
+    """The hidden folder `.NAME.XXXXXXXX` beside `target`; the run is written into `.run`.
+    Creating it is the test that --out is writable, before the simulation starts."""
+
+    def __init__(self, target: Path):
+        self.target, self.installed = target, False
+        # Parent folders this run creates are removed again if it writes nothing.
+        self.created = [p for p in (target.parent, *target.parent.parents) if not p.exists()]
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            self.path = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+            self.run = self.path / "run"
+        except BaseException:
+            self._remove_created()
+            raise
+        try:
+            self.run.mkdir()           # mode from the umask, unlike mkdtemp's 0700
+        except BaseException:
+            self.discard()
+            raise
+
+    def install(self, shown: str) -> None:
+        """Swap the finished run into place (the previous run ends up in the stage and is
+        removed with it).  Signals wait until the swap is complete."""
+        with _locked(self.target), signals_deferred():
+            check_replaceable(self.target, shown)
+            if not self.target.exists():
+                os.rename(self.run, self.target)
+            elif _exchange(self.run, self.target):
+                # A file dropped into the old folder between the check and the swap is now in
+                # the stage: swap back and refuse rather than delete it.
+                if foreign := foreign_files(self.run):
+                    _exchange(self.run, self.target)
+                    raise _foreign_error(shown, foreign)
+            else:                      # no RENAME_EXCHANGE here: two renames, under the lock
+                old = self.path / "old"
+                os.rename(self.target, old)
+                try:
+                    if foreign := foreign_files(old):
+                        raise _foreign_error(shown, foreign)
+                    os.rename(self.run, self.target)
+                except BaseException:
+                    os.rename(old, self.target)
+                    raise
+            self.installed = True
+            shutil.rmtree(self.path, ignore_errors=True)
+
+    def discard(self) -> None:
+        """Remove the stage (whatever it holds: a partial run, or the replaced old run)."""
+        with signals_deferred():
+            shutil.rmtree(self.path, ignore_errors=True)
+            if not self.installed:
+                self._remove_created()
+
+    def _remove_created(self) -> None:
+        for p in self.created:         # innermost first; stops at a folder someone else filled
+            try:
+                p.rmdir()
+            except FileNotFoundError:
+                continue
+            except OSError:
+                break
+
+
+def _home() -> Path | None:
+    try:
+        return Path.home().resolve()
+    except (RuntimeError, KeyError):   # no HOME and no password entry
+        return None
+
+
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE), so the target never goes
+    missing; False where the C library or the file system cannot."""
+    fn = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
+    if fn is None:
+        return False
+    at_fdcwd = -100
+    if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+@contextmanager
+def _locked(target: Path):
+    """An exclusive flock on `.NAME.lock` beside the target, deleted by its holder on release.
+    A waiter that wakes up holding a deleted file's lock (its path no longer names the same
+    file) starts over, so at most one process ever holds the lock of the current file."""
+    path = target.with_name(f".{target.name}.lock")
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            st, now = os.fstat(fd), os.stat(path)
+        except FileNotFoundError:      # deleted by the holder we waited for: start over
+            os.close(fd)
+            continue
+        except BaseException:
+            os.close(fd)
+            raise
+        if (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino):
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        try:
+            os.unlink(path)            # while still locked: the next opener makes a new file
+        except FileNotFoundError:
+            pass
+        os.close(fd)

@@ -1,0 +1,178 @@
+"""rrarm-sim SCENARIO.yaml [--out DIR]: run a scenario, write timeseries.csv, metrics.json and the
+figures into DIR (default runs/<scenario name>/), print a metrics table.
+
+Exit codes: 0 success; 2 bad input or an unusable --out (one line on stderr naming the file and
+the field, nothing written), including a write that fails (disk full: the errno text); 3 the
+simulation diverged (the time is printed, nothing written); 128 + the signal number when
+interrupted (130 SIGINT, 143 SIGTERM, 129 SIGHUP; one line on stderr; a signal ignored at start,
+as `nohup` does SIGHUP, stays ignored).  A summary table that cannot be printed is one warning
+line and exit 0: the outputs are complete by then.  Any other exception is a bug and keeps its
+traceback, but the temporary folder is removed first.
+
+The rules that keep the user's files safe (rrarm/outdir.py):
+- rrarm writes a marker `.rrarm-run` into every run folder, listing the files of the run.  An
+  existing DIR is replaced only if it is empty or holds the marker and nothing it does not
+  list; otherwise exit 2 and nothing is touched.  DIR may not be "", the current folder or a
+  parent of it, the home folder or a parent of it, the root, a file, or a symbolic link (even
+  one to a run folder: name the folder itself).  All of this is checked before the simulation.
+- The run is written into a hidden folder `.DIR.XXXXXXXX` beside DIR, and swapped into place
+  (atomically where the file system can) as the last step before the summary is printed, under
+  a lock `.DIR.lock` (removed again) so that concurrent runs onto DIR follow one another.  The
+  summary text is rendered before the swap, so nothing after it can fail but printing.
+- Every exit path removes the hidden folder; an earlier run in DIR stays as it was unless the
+  swap happened.  SIGTERM and SIGHUP raise like SIGINT does, so that cleanup runs; a signal
+  during the swap is held back until the swap is complete.  (SIGKILL cannot be caught: it may
+  leave the hidden folder, never a half-replaced DIR.)
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rrarm-sim", description="Run an rrarm scenario file.")
+    ap.add_argument("scenario", nargs="?", type=Path, help="scenario YAML file")
+    # A str, not a Path: Path("") is Path("."), and --out "" must be refused, not read as ".".
+    ap.add_argument("--out", help="output folder (default: runs/<scenario name>/); replaced only if an "
+                                  "earlier rrarm-sim run wrote it")
+    ap.add_argument("--t-final", type=float, help="override the scenario's horizon [s]")
+    ap.add_argument("--max-memory", type=float, metavar="MB",
+                    help="memory budget for the stored samples (default: rrarm.sim.limits.MAX_MEMORY_MB)")
+    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--schema", action="store_true", help="print the scenario JSON Schema and exit")
+    return ap
+
+
+def main(argv=None) -> int:
+    from rrarm.cli.interrupts import Interrupted, raising_on_signals
+    state = {}                                       # what the message on a signal needs to know
+    with raising_on_signals():
+        try:
+            return _main(argv, state)
+        except (Interrupted, KeyboardInterrupt) as exc:
+            name, code = (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 130)
+            # A signal during the swap is held back until it is complete: then say so.
+            stage = state.get("stage")
+            done = f"; {state['shown']} was written" if stage is not None and stage.installed else ""
+            print(f"rrarm-sim: interrupted ({name}){done}", file=sys.stderr)
+            return code
+
+
+def _main(argv, state: dict) -> int:
+    args = _parser().parse_args(argv)
+    if args.schema:
+        from rrarm.scenario.schema import Scenario
+        print(json.dumps(Scenario.model_json_schema(), indent=2))
+        return EXIT_OK
+    if args.scenario is None:
+        _parser().print_usage(sys.stderr)
+        print("rrarm-sim: error: a scenario file is required", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrarm.scenario.schema import ScenarioError, load_scenario
+    try:
+        scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
+        if args.t_final is not None:
+            out_dt = scenario.simulation.output_dt
+            # finite first: round() of an overflowing ratio raises instead of answering False.
+            if not (math.isfinite(args.t_final) and math.isfinite(args.t_final / out_dt) and args.t_final >= out_dt
+                    and math.isclose(round(args.t_final / out_dt) * out_dt, args.t_final, rel_tol=1e-9)):
+                raise ScenarioError(f"{args.scenario}: --t-final: must be a positive multiple of output_dt "
+                                    f"({out_dt}), got {args.t_final}")
+            scenario = scenario.with_horizon(args.t_final)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    raw = args.out if args.out is not None else os.path.join("runs", scenario.name)
+    state["shown"] = shown = raw.rstrip("/") or raw
+    try:
+        target = resolve_target(raw, shown)
+    except (OutDirError, OSError) as exc:            # OSError: an unreadable existing folder
+        print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    from rrarm.stability.verify import verify_warning
+    if (warning := verify_warning(scenario)) is not None:
+        print(f"warning: {warning}", file=sys.stderr)
+    return _run(args, scenario, target, shown, state)
+
+
+def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
+    from rrarm.cli.interrupts import signals_deferred
+    from rrarm.cli.outdir import OutDirError, Stage, write_marker
+    from rrarm.analysis.report import summary, write_outputs
+    from rrarm.scenario.runner import run_scenario
+    from rrarm.sim.simulate import SimulationDiverged
+    stage = None
+    try:
+        # Created before the run, so an unusable --out fails at once; signals wait until the
+        # stage is known to the `finally` below.
+        try:
+            with signals_deferred():
+                state["stage"] = stage = Stage(target)
+        except OSError as exc:
+            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            results = run_scenario(scenario, progress=not args.no_progress and sys.stderr.isatty())
+        except SimulationDiverged as exc:
+            print(f"error: {args.scenario}: {exc}", file=sys.stderr)
+            return EXIT_DIVERGED
+        try:
+            report = write_outputs(scenario, results, stage.run, figures=not args.no_figures)
+            write_marker(stage.run, scenario.name)
+            text, failure = _render(summary, scenario, report)
+            stage.install(shown)             # the last step that changes any file
+        except (OutDirError, OSError) as exc:
+            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    finally:
+        if stage is not None:
+            stage.discard()
+    _print(text, failure, shown)
+    return EXIT_OK
+
+
+def _render(summary, scenario, report) -> tuple:
+    """(text, None), or (None, one line) when the table cannot be rendered: the run's outputs
+    are complete and worth more than the table, so that is a warning, not a failure."""
+    try:
+        return summary(scenario, report), None
+    except Exception as exc:                 # noqa: BLE001 -- any bug in the table, reported plainly
+        return None, f"{type(exc).__name__}: {exc}".splitlines()[0]
+
+
+def _print(text, failure, shown: str) -> None:
+    try:
+        if text is not None:
+            print(text)
+        print(f"wrote {shown}/")
+        sys.stdout.flush()
+    except OSError as exc:                   # stdout closed (`| head`): the outputs are in place
+        failure = failure or exc.strerror or str(exc)
+        try:                                 # and no second error when Python flushes at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+    if failure is not None:
+        print(f"warning: the summary could not be printed ({failure}); the outputs in {shown} are complete",
+              file=sys.stderr)
+
+
+def _reason(exc: Exception, shown: str) -> str:
+    """The message of an OutDirError; for an OSError the folder and the errno text (ENOSPC:
+    "No space left on device"), not the hidden file it happened to be writing."""
+    return f"cannot write {shown}: {exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,68 @@
+"""The controller protocol (docs/design.md §5) and the registry that maps a scenario's `type:` to a class.
+
+A controller is pure: ``law(t, q, qd, xc, ref) -> (tau, xc_dot)`` written once with CasADi
+operations, so the same body builds the compiled closed loop (SX) and gives a quick numeric
+check (DM / numpy).  Its internal states xc (theta_hat, PID integrators and filters, reference
+model states) are integrated by the simulator.
+"""
+from __future__ import annotations
+
+from typing import ClassVar, Protocol
+
+import casadi as ca
+import numpy as np
+
+
+class Controller(Protocol):
+    name: ClassVar[str]
+    n_states: int
+
+    def initial_state(self) -> np.ndarray: ...
+    def state_names(self) -> list[str]: ...
+    def law(self, t, q, qd, xc, ref) -> tuple: ...
+    def desired(self, t, xc, ref) -> dict: ...
+
+
+REGISTRY: dict[str, type] = {}
+
+
+def register(cls):
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def gain_matrix(value, n: int, name: str) -> np.ndarray:
+    """A gain given as a scalar (value * I), a length-n list (diagonal) or an n x n matrix."""
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        out = float(a) * np.eye(n)
+    elif a.shape == (n,):
+        out = np.diag(a)
+    elif a.shape == (n, n):
+        out = a
+    else:
+        raise ValueError(f"{name} must be a scalar, a length-{n} list or a {n}x{n} matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"{name} must be finite")
+    return out
+
+
+def no_states():
+    return ca.DM.zeros(0, 1)
+
+
+class Stateless:
+    """Mixin for laws without internal states (PD, computed torque)."""
+
+    n_states: ClassVar[int] = 0
+
+    def initial_state(self):
+        return np.zeros(0)
+
+    def state_names(self):
+        return []
+
+
+def trajectory_desired(t, xc, ref) -> dict:
+    """desired() for controllers that track the reference's q_d, qd_d, qdd_d directly."""
+    return {k: ref[k] for k in ("q_d", "qd_d", "qdd_d") if k in ref}

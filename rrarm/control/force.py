@@ -1,0 +1,155 @@
+"""Adaptive force control, paper V.C (eqs. 16-18, Table I).
+
+The environment is a spring of stiffness k_e.  Formulation chosen here: k_e is KNOWN to the
+controller and the mass is not -- Table I lists only "m xdd" as the unknown of force control.
+The contact force is f_e = k_e x (x from the spring's rest position), so tracking a desired force
+f_d(t) is tracking x_d = f_d / k_e, xd_d = fd_d / k_e, xdd_d = fdd_d / k_e.
+
+1-DOF model of eq. 16 (plant mass_spring):  m xdd + k_e x = f.
+
+    x_e = x - x_d,  s = xd_e + lambda x_e,  xrd = xd_d - lambda x_e,  xrdd = xdd_d - lambda xd_e
+    f = m_hat xrdd + k_e x - K_D s,       m_hat_dot = -gamma xrdd s     (eqs. 6-7: Y = xrdd, theta = m)
+    error dynamics:  m sdot + K_D s = m_tilde xrdd,  m_tilde = m_hat - m
+    V = 1/2 (s m s + m_tilde gamma^-1 m_tilde)                                         (eq. 17)
+    Vdot = s (m_tilde xrdd - K_D s) + m_tilde gamma^-1 (-gamma xrdd s) = -s K_D s  <= 0    (eq. 18)
+
+so (Barbalat) s -> 0, hence x -> x_d and f_e -> f_d.  m_hat converges to m only if xrdd keeps
+moving (a force ramp alone gives xrdd -> 0: the estimate may stop short of m).
+
+The RR arm pushing on a wall at x = x_w (plant rr_arm_wall, F_env = (-k_e (x - x_w)^+, 0) on the
+tip): force along the x axis, motion along y, held at the reference's y_d.
+
+    x_d = (x_w + f_d / k_e, y_d),  then the operational-space adaptive law (controllers/opspace.py)
+    F = Y_x theta_hat - K_D s_x + (k_e (x - x_w)^+, 0),   tau = J^T F,   theta_hat_dot = -Gamma Y_x^T s_x
+    error dynamics  M_x s_x_dot + (V_x + K_D) s_x = Y_x theta_tilde, and with
+    V = 1/2 (s_x^T M_x s_x + theta_tilde^T Gamma^-1 theta_tilde):  Vdot = -s_x^T K_D s_x
+    (eq. 18 with m -> M_x(q); V_x cancels by the skew-symmetry of Mdot_x - 2 V_x).
+
+Both m and k_e unknown (k_e = None, 1-DOF only), with the contact force measured (f_e, fd_e from
+the plant's sensor, MassSpringPlant.measured): in force coordinates z = f_e = k_e x eq. 16 reads
+
+    a zdd + z = f,   a = m / k_e   (eq. 16 with unit stiffness: only the ratio is unknown)
+    z_e = z - f_d,  s = zdot_e + lambda z_e,  zrdd = fdd_d - lambda zdot_e
+    f = a_hat zrdd + z - K_D s,   a_hat_dot = -gamma zrdd s
+    V = 1/2 (a s^2 + a_tilde^2 / gamma),   Vdot = -K_D s^2                             (eq. 18)
+
+so s -> 0 and f_e -> f_d without knowing m or k_e (certificate adaptive_force_unknown_stiffness).
+Here K_D is in N per N/s and lambda in 1/s.  There is no position target: q_d is logged as NaN.
+
+Once the tip is on the wall (f_d >= 0), f_e = k_e (x - x_w) tracks f_d.  k_e and x_w are the
+controller's beliefs: when they differ from the plant's, the compensation leaves a term that theta
+cannot absorb and the force settles with an error (outside the Lyapunov argument).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from rrarm.model.arm import ArmParameters
+from rrarm.control.base import register
+from rrarm.control.opspace import OperationalSpace, SingularityDamping
+
+
+@register
+@dataclass(frozen=True)
+class ForceControl:
+    k_e: float | None                # the environment stiffness the controller uses [N/m]; None: unknown
+    K_D: np.ndarray                  # (1, 1) for mass_spring, (2, 2) for the arm
+    lam: np.ndarray                  # same shapes as K_D
+    Gamma: np.ndarray                # (1, 1) or (9, 9)
+    theta_hat0: np.ndarray           # (1,) = m_hat(0), or (9,) of eq. 22
+    wall_x: float | None = None      # None: 1-DOF model of eq. 16; else the arm on a wall at x = wall_x
+    model: ArmParameters = field(default_factory=ArmParameters)
+    damping: SingularityDamping = field(default_factory=SingularityDamping)
+    elbow: int = 1
+    name: ClassVar[str] = "force"
+
+    def __post_init__(self):
+        if self.k_e is None:
+            if self.wall_x is not None:
+                raise ValueError("k_e must be given for the arm on a wall (unknown k_e: the 1-DOF model only)")
+        elif not self.k_e > 0:
+            raise ValueError(f"k_e must be positive, got {self.k_e}")
+        n, p = (1, 1) if self.wall_x is None else (2, 9)
+        for key, shape in (("K_D", (n, n)), ("lam", (n, n)), ("Gamma", (p, p)), ("theta_hat0", (p,))):
+            if np.shape(getattr(self, key)) != shape:
+                raise ValueError(f"{key} must have shape {shape} for "
+                                 f"{'the 1-DOF model' if self.wall_x is None else 'the arm on a wall'}, "
+                                 f"got {np.shape(getattr(self, key))}")
+
+    @property
+    def arm(self) -> OperationalSpace | None:
+        """The operational-space law used on the arm (None for the 1-DOF model)."""
+        if self.wall_x is None:
+            return None
+        return OperationalSpace(self.K_D, self.lam, self.Gamma, self.theta_hat0, self.model, self.damping, self.elbow)
+
+    @property
+    def n_states(self) -> int:
+        return 1 if self.wall_x is None else 9
+
+    def initial_state(self):
+        return np.asarray(self.theta_hat0, float)
+
+    def state_names(self):
+        if self.wall_x is None:
+            return ["m_hat"] if self.k_e is not None else ["a_hat"]   # a = m / k_e
+        return [f"theta_hat{i + 1}" for i in range(9)]
+
+    def task_reference(self, ref) -> tuple:
+        """(x_d, xd_d, xdd_d): the position that gives f_d on the known spring."""
+        k = self.k_e
+        if self.wall_x is None:
+            return ref["f_d"] / k, ref["fd_d"] / k, ref["fdd_d"] / k
+        zero = 0 * ref["f_d"]
+        return (ca.vertcat(self.wall_x + ref["f_d"] / k, ref["y_d"]), ca.vertcat(ref["fd_d"] / k, zero),
+                ca.vertcat(ref["fdd_d"] / k, zero))
+
+    def law(self, t, q, qd, xc, ref):
+        if self.k_e is None:
+            return self._force_coordinates_law(xc, ref)
+        x_d, xd_d, xdd_d = self.task_reference(ref)
+        if self.wall_x is None:
+            lam, K_D, gamma = float(self.lam[0, 0]), float(self.K_D[0, 0]), float(self.Gamma[0, 0])
+            x, xd = q[0], qd[0]
+            x_e, xd_e = x - x_d, xd - xd_d
+            s = xd_e + lam * x_e
+            xrdd = xdd_d - lam * xd_e
+            f = xc[0] * xrdd + self.k_e * x - K_D * s
+            return ca.vertcat(f, 0 * f), -gamma * xrdd * s
+        arm = self.arm
+        F, theta_hat_dot, aux = arm.task_law(q, qd, xc, x_d, xd_d, xdd_d)
+        F = F + ca.vertcat(self.k_e * ca.fmax(0, aux["x"][0] - self.wall_x), 0)
+        return ca.mtimes(aux["J"].T, F), theta_hat_dot
+
+    def _force_coordinates_law(self, xc, ref):
+        """m and k_e unknown: the law on the measured force z = f_e (module docstring)."""
+        if "f_e" not in ref:
+            raise ValueError("force control with unknown k_e needs a plant that measures the contact force")
+        lam, K_D, gamma = float(self.lam[0, 0]), float(self.K_D[0, 0]), float(self.Gamma[0, 0])
+        z_e, zd_e = ref["f_e"] - ref["f_d"], ref["fd_e"] - ref["fd_d"]
+        s = zd_e + lam * z_e
+        zrdd = ref["fdd_d"] - lam * zd_e
+        f = xc[0] * zrdd + ref["f_e"] - K_D * s
+        return ca.vertcat(f, 0 * f), -gamma * zrdd * s
+
+    def desired(self, t, xc, ref) -> dict:
+        if self.k_e is None:
+            nan = ca.DM([float("nan"), float("nan")]) + 0 * ref["f_d"]   # no position target
+            return {"q_d": nan, "qd_d": nan, "qdd_d": nan, "f_d": ref["f_d"]}
+        x_d, xd_d, xdd_d = self.task_reference(ref)
+        if self.wall_x is None:
+            zero = 0 * x_d
+            return {"q_d": ca.vertcat(x_d, zero), "qd_d": ca.vertcat(xd_d, zero),
+                    "qdd_d": ca.vertcat(xdd_d, zero), "f_d": ref["f_d"]}
+        out = self.arm.desired(t, xc, {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})
+        return {**out, "f_d": ref["f_d"]}
+
+    def logged(self, t, q, qd, xc, ref) -> dict:
+        if self.wall_x is None:
+            return {}
+        x_d, xd_d, xdd_d = self.task_reference(ref)
+        return self.arm.logged(t, q, qd, xc, {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})

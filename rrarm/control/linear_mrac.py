@@ -1,0 +1,60 @@
+"""State-feedback model-reference adaptive control of the linear plant (eq. 25), per joint:
+
+    u = k_x^T x + k_r r,   phi = (x, r),   e = x - x_m,   k_dot = -gamma phi e^T P b
+    A_m^T P + P A_m = -Q
+
+With the companion forms of eqs. 24-25 the matching gains are k_x* = (a_0 - a_m0, a_1 - a_m1) / b,
+k_r* = b_m / b.  The linear block b^T P (sI - A_m)^-1 b is strictly positive real (checked in
+rrarm.stability), which is what makes the loop hyperstable.  Meant to run inside ModelReference,
+which supplies x_m as (q_d, qd_d) and r.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from rrarm.control.base import register, trajectory_desired
+
+
+@register
+@dataclass(frozen=True)
+class LinearMRAC:
+    gamma: float = 10.0
+    Q: tuple = ((1.0, 0.0), (0.0, 1.0))
+    a_m1: float = 8.0
+    a_m0: float = 25.0
+    k0: tuple = (0.0, 0.0, 0.0)     # initial (k_x1, k_x2, k_r), same for both joints
+    name: ClassVar[str] = "linear_mrac"
+    n_states: ClassVar[int] = 6
+
+    @property
+    def A_m(self) -> np.ndarray:
+        return np.array([[0.0, 1.0], [-self.a_m0, -self.a_m1]])
+
+    @property
+    def P(self) -> np.ndarray:
+        """P of A_m^T P + P A_m = -Q (checked SPD, A_m Hurwitz)."""
+        from .lyapunov import lyapunov_P
+        return lyapunov_P(self.A_m, np.asarray(self.Q, float))
+
+    def initial_state(self):
+        return np.tile(np.asarray(self.k0, float), 2)
+
+    def state_names(self):
+        return [f"k_{n}_{j}" for j in (1, 2) for n in ("x1", "x2", "r")]
+
+    def law(self, t, q, qd, xc, ref):
+        Pb = self.P[:, 1]            # P b with b = (0, 1)
+        u, k_dot = [], []
+        for j in range(2):
+            k = xc[3 * j:3 * j + 3]
+            phi = ca.vertcat(q[j], qd[j], ref["r"][j])
+            e = ca.vertcat(q[j] - ref["q_d"][j], qd[j] - ref["qd_d"][j])
+            u.append(ca.dot(k, phi))
+            k_dot.append(-self.gamma * phi * ca.dot(e, ca.DM(Pb)))
+        return ca.vertcat(*u), ca.vertcat(*k_dot)
+
+    desired = staticmethod(trajectory_desired)

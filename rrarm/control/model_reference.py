@@ -1,0 +1,85 @@
+"""Model-reference structure of paper VI.C (Fig. 3): a reference model W_m per joint, driven by
+the command r, produces the desired q_d, qd_d, qdd_d that an inner controller tracks.
+
+    W_m(s) = b_m / (s^2 + a_m1 s + a_m0),  eq. 24: a_m1 = 8, a_m0 = 25, b_m = 1
+    ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r,   q_d = y_m, qd_d = yd_m, qdd_d = ydd_m
+
+xc = (y_m1, y_m2, yd_m1, yd_m2, inner states...).  The inner controller still sees r in ref.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from rrarm.control.base import Controller
+
+
+@dataclass(frozen=True)
+class ReferenceModel:
+    a_m1: float = 8.0
+    a_m0: float = 25.0
+    b_m: float = 1.0
+
+    def derivatives(self, x_m, r):
+        """(yd_m, ydd_m) for x_m = (y_m1, y_m2, yd_m1, yd_m2)."""
+        y, yd = x_m[0:2], x_m[2:4]
+        return yd, -self.a_m1 * yd - self.a_m0 * y + self.b_m * r
+
+
+@dataclass(frozen=True)
+class ModelReference:
+    inner: Controller
+    model: ReferenceModel = ReferenceModel()
+    name: ClassVar[str] = "model_reference"
+
+    @property
+    def n_states(self) -> int:
+        return 4 + self.inner.n_states
+
+    def initial_state(self):
+        return np.concatenate([np.zeros(4), self.inner.initial_state()])
+
+    def state_names(self):
+        return ["y_m1", "y_m2", "yd_m1", "yd_m2", *self.inner.state_names()]
+
+    def desired(self, t, xc, ref) -> dict:
+        yd, ydd = self.model.derivatives(xc[0:4], ref["r"])
+        return {"q_d": xc[0:2], "qd_d": yd, "qdd_d": ydd}
+
+    def law(self, t, q, qd, xc, ref):
+        inner_ref = {**ref, **self.desired(t, xc, ref)}
+        tau, inner_dot = self.inner.law(t, q, qd, xc[4:], inner_ref)
+        return tau, ca.vertcat(inner_ref["qd_d"], inner_ref["qdd_d"], inner_dot)
+
+
+@dataclass(frozen=True)
+class Sum:
+    """Parallel combination (hybrid PID + MRAC, paper VII.B, Fig. 8): tau = sum of the parts'
+    torques; the states are stacked in order."""
+
+    parts: tuple
+    name: ClassVar[str] = "sum"
+
+    @property
+    def n_states(self) -> int:
+        return sum(c.n_states for c in self.parts)
+
+    def initial_state(self):
+        return np.concatenate([c.initial_state() for c in self.parts])
+
+    def state_names(self):
+        return [n for c in self.parts for n in c.state_names()]
+
+    def desired(self, t, xc, ref) -> dict:
+        return self.parts[0].desired(t, xc[: self.parts[0].n_states], ref)
+
+    def law(self, t, q, qd, xc, ref):
+        tau, dots, k = 0, [], 0
+        for c in self.parts:
+            tau_c, dot_c = c.law(t, q, qd, xc[k:k + c.n_states], ref)
+            tau, k = tau + tau_c, k + c.n_states
+            dots.append(dot_c)
+        return tau, ca.vertcat(*dots)

@@ -1,0 +1,147 @@
+"""The compiled inner loop: generated C built once into a cached CPython extension.
+
+One extension per robot (generated/<robot>/<prefix>module.c over <prefix>dynamics.c, module
+_rrarm_native_<robot>), so several robots load into one process.  It takes numpy buffers
+and calls the generated functions directly: ~0.2 us per call from Python, where CasADi's
+generic call path costs 8-50 us (argument conversion).  It is compiled with the system C
+compiler into $XDG_CACHE_HOME/rrarm/native/<manifest hash>/ (default ~/.cache) and reused once its
+checksum record matches (rrarm.model.ccompile); without a compiler, the serialized CasADi Functions are
+used instead, with one warning.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import sysconfig
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from rrarm.model.ccompile import CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
+from rrarm.model.generated import DEFAULT_ROBOT, files_digest, load_function, manifest, robot_folder
+
+# RRARM_NO_COMPILE=1 forces the serialized-Function fallback (used by the tests of that path).
+NO_COMPILE_ENV = "RRARM_NO_COMPILE"
+
+
+def build_key(robot=DEFAULT_ROBOT) -> str:
+    """The manifest's hash plus the interpreter ABI: a new derivation or Python gets a new build."""
+    text = (robot_folder(robot) / "manifest.json").read_bytes() + sysconfig.get_config_var("EXT_SUFFIX").encode()
+    return hashlib.sha256(text).hexdigest()[:16]
+
+
+def extension_path(robot=DEFAULT_ROBOT) -> Path:
+    module = manifest(robot)["module"]
+    return cache_root() / "native" / build_key(robot) / (module + sysconfig.get_config_var("EXT_SUFFIX"))
+
+
+def compile_extension(target: Path | None = None, robot=DEFAULT_ROBOT) -> Path:
+    """The robot's cached extension (<prefix>module.c, which includes <prefix>dynamics.h, over
+    <prefix>dynamics.c), verified against its record (built first if missing or failing the
+    check); given ``target``, a fresh build there instead (no cache, no record)."""
+    src, prefix = robot_folder(robot), manifest(robot)["prefix"]
+    sources = [src / f"{prefix}dynamics.c", src / f"{prefix}module.c"]
+    headers = [f"{prefix}dynamics.h"]
+    include_dirs = [str(src), sysconfig.get_paths()["include"], np.get_include()]
+    if target is not None:
+        return build_shared_library(sources, target, include_dirs=include_dirs)
+    path = extension_path(robot)
+    return cached_library("native", path.parent.name, path.name,
+                          files_digest([*(s.name for s in sources), *headers], robot),
+                          sources=sources, include_dirs=include_dirs)
+
+
+def _import_extension(path: Path, module_name: str):
+    loader = importlib.machinery.ExtensionFileLoader(module_name, str(path))
+    spec = importlib.util.spec_from_file_location(module_name, str(path), loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+class SerializedFunctions:
+    """Fallback with the extension's interface, over CasADi's generic call path (slow)."""
+
+    def __init__(self, robot=DEFAULT_ROBOT):
+        info_all = manifest(robot)
+        self.input_hash = info_all["input_hash"]
+        for name, info in info_all["functions"].items():
+            short = name.removeprefix(info_all["prefix"])
+            f = load_function(name, robot)
+            setattr(self, short, self._single(f, info))
+            setattr(self, short + "_batch", self._batch(f, info))
+
+    @staticmethod
+    def _check(f, args, info, batch):
+        if len(args) != len(info["inputs"]):      # as the extension: zip() below would drop or ignore arguments
+            raise TypeError(f"{f.name()}() takes {len(info['inputs'])} arguments, got {len(args)}")
+        out = []
+        n_states = None
+        for a, spec in zip(args, info["inputs"]):
+            try:
+                a = np.asarray(a, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{f.name()}: argument '{spec['name']}' is not convertible to a float array") from None
+            n = spec["shape"][0] * spec["shape"][1]
+            shared = spec["name"] == "p" or not batch
+            if (a.shape != (n,)) if shared else (a.ndim != 2 or a.shape[1] != n):
+                raise ValueError(f"{f.name()}: argument '{spec['name']}' has shape {a.shape}, expected "
+                                 f"{(n,) if shared else ('N', n)}")
+            if not shared:
+                if n_states is not None and a.shape[0] != n_states:
+                    raise ValueError(f"{f.name()}: argument '{spec['name']}' has {a.shape[0]} states, the others {n_states}")
+                n_states = a.shape[0]
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{f.name()}: argument '{spec['name']}' contains NaN or Inf")
+            out.append(a)
+        return out
+
+    @classmethod
+    def _single(cls, f, info):
+        def call(*args):
+            res = np.array(f(*cls._check(f, args, info, False)))
+            return res.ravel() if res.shape[1] == 1 else res
+        return call
+
+    @classmethod
+    def _batch(cls, f, info):
+        def call(*args):
+            args = cls._check(f, args, info, True)
+            n = next((a.shape[0] for a, s in zip(args, info["inputs"]) if s["name"] != "p"), 1)
+            rows, c = f.size1_out(0), f.size2_out(0)
+            if n == 0:
+                return np.empty((0, rows) if c == 1 else (0, rows, c))
+            cols = [a.T if a.ndim == 2 else a for a in args]
+            res = np.array(f.map(n)(*cols))           # (rows, cols * n), column blocks per state
+            res = res.reshape(rows, n, c).transpose(1, 0, 2)
+            return res[:, :, 0] if c == 1 else res
+        return call
+
+
+def native(robot=DEFAULT_ROBOT):
+    """The robot's compiled extension (built on first use, cached), or the serialized fallback."""
+    return _native(robot_folder(robot))
+
+
+@lru_cache(maxsize=None)
+def _native(folder: Path):
+    if os.environ.get(NO_COMPILE_ENV):
+        return SerializedFunctions(folder)
+    info = manifest(folder)   # verify the folder before building from it: a hand-edited file never reaches the cache
+    try:
+        # compile_extension verifies the cached file's checksum first: importing a truncated
+        # library can kill the process (SIGBUS in the dynamic loader), beyond any except clause.
+        path = compile_extension(robot=folder)
+        module = _import_extension(path, info["module"])
+    except (OSError, CompilerError, ImportError) as exc:
+        warn_no_compiler(str(exc).splitlines()[0])
+        return SerializedFunctions(folder)
+    if module.input_hash != info["input_hash"]:
+        raise RuntimeError(f"cached extension {path} does not match {folder}: delete {path.parent}")
+    return module
+
+
+native.cache_clear = _native.cache_clear   # tests switch backends between calls

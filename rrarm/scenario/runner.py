@@ -1,0 +1,38 @@
+"""Scenario -> SimResult(s)."""
+from __future__ import annotations
+
+from rrarm.scenario.schema import Scenario
+from rrarm.sim.simulate import SimulationDiverged
+from rrarm.sim.simulate import simulate as simulate_loop
+
+
+def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
+    """Run every controller of the scenario on its plant and reference; {label: SimResult}
+    (label 'controller' for a single-controller scenario, the compare keys otherwise)."""
+    plant = scenario.plant.build()
+    reference = scenario.reference.build()
+    sim = scenario.simulation
+    events = scenario.events_for(plant) if scenario.events else ()
+    out = {}
+    for label, controller in scenario.build_controllers().items():
+        name = scenario.name if label == "controller" else f"{scenario.name}:{label}"
+        try:
+            out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
+                                       output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
+                                       state_bound=sim.state_bound, progress=progress, name=name,
+                                       max_memory_mb=scenario.max_memory_mb)
+        except SimulationDiverged as exc:
+            if label == "controller":
+                raise
+            # Which of the compared controllers diverged (the others may be fine).
+            raise SimulationDiverged(exc.time, exc.reason, where=f"compare.{label}") from None
+    return out
+
+
+def simulate(scenario_or_plant, *args, **kwargs):
+    """``simulate(scenario)`` -> SimResult (a dict of them for a `compare` scenario), or
+    ``simulate(plant, controller, reference, t_final=..., dt=...)`` as rrarm.sim.simulate.simulate."""
+    if isinstance(scenario_or_plant, Scenario):
+        results = run_scenario(scenario_or_plant, **kwargs)
+        return results["controller"] if scenario_or_plant.controller is not None else results
+    return simulate_loop(scenario_or_plant, *args, **kwargs)

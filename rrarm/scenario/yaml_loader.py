@@ -1,0 +1,152 @@
+"""Scenario YAML -> plain Python data, refusing what yaml.safe_load accepts silently or chokes on:
+
+- a key given twice in one mapping (safe_load keeps the last: ``K_D: 100`` then ``K_D: -5``
+  silently runs with -5);
+- collections nested deeper than rrarm.sim.limits.MAX_DEPTH (PyYAML's composer recurses once per
+  level: a 5000-deep list is a RecursionError);
+- a list or mapping of more than MAX_ENTRIES entries, and more than MAX_NODES values in all with
+  aliases expanded (an alias "billion laughs" is small as YAML but every later step walks the
+  expansion), and an alias inside the value it names (a recursive structure).
+
+The checks run while the document is composed, so a huge file is refused at the first value over
+a limit, before it is all parsed.  Tags are those of yaml.SafeLoader: the standard YAML types only,
+so ``!!python/object`` and unknown tags stay refused (yaml.constructor.ConstructorError).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from yaml.events import AliasEvent, MappingStartEvent, SequenceStartEvent
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+
+from rrarm.sim.limits import MAX_DEPTH, MAX_ENTRIES, MAX_FILE_BYTES, MAX_NODES
+
+_MERGE = "tag:yaml.org,2002:merge"
+
+
+class YAMLRefused(ValueError):
+    """A document refused by ScenarioLoader: `where` is the dotted path of the value ('' for the
+    top level), `reason` one line."""
+
+    def __init__(self, where: str, reason: str):
+        super().__init__(f"{where}: {reason}" if where else reason)
+        self.where, self.reason = where, reason
+
+
+class ScenarioLoader(yaml.SafeLoader):
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._path: list[str] = []       # keys and indices from the top to the value being composed
+        self._depth = 0                  # collections open around it
+        self._nodes = 0                  # values composed so far, aliases counted as their expansion
+        self._sizes: dict[str, int] = {}         # anchor -> expanded size of its finished value
+        self._mapping_paths: dict[int, str] = {}  # id(MappingNode) -> its path, for duplicate keys
+
+    def _refuse(self, reason: str, event) -> YAMLRefused:
+        path = self._path if len(self._path) <= 8 else [*self._path[:6], "..."]   # one readable line
+        return YAMLRefused(".".join(path), f"{reason} (line {event.start_mark.line + 1})")
+
+    def compose_node(self, parent, index):
+        if isinstance(parent, SequenceNode) or (isinstance(parent, MappingNode) and index is None):
+            # A new entry of `parent` (an item, or a key): parent.value holds the finished ones.
+            if len(parent.value) >= MAX_ENTRIES:
+                raise self._refuse(f"more than {MAX_ENTRIES} entries (rrarm.sim.limits.MAX_ENTRIES)", self.peek_event())
+        if isinstance(parent, SequenceNode):
+            segment = str(index)
+        elif isinstance(parent, MappingNode) and index is not None:
+            segment = str(index.value) if isinstance(index, ScalarNode) else "?"
+        else:
+            segment = None                # the document, or a mapping key
+        if segment is not None:
+            self._path.append(segment)
+        try:
+            return self._compose(parent, index)
+        finally:
+            if segment is not None:
+                self._path.pop()
+
+    def _compose(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, AliasEvent):
+            node = super().compose_node(parent, index)          # refuses an undefined alias
+            size = self._sizes.get(event.anchor)
+            if size is None:
+                raise self._refuse(f"alias *{event.anchor} is used inside the value it names", event)
+            self._count(size, event)
+            return node
+        collection = isinstance(event, (SequenceStartEvent, MappingStartEvent))
+        if collection and self._depth >= MAX_DEPTH:
+            raise self._refuse(f"nested deeper than {MAX_DEPTH} levels (rrarm.sim.limits.MAX_DEPTH)", event)
+        before = self._nodes
+        self._count(1, event)
+        self._depth += collection
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= collection
+        if event.anchor is not None:
+            self._sizes[event.anchor] = self._nodes - before
+        if isinstance(node, MappingNode):
+            self._mapping_paths[id(node)] = ".".join(self._path)
+        return node
+
+    def _count(self, n: int, event) -> None:
+        self._nodes += n
+        if self._nodes > MAX_NODES:
+            raise self._refuse(f"more than {MAX_NODES} values in the file, aliases expanded "
+                               "(rrarm.sim.limits.MAX_NODES)", event)
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == _MERGE:
+                    continue              # `<<: *base` entries may be overridden, by YAML's rules
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.setdefault(key, key_node)
+                except TypeError:
+                    continue              # unhashable: SafeConstructor refuses it below
+                if first is not key_node:
+                    where = ".".join(p for p in (self._mapping_paths.get(id(node), ""), str(key)) if p)
+                    a, b = first.start_mark.line + 1, key_node.start_mark.line + 1
+                    lines = f"at line {a} and line {b}" if a != b else f"twice on line {a}"
+                    raise YAMLRefused(where, f"duplicate key {key!r} {lines}: give each key once")
+        return super().construct_mapping(node, deep=deep)
+
+
+def load_yaml(text: str):
+    """The single document of `text` as Python data; YAMLRefused or yaml.YAMLError if refused."""
+    loader = ScenarioLoader(text)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
+
+
+def load_mapping(path) -> dict:
+    """The mapping of a scenario file; YAMLRefused (one line, without the file name) when the
+    file cannot be read, is larger than MAX_FILE_BYTES, is not UTF-8, not valid YAML, refused
+    above, or not a mapping."""
+    try:
+        with open(Path(path), "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)        # never read a huge file whole
+    except OSError as exc:
+        raise YAMLRefused("", f"cannot read: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise YAMLRefused("", f"larger than {MAX_FILE_BYTES} bytes (rrarm.sim.limits.MAX_FILE_BYTES); "
+                              "a scenario file is a few kB")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise YAMLRefused("", "not a UTF-8 text file") from None
+    try:
+        data = load_yaml(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise YAMLRefused("", f"not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(data, dict):
+        raise YAMLRefused("", f"expected a mapping of scenario fields, got {type(data).__name__}")
+    return data

@@ -1,0 +1,201 @@
+"""Reference signals as CasADi expressions of time t.  signals(t) returns a dict with
+q_d, qd_d, qdd_d (desired trajectories) and/or r (command into a reference model)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """q_d,i = A_i sin(w_i t); paper eq. 23: A = (0.4, -0.5), w = (0.4 pi, 0.5 pi)."""
+
+    amplitude: tuple = (0.4, -0.5)
+    omega: tuple = (0.4 * np.pi, 0.5 * np.pi)
+
+    def signals(self, t) -> dict:
+        A, w = ca.DM(self.amplitude), ca.DM(self.omega)
+        return {"q_d": A * ca.sin(w * t), "qd_d": A * w * ca.cos(w * t), "qdd_d": -A * w**2 * ca.sin(w * t)}
+
+    def time_scales(self) -> list:
+        """(field, seconds, what) of the shortest times the stepper must resolve (rrarm.sim.limits)."""
+        return [("omega", 2 * math.pi / abs(w), "period (2 pi / omega)") for w in self.omega if w != 0]
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A constant desired position (regulation, PD of eqs. 1-4)."""
+
+    q_d: tuple = (0.0, 0.0)
+
+    def signals(self, t) -> dict:
+        z = ca.DM.zeros(2)
+        return {"q_d": ca.DM(self.q_d) + 0 * t, "qd_d": z + 0 * t, "qdd_d": z + 0 * t}
+
+
+@dataclass(frozen=True)
+class Pulse:
+    """One square pulse train: `low` until `delay`, then `high` for `width` seconds of every
+    `period`, `low` otherwise.  So the level switches at delay + k period and delay + width + k period."""
+
+    low: float = 0.0
+    high: float = 1.0
+    period: float = 100.0
+    width: float = 50.0
+    delay: float = 0.0
+
+    def __call__(self, t):
+        phase = ca.fmod(t - self.delay, self.period)
+        on = ca.logic_and(t >= self.delay, phase < self.width)
+        return ca.if_else(on, self.high, self.low)
+
+    def time_scales(self) -> list:
+        return [("period", self.period, "period"), ("width", self.width, "width"),
+                ("width", self.period - self.width, "low time (period - width)")]
+
+    def switch_count(self, t_final: float) -> float:
+        """An upper bound of len(switch_times(t_final)), without listing them."""
+        if self.delay > t_final:
+            return 0
+        return 2 * (math.floor((t_final - self.delay) / self.period) + 1)
+
+    def switch_times(self, t_final: float) -> list[float]:
+        out, k = [], 0
+        while self.delay + k * self.period <= t_final:
+            base = self.delay + k * self.period
+            out += [x for x in (base, base + self.width) if x <= t_final]
+            k += 1
+        return out
+
+
+@dataclass(frozen=True)
+class PulseTrains:
+    """r = (r1(t), r2(t)) for a reference model (paper Fig. 4)."""
+
+    r1: Pulse
+    r2: Pulse
+
+    def signals(self, t) -> dict:
+        return {"r": ca.vertcat(self.r1(t), self.r2(t))}
+
+    def pulse_trains(self) -> tuple:
+        return (("r1", self.r1), ("r2", self.r2))
+
+    def time_scales(self) -> list:
+        return [(f"{name}.{field}", s, what) for name, p in self.pulse_trains() for field, s, what in p.time_scales()]
+
+
+# -- task space and force (paper V.B, V.C) ----------------------------------------------------
+@dataclass(frozen=True)
+class Circle:
+    """End-effector path x_d(t) = center + radius (cos phi, sin phi), phi = phase + 2 pi t / period
+    (counter-clockwise; a negative period runs clockwise).  signals: x_d, xd_d, xdd_d (task space)."""
+
+    center: tuple = (0.9, 0.3)
+    radius: float = 0.2
+    period: float = 5.0
+    phase: float = 0.0
+
+    def signals(self, t) -> dict:
+        w = 2 * np.pi / self.period
+        phi = self.phase + w * t
+        c, s = ca.cos(phi), ca.sin(phi)
+        r = self.radius
+        return {"x_d": ca.DM(self.center) + r * ca.vertcat(c, s), "xd_d": r * w * ca.vertcat(-s, c),
+                "xdd_d": -r * w**2 * ca.vertcat(c, s)}
+
+    def time_scales(self) -> list:
+        return [("period", abs(self.period), "period")]
+
+
+@dataclass(frozen=True)
+class ForceStep:
+    """From `time` on, the desired force is `value`."""
+
+    time: float
+    value: float
+
+
+@dataclass(frozen=True)
+class ForceRamp:
+    """From `start` to `end` the desired force goes linearly from its level at `start` to `value`."""
+
+    start: float
+    end: float
+    value: float
+
+
+@dataclass(frozen=True)
+class ForceSine:
+    """From `start` to `end`, the level at `start` plus amplitude sin^2(pi (t - start) / period):
+    an oscillation between the level and level + amplitude, of period `period`, that leaves and
+    (after a whole number of half periods) rejoins the level with zero slope -- so x_d stays C^1,
+    s does not jump, and the oscillation excites the mass term persistently."""
+
+    start: float
+    end: float
+    amplitude: float
+    period: float
+
+    def level_after(self, level: float) -> float:
+        return level + self.amplitude * math.sin(math.pi * (self.end - self.start) / self.period) ** 2
+
+
+@dataclass(frozen=True)
+class ForceProfile:
+    """Desired contact force f_d(t): `initial`, then the steps, ramps and sines in time order (they
+    may not overlap).  signals: f_d, fd_d, fdd_d (derivatives inside the ramps and sines; the
+    impulses of a step or of a ramp's corners are left out), and y_d, the desired end-effector
+    height along the free axis (for the arm on a wall), when given."""
+
+    initial: float = 0.0
+    segments: tuple = ()
+    y_d: float | None = None
+
+    def __post_init__(self):
+        last = -math.inf
+        for seg in self.segments:
+            t0, t1 = (seg.time, seg.time) if isinstance(seg, ForceStep) else (seg.start, seg.end)
+            if t0 < last:
+                raise ValueError(f"force profile segments overlap or are out of order at t = {t0:g} s")
+            if not isinstance(seg, ForceStep) and not t1 > t0:
+                raise ValueError(f"a force {type(seg).__name__.removeprefix('Force').lower()} must end after it "
+                                 f"starts, got {t0:g} -> {t1:g} s")
+            if isinstance(seg, ForceSine) and not seg.period > 0:
+                raise ValueError(f"force sine period must be positive, got {seg.period:g}")
+            last = t1
+
+    def time_scales(self) -> list:
+        return [(f"segments.{i}.period", seg.period, "period") for i, seg in enumerate(self.segments)
+                if isinstance(seg, ForceSine)]
+
+    def signals(self, t) -> dict:
+        f, fd, fdd = self.initial + 0 * t, 0 * t, 0 * t
+        level = self.initial
+        for seg in self.segments:
+            if isinstance(seg, ForceStep):
+                f = ca.if_else(t >= seg.time, seg.value, f)
+                level = seg.value
+                continue
+            inside = ca.logic_and(t >= seg.start, t < seg.end)
+            if isinstance(seg, ForceRamp):
+                slope = (seg.value - level) / (seg.end - seg.start)
+                f = ca.if_else(t >= seg.end, seg.value, ca.if_else(inside, level + slope * (t - seg.start), f))
+                fd = ca.if_else(inside, slope, fd)
+                level = seg.value
+            else:
+                # level + A sin^2(w/2 (t - start)) = level + A/2 (1 - cos(w (t - start))), w = 2 pi / period
+                w = 2 * np.pi / seg.period
+                ph = w * (t - seg.start)
+                after = seg.level_after(level)
+                f = ca.if_else(t >= seg.end, after, ca.if_else(inside, level + seg.amplitude / 2 * (1 - ca.cos(ph)), f))
+                fd = ca.if_else(inside, seg.amplitude / 2 * w * ca.sin(ph), fd)
+                fdd = ca.if_else(inside, seg.amplitude / 2 * w**2 * ca.cos(ph), fdd)
+                level = after
+        out = {"f_d": f, "fd_d": fd, "fdd_d": fdd}
+        if self.y_d is not None:
+            out["y_d"] = self.y_d + 0 * t
+        return out

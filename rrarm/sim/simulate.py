@@ -1,0 +1,205 @@
+"""Run a compiled closed loop over a horizon, in chunks (bounded memory, a moving progress bar),
+with timed events and divergence detection.  Python runs once per chunk, never per step."""
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrarm.sim import limits
+from rrarm.model.ccompile import CompilerError, warn_no_compiler
+from rrarm.sim.closed_loop import ClosedLoop, buffered
+from rrarm.sim.result import SimResult
+
+
+class SimulationDiverged(RuntimeError):
+    """The state became NaN/Inf or left the bound; ``time`` is the first sample where it did;
+    ``where`` names the run of a scenario that did ('compare.pid'; '' for a single run)."""
+
+    def __init__(self, time: float, reason: str, where: str = ""):
+        text = f"simulation diverged at t = {time:.4g} s: {reason}"
+        super().__init__(f"{where}: {text}" if where else text)
+        self.time, self.reason, self.where = time, reason, where
+
+
+@dataclass(frozen=True)
+class ParameterEvent:
+    """At ``time`` the plant's true parameter vector becomes ``p`` (e.g. a payload is grasped)."""
+
+    time: float
+    p: tuple
+    label: str = "event"
+
+
+def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, output_dt: float = 1e-2,
+             events: tuple = (), tau_max=None, state_bound: float = 1e6, progress: bool = False,
+             compiled: bool = True, samples_per_chunk: int = 500, name: str = "run",
+             max_memory_mb: float = limits.MAX_MEMORY_MB) -> SimResult:
+    """Simulate the closed loop from t = 0 to t_final with fixed-step RK4 of step dt, storing one
+    sample every output_dt.  Event times must be multiples of output_dt.
+
+    Refused up front, with a ValueError naming the argument (rrarm.sim.limits): more than
+    MAX_RK4_STEPS steps, a reference time scale shorter than MIN_STEPS_PER_PERIOD steps, and
+    stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays and one
+    chunk of states and signals, nothing else that grows with the number of samples."""
+    if not all(isinstance(v, numbers.Real) and math.isfinite(v) for v in (t_final, dt, output_dt)):
+        raise ValueError(f"t_final, dt and output_dt must be finite numbers; got {t_final}, {dt}, {output_dt}")
+    if not (dt > 0 and output_dt >= dt and t_final >= output_dt):
+        raise ValueError(f"need dt > 0, output_dt >= dt and t_final >= output_dt; got {dt}, {output_dt}, {t_final}")
+    limits.check_steps(t_final, dt)       # first: t_final / dt bounds the counts below
+    k = round(output_dt / dt)
+    if not math.isclose(k * dt, output_dt, rel_tol=1e-9):
+        raise ValueError(f"output_dt = {output_dt} must be a multiple of dt = {dt}")
+    n_samples = round(t_final / output_dt)
+    if not math.isclose(n_samples * output_dt, t_final, rel_tol=1e-9):
+        raise ValueError(f"t_final = {t_final} must be a multiple of output_dt = {output_dt}")
+    limits.check_reference(reference, dt, t_final)
+    budget = limits.positive_megabytes(max_memory_mb)
+    loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
+                      samples_per_chunk=min(samples_per_chunk, n_samples),
+                      tau_max=None if tau_max is None else tuple(np.broadcast_to(tau_max, (2,))))
+    limits.check_memory(n_samples + 1, loop.nz + sum(size for _, size in loop.signal_layout), budget,
+                        "t_final", "raise max_memory_mb")
+    stops = {}
+    for ev in events:
+        i = round(ev.time / output_dt)
+        if not math.isclose(i * output_dt, ev.time, abs_tol=1e-9) or not 0 <= i < n_samples:
+            raise ValueError(f"event time {ev.time} must be a multiple of output_dt = {output_dt} within [0, {t_final})")
+        stops[i] = ev
+    stop_at = sorted(stops)
+    fns = _functions(loop, compiled)
+    chunk, sample = buffered(fns.chunk), buffered(fns.sample)
+
+    # B holds one chunk: row 0 is z at sample i, rows 1..M the M samples after it; a block of M
+    # rows is the (nz, M) column-major output of a chunk.  Samples go into the result a block at a
+    # time (_Store), so all of z is never held beside the result.
+    M = loop.samples_per_chunk
+    B = np.empty((M + 1, loop.nz))
+    B[0] = loop.initial()
+    store = _Store(loop, fns, n_samples + 1, name, tuple(events))
+    p_slice = slice(loop.nx + 1, loop.nz)
+    i = 0
+    with _progress(progress, n_samples, name) as advance:
+        while i < n_samples:
+            if i in stops:
+                # From the event time on (its own sample included) the plant has the new parameters.
+                B[0, p_slice] = stops[i].p
+            later = bisect.bisect_right(stop_at, i)
+            stop = stop_at[later] if later < len(stop_at) else n_samples
+            if stop - i >= M:
+                chunk(B[0], B[1:1 + M])
+                k = M
+            else:
+                for j in range(stop - i):
+                    sample(B[j], B[j + 1])
+                k = stop - i
+            _check(B[1:1 + k, : loop.nx], (i + 1 + np.arange(k)) * output_dt, state_bound)
+            store.put(i, B[:k])          # samples i .. i + k - 1 (sample i + k may still get an event)
+            B[0] = B[k]
+            i += k
+            advance(k)
+    store.put(n_samples, B[:1])
+    result = store.result()
+    result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
+    return result
+
+
+class _Store:
+    """The SimResult of a run, filled a block of samples at a time: SimResult.from_states on each
+    block (it owns the layout of z and of the signals) is copied into arrays of all N samples,
+    allocated at the first block -- every ndarray field, and every ndarray of a dict field."""
+
+    def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple):
+        self.loop, self.n, self.name, self.events = loop, n, name, events
+        self.block, self.single = buffered(fns.signal_chunk), buffered(fns.signal_vector)
+        self.S = np.empty((loop.samples_per_chunk, sum(size for _, size in loop.signal_layout)))
+        self.first, self.full = None, {}
+
+    def put(self, i: int, Z: np.ndarray) -> None:
+        S = self.S[: Z.shape[0]]
+        _signals(self.loop, self.block, self.single, Z, S)
+        part = SimResult.from_states(self.loop, Z, S, name=self.name, events=self.events)
+        if self.first is None:
+            self.first = part
+            self.full = {key: np.empty((self.n, *a.shape[1:]), a.dtype) for key, a in _arrays(part)}
+        for key, a in _arrays(part):
+            self.full[key][i:i + Z.shape[0]] = a
+
+    def result(self) -> SimResult:
+        fields = {}
+        for (f, sub), a in self.full.items():
+            if sub is None:
+                fields[f] = a
+            else:
+                fields.setdefault(f, {})[sub] = a
+        return dataclasses.replace(self.first, **fields)
+
+
+def _arrays(result: SimResult):
+    """((field, None), array) and ((field, key), array) of the per-sample arrays of a SimResult."""
+    for f in dataclasses.fields(result):
+        v = getattr(result, f.name)
+        if isinstance(v, np.ndarray):
+            yield (f.name, None), v
+        elif isinstance(v, dict) and v and all(isinstance(a, np.ndarray) for a in v.values()):
+            for key, a in v.items():
+                yield (f.name, key), a
+
+
+def _signals(loop: ClosedLoop, block, single, Z: np.ndarray, S: np.ndarray) -> None:
+    """S (k, n_sig) = the logged signals of the k states Z (k, nz): one call for a whole chunk."""
+    if Z.shape[0] == loop.samples_per_chunk:
+        block(Z, S)
+    else:
+        for j in range(Z.shape[0]):
+            single(Z[j], S[j])
+
+
+def _functions(loop: ClosedLoop, compiled: bool):
+    if compiled:
+        try:
+            return loop.compiled()
+        except CompilerError as exc:
+            warn_no_compiler(str(exc).splitlines()[0])
+    return loop.functions()
+
+
+def _check(X: np.ndarray, t: np.ndarray, bound: float) -> None:
+    """X: (k, nx) states at the times t; raise at the first sample that is not finite or not
+    inside the bound."""
+    if np.abs(X).max() <= bound:          # the common case, one pass (NaN compares False)
+        return
+    finite = np.isfinite(X).all(axis=1)
+    inside = finite & (np.abs(np.where(np.isfinite(X), X, 0)).max(axis=1) <= bound)
+    if not inside.all():
+        j = int(np.argmin(inside))
+        reason = "state is NaN/Inf" if not finite[j] else f"|state| exceeded the bound {bound:g}"
+        raise SimulationDiverged(float(t[j]), reason)
+
+
+class _progress:
+    """A rich progress bar over samples, or nothing."""
+
+    def __init__(self, show: bool, total: int, name: str):
+        self.show, self.total, self.name = show, total, name
+
+    def __enter__(self):
+        if not self.show:
+            return lambda n: None
+        from rich.markup import escape
+        from rich.progress import BarColumn, Progress, TimeRemainingColumn, TextColumn
+        # The name comes from the scenario file: text, never markup.
+        self.bar = Progress(TextColumn(f"[bold]{escape(self.name)}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+                            TimeRemainingColumn(), transient=True)
+        self.bar.__enter__()
+        task = self.bar.add_task(self.name, total=self.total)
+        return lambda n: self.bar.advance(task, n)
+
+    def __exit__(self, *exc):
+        if self.show:
+            self.bar.__exit__(*exc)
+        return False
