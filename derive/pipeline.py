@@ -9,6 +9,7 @@ from .base_params import BaseParameters, derive_base_parameters
 from .chain import PlanarChain, chain_of, planar_chain
 from .functions import PREFIX, build_functions, robot_prefix
 from .lagrange import Dynamics, derive_dynamics
+from .lemmas import robot_lemmas
 from .regressor import Regressor, derive_regressor, derive_standard_regressor, with_friction
 
 
@@ -51,6 +52,7 @@ class Derivation:
             "theta_friction_names": list(reg_f.names),
             "theta_b": [str(e) for e in self.base.theta_b],
             "base_columns": list(self.base.independent),
+            "lemmas": robot_lemmas(self),
         }
         if self.description is not None:
             d = self.description
