@@ -71,14 +71,17 @@ from dataclasses import dataclass
 import control
 import numpy as np
 import scipy.linalg
-import scipy.optimize
+
+# The realization and the frequency-domain pieces live beside this module; positive_real() below
+# composes them into the two tests and the verdict.
+from rrarm.stability.pr_conditions import (axis_residues, limit_at_infinity, merge, null_split,
+                                           pencil_eigs, phi, phi_margin, split_off_axis)
+from rrarm.stability.pr_realization import as_abcd
 
 __all__ = ["PositiveRealResult", "as_abcd", "positive_real"]
 
 # An eigenvalue of (balanced) A is on the imaginary axis when |Re| <= _AXIS_TOL * max(1, ||A||).
 _AXIS_TOL = 1e-9
-# Rank decisions on D + D^T, relative to max(1, ||D + D^T||).
-_RANK_TOL = 1e-10
 # Sweep: w = 0 plus a log grid from (slowest pole)/10^_DECADES to (fastest pole)*10^_DECADES.
 _DECADES = 3
 
@@ -125,243 +128,6 @@ class PositiveRealResult:
     reason: str
 
 
-# ---------------------------------------------------------------------------------------------
-# input conversion
-
-
-def _check_abcd(A, B, C, D):
-    """Float arrays with consistent shapes; Z must be square and finite."""
-    A, B, C, D = (np.atleast_2d(np.asarray(X, dtype=float)) for X in (A, B, C, D))
-    if A.size == 0:
-        # A static Z = D: zero states, keep the other shapes consistent.
-        A = np.zeros((0, 0))
-        B = B.reshape(0, D.shape[1]) if B.size == 0 else B
-        C = C.reshape(D.shape[0], 0) if C.size == 0 else C
-    n = A.shape[0]
-    p, m = D.shape
-    if A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    if B.shape != (n, m) or C.shape != (p, n):
-        raise ValueError(
-            f"inconsistent shapes: A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}; "
-            f"need A (n, n), B (n, m), C (p, n), D (p, m)"
-        )
-    if p != m:
-        raise ValueError(
-            f"Z(s) must be square for a positive-real test: it has {p} outputs and {m} inputs"
-        )
-    if m == 0:
-        raise ValueError("Z(s) has no inputs")
-    for name, X in zip("ABCD", (A, B, C, D)):
-        if not np.all(np.isfinite(X)):
-            raise ValueError(f"{name} contains NaN or Inf")
-    return A, B, C, D
-
-
-def _tf_to_abcd(G):
-    """Realize a (MIMO) TransferFunction entry by entry.
-
-    python-control converts MIMO transfer functions only with slycot, so each entry is realized
-    with control.tf2ss and the realizations are stacked block-diagonally (entry (i, j) is driven
-    by input j and read by output i). The result is not minimal for MIMO Z, but its extra modes
-    are copies of the entries' poles, so they change neither stability nor Phi. Common factors
-    of an entry are not cancelled: they become hidden modes, which count for stability (module
-    docstring); call G.minreal() first when the cancelled Z is meant.
-    """
-    p, m = G.noutputs, G.ninputs
-    if p != m:
-        raise ValueError(
-            f"Z(s) must be square for a positive-real test: it has {p} outputs and {m} inputs"
-        )
-    for i in range(p):
-        for j in range(m):
-            num = np.trim_zeros(np.atleast_1d(G.num_list[i][j]).astype(float), "f")
-            den = np.trim_zeros(np.atleast_1d(G.den_list[i][j]).astype(float), "f")
-            if num.size > den.size:
-                raise ValueError(
-                    f"Z(s) is improper: entry ({i}, {j}) has numerator degree {num.size - 1} > "
-                    f"denominator degree {den.size - 1}; eq. 26 needs a proper "
-                    f"Z(s) = D + C (sI - A)^-1 B"
-                )
-    blocks = []
-    for i in range(p):
-        for j in range(m):
-            # No minreal here: its default tolerance (~1.5e-5 |z|) cancels lightly damped
-            # pole-zero pairs that decide the verdict.
-            gij = control.tf(G.num_list[i][j], G.den_list[i][j])
-            blocks.append((i, j, control.tf2ss(gij)))
-    n = sum(s.nstates for _, _, s in blocks)
-    A = np.zeros((n, n))
-    B = np.zeros((n, m))
-    C = np.zeros((p, n))
-    D = np.zeros((p, m))
-    k = 0
-    for i, j, s in blocks:
-        r = slice(k, k + s.nstates)
-        A[r, r] = s.A
-        B[r, j] = s.B[:, 0]
-        C[i, r] = s.C[0, :]
-        D[i, j] = s.D[0, 0]
-        k += s.nstates
-    return A, B, C, D
-
-
-def as_abcd(sys):
-    """(A, B, C, D) float arrays of a TransferFunction, StateSpace or (A, B, C, D) tuple.
-
-    Raises ValueError for an improper transfer function, a non-square system, a discrete-time
-    system, inconsistent shapes or non-finite entries; TypeError for anything else.
-    """
-    if isinstance(sys, control.TransferFunction):
-        if not sys.isctime():
-            raise ValueError("positive realness is tested here for continuous-time systems only")
-        return _check_abcd(*_tf_to_abcd(sys))
-    if isinstance(sys, control.StateSpace):
-        if not sys.isctime():
-            raise ValueError("positive realness is tested here for continuous-time systems only")
-        return _check_abcd(sys.A, sys.B, sys.C, sys.D)
-    if isinstance(sys, (tuple, list)) and len(sys) == 4:
-        return _check_abcd(*sys)
-    raise TypeError(
-        f"expected a control.TransferFunction, a control.StateSpace or an (A, B, C, D) tuple, "
-        f"got {type(sys).__name__}"
-    )
-
-
-# ---------------------------------------------------------------------------------------------
-# pieces of the test
-
-
-def _Z(A, B, C, D, w):
-    """Z(jw) for an array of w: (K, m, m) complex."""
-    w = np.atleast_1d(np.asarray(w, dtype=float))
-    n = A.shape[0]
-    if n == 0:
-        return np.broadcast_to(D.astype(complex), (w.size, *D.shape)).copy()
-    sI_A = 1j * w[:, None, None] * np.eye(n) - A
-    return D + C @ np.linalg.solve(sI_A, np.broadcast_to(B, (w.size, *B.shape)))
-
-
-def _phi(A, B, C, D, w):
-    """Phi(w) = Z(jw) + Z(jw)^H: (K, m, m) Hermitian."""
-    Z = _Z(A, B, C, D, w)
-    return Z + np.conj(np.swapaxes(Z, -1, -2))
-
-
-def _split_off_axis(A, B, C, axis_tol):
-    """Split the realization into the part without imaginary-axis poles and the part with them.
-
-    Ordered real Schur form A = U T U^T with the off-axis eigenvalues first, then the Sylvester
-    equation T11 X - X T22 + T12 = 0 block-diagonalizes T, so
-    Z = D + C1 (sI - T11)^-1 B1 + C2 (sI - T22)^-1 B2. Returns (A1, B1, C1), (A2, B2, C2).
-    """
-    T, U, k = scipy.linalg.schur(A, output="real", sort=lambda re, im: abs(re) > axis_tol)
-    T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
-    if 0 < k < A.shape[0]:
-        X = scipy.linalg.solve_sylvester(T11, -T22, -T12)
-    else:
-        X = np.zeros((k, A.shape[0] - k))
-    Bt = U.T @ B
-    Ct = C @ U
-    # S = [[I, X], [0, I]]: S^-1 T S = diag(T11, T22); B -> S^-1 B, C -> C S.
-    B1 = Bt[:k] - X @ Bt[k:]
-    C2 = Ct[:, k:] + Ct[:, :k] @ X
-    return (T11, B1, Ct[:, :k]), (T22, Bt[k:], C2)
-
-
-def _axis_residues(A2, B2, C2):
-    """Check the imaginary-axis poles: simple, with Hermitian PSD residues.
-
-    Returns (ok, reason, w_bad): w_bad is the frequency of a pole whose residue is not Hermitian
-    (then Phi is unbounded below next to it), else None. A2 holds only imaginary-axis eigenvalues;
-    its eigenvectors give the residue at each distinct pole jw0 as the sum of (C2 v_i)(u_i B2)
-    over the eigenvalues in it.
-    """
-    lam, V = scipy.linalg.eig(A2)
-    if np.linalg.cond(V) > 1e8:
-        return False, (
-            "A has a Jordan block on the imaginary axis (a multiple pole there), so Z is not PR"
-        ), None
-    Vinv = np.linalg.inv(V)
-    scale = max(1.0, np.abs(lam).max())
-    done = np.zeros(lam.size, bool)
-    for i in range(lam.size):
-        if done[i]:
-            continue
-        same = np.abs(lam - lam[i]) <= 1e-7 * scale
-        done |= same
-        K = (C2 @ V[:, same]) @ (Vinv[same] @ B2)  # residue of Z at lam[i]
-        size = max(np.abs(K).max(), 1e-300)
-        w0 = lam[i].imag
-        if np.abs(K - K.conj().T).max() > 1e-7 * size:
-            return False, f"the residue of Z at the pole s = {w0:.6g}j is not Hermitian", abs(w0)
-        kmin = np.linalg.eigvalsh((K + K.conj().T) / 2).min()
-        if kmin < -1e-7 * size:
-            return False, (
-                f"the residue of Z at the pole s = {w0:.6g}j is not positive semidefinite "
-                f"(eigenvalue {kmin:.3g})"
-            ), None
-    return True, "", None
-
-
-def _pencil_eigs(A, B, C, R, wc):
-    """Finite eigenvalues of the extended Hamiltonian pencil of Phi(s) = Z(s) + Z(-s)^T.
-
-    Returns None when the pencil is singular (det Phi(s) = 0 identically, e.g. a rank-one Z).
-    wc : frequency scale of the system (largest pole modulus), where regularity is probed.
-    """
-    n, m = B.shape
-    if n == 0:
-        return np.zeros(0, complex)
-    M = np.block([
-        [A, np.zeros((n, n)), B],
-        [np.zeros((n, n)), -A.T, -C.T],
-        [C, B.T, R],
-    ])
-    E = scipy.linalg.block_diag(np.eye(2 * n), np.zeros((m, m)))
-    # Regularity: M - s E must be invertible at a generic s. Probe at the system's own frequency
-    # scale: for |s| >> ||M|| the singular E would dominate and look rank deficient.
-    for s0 in (0.37 + 1.13j, -0.71 + 0.29j):
-        sv = np.linalg.svd(M - s0 * wc * E, compute_uv=False)
-        if sv[-1] <= 1e-12 * sv[0]:
-            return None
-    alpha, beta = scipy.linalg.eig(M, E, right=False, homogeneous_eigvals=True)
-    finite = np.abs(beta) > 1e-12 * np.abs(alpha)
-    lam = alpha[finite] / beta[finite]
-    return lam[np.isfinite(lam)]
-
-
-def _null_split(R):
-    """Range / null space of the symmetric R = D + D^T: (U1, R1, U2)."""
-    r, U = np.linalg.eigh(R)
-    keep = r > _RANK_TOL * max(1.0, np.abs(r).max())
-    return U[:, keep], np.diag(r[keep]), U[:, ~keep]
-
-
-def _limit_at_infinity(A, B, C, U1, R1, U2):
-    """Smallest eigenvalue of L = lim w^2 Phi on ker(D + D^T) (condition iii), or None.
-
-    From the Markov expansion Phi(w) = R + sum_k M_k / (jw)^k, M_k = H_k + (-1)^k H_k^T,
-    H_k = C A^(k-1) B: on U2 the 1/w term is U2^T M_1 U2 / j (must vanish, otherwise Phi is
-    indefinite for large w and w^2 Phi diverges: -inf), and a Schur complement against the R1
-    block gives L = -U2^T M_2 U2 - S R1^-1 S^T with S = U2^T M_1 U1.
-    """
-    if U2.shape[1] == 0:
-        return None
-    if A.shape[0] == 0:
-        return 0.0
-    H1 = C @ B
-    H2 = C @ A @ B
-    M1 = H1 - H1.T
-    M2 = H2 + H2.T
-    size = max(np.abs(C).max() * np.abs(B).max(), 1e-300)
-    if np.abs(U2.T @ M1 @ U2).max() > 1e-9 * size:
-        return -np.inf
-    S = U2.T @ M1 @ U1
-    L = -U2.T @ M2 @ U2
-    if S.size:
-        L = L - S @ np.linalg.solve(R1, S.T)
-    return float(np.linalg.eigvalsh((L + L.T) / 2).min())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -412,14 +178,14 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
         worst = poles[np.argmax(poles.real)]
         pole_reason = f"A has an eigenvalue in the open right half plane ({worst:.6g})"
     if np.any(on_axis):
-        (A0, B0, C0), (A2, B2, C2) = _split_off_axis(A, B, C, axis_tol)
-        ok, why, w_bad = _axis_residues(A2, B2, C2)
+        (A0, B0, C0), (A2, B2, C2) = split_off_axis(A, B, C, axis_tol)
+        ok, why, w_bad = axis_residues(A2, B2, C2)
         if not ok and poles_ok:
             poles_ok, pole_reason = False, why
     R = D + D.T
     feedthrough = float(np.linalg.eigvalsh(R).min())
-    U1, R1, U2 = _null_split(R)
-    limit = _limit_at_infinity(A, B, C, U1, R1, U2)
+    U1, R1, U2 = null_split(R)
+    limit = limit_at_infinity(A, B, C, U1, R1, U2)
 
     # Frequency scale and the congruence Phi_n = T Phi T (module docstring).
     mods = np.abs(np.linalg.eigvals(A0)) if A0.shape[0] else np.zeros(0)
@@ -431,7 +197,7 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
 
     def lam_min(w, normalized=True):
         w = np.atleast_1d(np.asarray(w, dtype=float))
-        Phi = _phi(A0, B0, C0, D, w)
+        Phi = phi(A0, B0, C0, D, w)
         if normalized and U2.shape[1]:
             t = np.sqrt(1.0 + (w / wc) ** 2)[:, None, None]
             Tw = P1 + t * P2
@@ -440,7 +206,7 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
         return lam[:, 0], np.abs(lam).max(axis=1), np.abs(lam).min(axis=1)
 
     # 1. KYP / Hamiltonian pencil: candidate frequencies, between them and beyond.
-    eigs = _pencil_eigs(A0, B0, C0, R, wc)
+    eigs = pencil_eigs(A0, B0, C0, R, wc)
     singular_pencil = eigs is None
     if singular_pencil:
         eigs = np.zeros(0, complex)
@@ -464,7 +230,7 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
     scale = max(size_k.max(), size_s.max())
     thr = tol * scale
     # The candidates where Phi is singular (to tol) are the true crossings / touch points.
-    crossings = _merge(edges[zero_k[: edges.size] <= thr], wc)
+    crossings = merge(edges[zero_k[: edges.size] <= thr], wc)
     limit_ok = True
     if limit is not None:
         # Phi_n -> L / wc^2 on ker R: compare in the same units as the sweep.
@@ -481,7 +247,7 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
     sweep_spr = sweep_pr and hurwitz and sweep_phi_pd and limit_ok
     agree = (kyp_pr, kyp_spr) == (sweep_pr, sweep_spr)
 
-    margin, w_min = _margin(lambda w: lam_min(w, normalized=False)[0], grid_s, grid_k, feedthrough)
+    margin, w_min = phi_margin(lambda w: lam_min(w, normalized=False)[0], grid_s, grid_k, feedthrough)
     if w_bad is not None:
         # A non-Hermitian residue K at jw0 adds (K - K^H) / (j (w - w0)) to Phi: unbounded,
         # both signs.
@@ -501,48 +267,6 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
         feedthrough=feedthrough, limit=limit, crossings=crossings,
         poles=tuple(complex(p) for p in poles), lmi_pr=lmi_pr, reason=reason,
     )
-
-
-def _merge(w, wc):
-    """Sorted frequencies with near-duplicates merged.
-
-    A touch point (double root of det Phi) splits numerically into a pair about sqrt(eps) apart.
-    """
-    out = []
-    for x in np.sort(w):
-        if not out or x - out[-1] > 1e-6 * x + np.sqrt(np.finfo(float).eps) * wc:
-            out.append(float(x))
-    return tuple(out)
-
-
-def _margin(f, grid_s, grid_k, feedthrough):
-    """inf over [0, oo] of lambda_min(Phi(w)): grids, then minimize_scalar near the best point.
-
-    f maps an array of w to lambda_min(Phi(w)). The value at w = oo is lambda_min(D + D^T).
-    """
-    grid = np.unique(np.concatenate([grid_s, grid_k]))
-    vals = f(grid)
-    i = int(np.argmin(vals))
-    best_w, best = float(grid[i]), float(vals[i])
-    if 0 < i < grid.size - 1 and grid[i - 1] > 0:
-        # Interior minimum: refine in log w between the neighbours.
-        res = scipy.optimize.minimize_scalar(
-            lambda u: f(10.0**u)[0],
-            bounds=(np.log10(grid[i - 1]), np.log10(grid[i + 1])),
-            method="bounded", options={"xatol": 1e-10},
-        )
-        if res.fun < best:
-            best_w, best = float(10.0**res.x), float(res.fun)
-    elif i < grid.size - 1:
-        res = scipy.optimize.minimize_scalar(
-            lambda w: f(w)[0], bounds=(grid[max(i - 1, 0)], grid[i + 1]),
-            method="bounded", options={"xatol": 1e-12 * max(1.0, grid[i + 1])},
-        )
-        if res.fun < best:
-            best_w, best = float(res.x), float(res.fun)
-    if feedthrough < best:
-        return feedthrough, np.inf
-    return best, best_w
 
 
 def _reason(*, is_pr, is_spr, agree, poles_ok, pole_reason, hurwitz, margin, w_min, thr, limit,
