@@ -4,7 +4,7 @@ Quantities: H (inertia), C (Coriolis), G (gravity), Y (regressor), forward and i
 of the RR arm with the paper's default parameters (docs/design.md §2).  Candidates, all timed in the
 same run:
 
-- C loop: bench/c/dynamics_loop.c over generated/rrarm_dynamics.c, gcc -O3, 10^6 calls over 65536
+- C loop: bench/c/dynamics_loop.c over generated/rr/rrarm_rr_dynamics.c, gcc -O3, 10^6 calls over 65536
   varying states (built into a temporary folder on every run: it takes a second);
 - Pinocchio C++: the same loop over pinocchio::crba / computeCoriolisMatrix /
   computeGeneralizedGravity / computeJointTorqueRegressor / aba / rnea (bench/cpp/pinocchio_loop.cpp,
@@ -37,7 +37,7 @@ PIN_NAMES = {"H": "crba", "C": "computeCoriolisMatrix", "G": "computeGeneralized
              "Y": "computeJointTorqueRegressor", "forward_dynamics": "aba", "inverse_dynamics": "rnea"}
 BATCH_N = 10_000
 BATCH_TARGET_NS = 30.0
-GENERATED = ROOT / "generated"
+GENERATED = ROOT / "generated" / "rr"
 
 
 def add_arguments(group) -> None:
@@ -72,7 +72,7 @@ def _cc() -> str:
 def build_c_loop(folder: Path) -> tuple[Path | None, str]:
     exe = folder / "dynamics_loop"
     cmd = [_cc(), "-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-Wall", "-Werror", f"-I{BENCH_DIR / 'c'}", f"-I{GENERATED}",
-           str(BENCH_DIR / "c" / "dynamics_loop.c"), str(GENERATED / "rrarm_dynamics.c"), "-o", str(exe), "-lm"]
+           str(BENCH_DIR / "c" / "dynamics_loop.c"), str(GENERATED / "rrarm_rr_dynamics.c"), "-o", str(exe), "-lm"]
     if shutil.which(cmd[0]) is None:
         return None, f"C compiler '{cmd[0]}' not found"
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -232,7 +232,8 @@ def run(args):
                   "forward_dynamics": (q, qd, tau), "inverse_dynamics": (q, qd, a)}
     batch_args = {"H": (Q,), "C": (Q, QD), "G": (Q,), "Y": (Q, QD, U, A),
                   "forward_dynamics": (Q, QD, U), "inverse_dynamics": (Q, QD, A)}
-    takes_p = {k: k != "Y" for k in QUANTITIES}
+    # The generated functions all take p (Y ignores it for eq. 22's theta); the lambdified Y does not.
+    takes_p = {k: True for k in QUANTITIES}
 
     notes: list[str] = []
     cand: list[Candidate] = []
@@ -244,7 +245,7 @@ def run(args):
         cand += [Candidate(f"rrarm:{k}", getattr(arm, k), sa),
                  Candidate(f"batch:{k}", getattr(arm, k + "_batch"), batch_args[k], per=BATCH_N),
                  Candidate(f"casadi:{k}", casadi[k], sa + pa),
-                 Candidate(f"lambdify:{k}", lam[k], sa + pa)]
+                 Candidate(f"lambdify:{k}", lam[k], sa + (pa if k != "Y" else ()))]
 
     try:
         import pinocchio as pin
@@ -295,7 +296,7 @@ def run(args):
         "(fewer, e.g. 1024 cycled, let the branch predictor learn libm's sin/cos paths and halve the time), "
         "the two loop binaries run alternately.  Python: one fixed state per call, timeit loops of ~20 ms, all "
         f"candidates interleaved (the ~10 ns of the timeit loop are included); batch: {BATCH_N} random states.",
-        f"C loop: `{c_info}` over generated/rrarm_dynamics.c as its own translation unit (real calls, no LTO)."
+        f"C loop: `{c_info}` over generated/rr/rrarm_rr_dynamics.c as its own translation unit (real calls, no LTO)."
         if c_exe else f"C loop: not run ({c_info}).",
         f"Pinocchio C++: {pin_info}." if pin_exe else f"Pinocchio C++: not run ({pin_info}); the C column is compared with Pinocchio's Python calls.",
         "Pinocchio: " + ", ".join(f"{k} = `pin.{v}`" for k, v in PIN_NAMES.items()) + ". `crba` fills the upper "
@@ -362,7 +363,7 @@ def _agreement(arm, lam, casadi, p, q, qd, u, a, tau, pin, model, data) -> str:
     worst = {"CasADi": 0.0, "lambdify": 0.0}
     for k, r in ref.items():
         extra = () if k == "Y" else (p,)
-        worst["CasADi"] = max(worst["CasADi"], float(np.max(np.abs(np.array(casadi[k](*args[k], *extra)).reshape(r.shape) - r))))
+        worst["CasADi"] = max(worst["CasADi"], float(np.max(np.abs(np.array(casadi[k](*args[k], p)).reshape(r.shape) - r))))
         worst["lambdify"] = max(worst["lambdify"], float(np.max(np.abs(np.asarray(lam[k](*args[k], *extra), float).reshape(r.shape) - r))))
     y_check = float(np.max(np.abs(arm.Y(q, qd, qd, a) @ arm.theta - arm.inverse_dynamics(q, qd, a))))
     text = (f"Agreement with rrarm at a random state (max abs difference): CasADi {worst['CasADi']:.1e}, "
