@@ -5,8 +5,9 @@ Every run folder holds a marker, `.rrarm-run`, a small JSON file naming the tool
 and the files of the run.  An existing folder is replaced only when it is recognisably a run
 folder (the marker, and no file beyond those it lists) or empty.  The run is written into a
 hidden folder `.NAME.XXXXXXXX/run` beside the target and swapped into place at the end, under
-a lock `.NAME.lock` in the same parent folder, so that two runs onto the same target follow one
-another; the lock file is removed on release.
+a lock `.NAME.rrarm-lock` in the same parent folder, so that two runs onto the same target follow
+one another; the lock file holds LOCK_MARKER and is removed on release.  A file of that name
+that rrarm did not write (other content, a folder) is refused before any work, never deleted.
 """
 from __future__ import annotations
 
@@ -53,7 +54,28 @@ def resolve_target(raw: str, shown: str) -> Path:
     if home is not None and (target == home or target in home.parents):
         raise OutDirError(f"{shown} is the home folder or a parent of it; name a folder of its own")
     check_replaceable(target, shown)
+    lock = lock_path(target)
+    if os.path.lexists(lock) and not _is_our_lock(lock):
+        raise OutDirError(f"{lock} exists and was not written by rrarm-sim; remove it or choose another folder")
     return target
+
+
+LOCK_MARKER = b"rrarm-sim output lock\n"
+
+
+def lock_path(target: Path) -> Path:
+    return target.with_name(f".{target.name}.rrarm-lock")
+
+
+def _is_our_lock(path: Path) -> bool:
+    """An rrarm lock: a regular file, empty (just created by another run) or holding the marker."""
+    try:
+        if path.is_symlink() or not path.is_file():
+            return False
+        with open(path, "rb") as fh:
+            return fh.read(len(LOCK_MARKER) + 1) in (b"", LOCK_MARKER)
+    except OSError:
+        return False
 
 
 def check_replaceable(target: Path, shown: str) -> None:
@@ -189,10 +211,10 @@ def _exchange(a: Path, b: Path) -> bool:
 
 @contextmanager
 def _locked(target: Path):
-    """An exclusive flock on `.NAME.lock` beside the target, deleted by its holder on release.
-    A waiter that wakes up holding a deleted file's lock (its path no longer names the same
-    file) starts over, so at most one process ever holds the lock of the current file."""
-    path = target.with_name(f".{target.name}.lock")
+    """An exclusive flock on `.NAME.rrarm-lock` beside the target, deleted by its holder on
+    release.  A waiter that wakes up holding a deleted file's lock (its path no longer names the
+    same file) starts over, so at most one process ever holds the lock of the current file."""
+    path = lock_path(target)
     while True:
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
@@ -207,6 +229,8 @@ def _locked(target: Path):
         if (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino):
             break
         os.close(fd)
+    if st.st_size == 0:
+        os.write(fd, LOCK_MARKER)      # what _is_our_lock recognises
     try:
         yield
     finally:

@@ -14,6 +14,9 @@ so ``!!python/object`` and unknown tags stay refused (yaml.constructor.Construct
 """
 from __future__ import annotations
 
+import os
+import re
+import stat
 from pathlib import Path
 
 import yaml
@@ -35,6 +38,10 @@ class YAMLRefused(ValueError):
 
 
 class ScenarioLoader(yaml.SafeLoader):
+    """yaml.SafeLoader with the checks above, and numbers read as YAML 1.2 reads them: `1e-3` is
+    a float (YAML 1.1, PyYAML's default, needs a dot and makes it the string '1e-3'), and `1:30`
+    is not the sexagesimal 90 (it stays a string, which the schema then refuses)."""
+
     def __init__(self, stream):
         super().__init__(stream)
         self._path: list[str] = []       # keys and indices from the top to the value being composed
@@ -97,6 +104,20 @@ class ScenarioLoader(yaml.SafeLoader):
             raise self._refuse(f"more than {MAX_NODES} values in the file, aliases expanded "
                                "(rrarm.sim.limits.MAX_NODES)", event)
 
+    def construct_object(self, node, deep=False):
+        # An explicit tag with a value it cannot hold (`!!float "abc"`, `!!bool maybe`,
+        # `!!timestamp x`) fails inside SafeConstructor with a bare ValueError / KeyError: make it
+        # a ConstructorError with its line, which load_mapping reports in one line.
+        try:
+            return super().construct_object(node, deep=deep)
+        except (yaml.YAMLError, YAMLRefused):
+            raise
+        except (ValueError, KeyError, TypeError, AttributeError, OverflowError, IndexError):
+            value = node.value if isinstance(node, ScalarNode) else type(node).__name__
+            raise yaml.constructor.ConstructorError(
+                None, None, f"the value {value!r} cannot be read as {node.tag.rsplit(':', 1)[-1]}",
+                node.start_mark) from None
+
     def construct_mapping(self, node, deep=False):
         if isinstance(node, MappingNode):
             seen = {}
@@ -116,6 +137,34 @@ class ScenarioLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+def _yaml12_numbers(loader_cls) -> None:
+    """Replace the YAML 1.1 int/float resolvers of loader_cls with YAML 1.2 core-schema ones."""
+    numeric = {"tag:yaml.org,2002:int", "tag:yaml.org,2002:float"}
+    loader_cls.yaml_implicit_resolvers = {
+        first: [(tag, rx) for tag, rx in resolvers if tag not in numeric]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    loader_cls.add_implicit_resolver("tag:yaml.org,2002:int", re.compile(r"^(?:[-+]?[0-9]+|0x[0-9a-fA-F]+)$"),
+                                     list("-+0123456789"))
+    loader_cls.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+        list("-+0123456789."))
+
+
+_yaml12_numbers(ScenarioLoader)
+
+
+def _construct_int(loader, node):
+    # Decimal digits are decimal (YAML 1.2): SafeConstructor would read `017` as octal 15.
+    value = loader.construct_scalar(node)
+    if re.fullmatch(r"[-+]?[0-9]+", value):
+        return int(value, 10)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+ScenarioLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
 def load_yaml(text: str):
     """The single document of `text` as Python data; YAMLRefused or yaml.YAMLError if refused."""
     loader = ScenarioLoader(text)
@@ -130,6 +179,9 @@ def load_mapping(path) -> dict:
     file cannot be read, is larger than MAX_FILE_BYTES, is not UTF-8, not valid YAML, refused
     above, or not a mapping."""
     try:
+        # A FIFO or a device would block open() or read() forever: only regular files.
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            raise YAMLRefused("", "not a regular file")
         with open(Path(path), "rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)        # never read a huge file whole
     except OSError as exc:

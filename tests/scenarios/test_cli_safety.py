@@ -390,3 +390,32 @@ def test_permission_denied_while_staging_exits_2_before_running(tmp_path, capsys
     assert code == 2
     assert one_line(cap.err) == f"error: {pd_yaml}: --out: cannot write {tmp_path / 'sub' / 'r'}: Permission denied"
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the lock file is rrarm's own -------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["file", "folder"])
+def test_a_users_file_at_the_lock_name_is_refused_and_kept(capsys, paths, tmp_path, kind):
+    """A `.NAME.rrarm-lock` that rrarm did not write (a note, a folder) is never deleted: exit 2
+    before any work, one line naming it."""
+    out = tmp_path / "r4"
+    lock = outdir.lock_path(out)
+    if kind == "file":
+        lock.write_text("my notes\n")
+    else:
+        lock.mkdir()
+    code = main([str(paths.scenarios / "pd.yaml"), "--out", str(out), "--t-final", "0.1", "--no-progress",
+                 "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "not written by rrarm-sim" in err, err
+    assert not out.exists()
+    assert (lock.read_text() == "my notes\n") if kind == "file" else lock.is_dir()
+
+
+def test_a_stale_rrarm_lock_is_reused(capsys, paths, tmp_path):
+    """A lock left by a killed run (the marker, or empty) does not block the next run."""
+    out = tmp_path / "r5"
+    outdir.lock_path(out).write_bytes(outdir.LOCK_MARKER)
+    code = main([str(paths.scenarios / "pd.yaml"), "--out", str(out), "--t-final", "0.1", "--no-progress",
+                 "--no-figures"])
+    assert code == 0, capsys.readouterr().err
+    assert (out / "metrics.json").is_file() and not outdir.lock_path(out).exists()
