@@ -26,8 +26,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from rrarm.stability.certificates import CertificatesUnavailable, certificate, certificates_path, load_certificates
-from rrarm.stability.verify import verify_scenario
+# The certificates and the checks (numpy, scipy, control) are imported inside the functions, after
+# main() has installed the signal handlers: a Ctrl-C during start-up is then one line too.
 
 EXIT_OK, EXIT_NOT_CERTIFIED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -88,6 +88,7 @@ def render_all(doc: dict, console=None) -> bool:
     each 'broken' variant refused."""
     from rich.table import Table
     console = console or _console()
+    from rrarm.stability.certificates import certificates_path
     table = Table(title=f"stability certificates ({certificates_path()})", show_lines=True)
     for col in ("certificate", "kind", "paper", "V", "Vdot (derived)", "identity", "conditions", "verdict"):
         table.add_column(col, overflow="fold")
@@ -130,6 +131,19 @@ def _subject(rec: dict) -> str:
 
 
 def main(argv=None) -> int:
+    from rrarm.cli.interrupts import Interrupted, raising_on_signals
+    with raising_on_signals():
+        try:
+            return _main(argv)
+        except (Interrupted, KeyboardInterrupt) as exc:
+            name, code = (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 130)
+            print(f"rrarm-verify: interrupted ({name})", file=sys.stderr)
+            return code
+
+
+def _main(argv) -> int:
+    from rrarm.stability.certificates import CertificatesUnavailable, load_certificates
+    from rrarm.stability.verify import verify_scenario
     ap = argparse.ArgumentParser(prog="rrarm-verify", description="Stability certificates of a scenario "
                                  "(or, without a file, all certificates).")
     ap.add_argument("scenario", nargs="?", type=Path, help="scenario YAML file")
