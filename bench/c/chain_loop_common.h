@@ -41,22 +41,6 @@ static void make_states(void) {
     }
 }
 
-static double now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
-}
-
-static int cmp_double(const void* a, const void* b) {
-  double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
-}
-
-static double median(double* x, int n) {
-  qsort(x, (size_t)n, sizeof(double), cmp_double);
-  return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
-}
-
 /* ./loop CALLS REPEATS p_1 ... p_NPAR */
 static void parse_args(int argc, char** argv, long* calls, int* repeats) {
   if (argc != 3 + NPAR) { fprintf(stderr, "usage: %s CALLS REPEATS and %d parameters\n", argv[0], NPAR); exit(2); }
@@ -68,29 +52,6 @@ static void parse_args(int argc, char** argv, long* calls, int* repeats) {
   for (int i = 0; i < NPAR; ++i) P[i] = atof(argv[3 + i]);
 }
 
-#define TIME_LOOP(NAME, ...)                                                      \
-  do {                                                                            \
-    double t_rep[MAX_REPEATS], checksum = 0.0;                                    \
-    {                                                                             \
-      double sum = 0.0;                                                           \
-      for (long k = 0; k < NSTATES; ++k) {                                        \
-        const state_t* st = &states[k & (NSTATES - 1)];                           \
-        __VA_ARGS__;                                                              \
-      }                                                                           \
-      warmup_sink = sum;                                                          \
-    }                                                                             \
-    for (int rep = 0; rep < repeats; ++rep) {                                     \
-      double sum = 0.0;                                                           \
-      double t0 = now_ns();                                                       \
-      for (long k = 0; k < calls; ++k) {                                          \
-        const state_t* st = &states[k & (NSTATES - 1)];                           \
-        __VA_ARGS__;                                                              \
-      }                                                                           \
-      t_rep[rep] = (now_ns() - t0) / (double)calls;                               \
-      if (rep == 0) checksum = sum;                                               \
-    }                                                                             \
-    printf("%s %.3f %.17g\n", NAME, median(t_rep, repeats), checksum);            \
-    fflush(stdout);                                                               \
-  } while (0)
+#include "timing.h"
 
 #endif

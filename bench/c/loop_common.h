@@ -51,22 +51,6 @@ static void make_states(void) {
   }
 }
 
-static double now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
-}
-
-static int cmp_double(const void* a, const void* b) {
-  double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
-}
-
-static double median(double* x, int n) {
-  qsort(x, (size_t)n, sizeof(double), cmp_double);
-  return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
-}
-
 static void parse_args(int argc, char** argv, long* calls, int* repeats) {
   *calls = argc > 1 ? atol(argv[1]) : 1000000;
   *repeats = argc > 2 ? atoi(argv[2]) : 7;
@@ -75,32 +59,6 @@ static void parse_args(int argc, char** argv, long* calls, int* repeats) {
   if (*repeats > MAX_REPEATS) *repeats = MAX_REPEATS;
 }
 
-/* Time the body (the variadic arguments: they use the state `st` and add to `sum`) over `calls`
- * calls, `repeats` times; print the median ns per call and the checksum of the first repeat.
- * An untimed warm-up pass over all the states comes first. */
-#define TIME_LOOP(NAME, ...)                                                      \
-  do {                                                                            \
-    double t_rep[MAX_REPEATS], checksum = 0.0;                                    \
-    {                                                                             \
-      double sum = 0.0;                                                           \
-      for (long k = 0; k < NSTATES; ++k) {                                    \
-        const state_t* st = &states[k & (NSTATES - 1)];                           \
-        __VA_ARGS__;                                                              \
-      }                                                                           \
-      warmup_sink = sum;                                                          \
-    }                                                                             \
-    for (int rep = 0; rep < repeats; ++rep) {                                     \
-      double sum = 0.0;                                                           \
-      double t0 = now_ns();                                                       \
-      for (long k = 0; k < calls; ++k) {                                          \
-        const state_t* st = &states[k & (NSTATES - 1)];                           \
-        __VA_ARGS__;                                                              \
-      }                                                                           \
-      t_rep[rep] = (now_ns() - t0) / (double)calls;                               \
-      if (rep == 0) checksum = sum;                                               \
-    }                                                                             \
-    printf("%s %.3f %.17g\n", NAME, median(t_rep, repeats), checksum);            \
-    fflush(stdout);                                                               \
-  } while (0)
+#include "timing.h"
 
 #endif
