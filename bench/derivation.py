@@ -28,6 +28,7 @@ ORDER = 20
 LINKS = (2, 3, 4, 5, 6, 7, 8)
 SLOW_LINKS = 5          # from this many links on, fewer repetitions
 SLOW_REPEATS = 3
+SLOWEST_LINKS = 7       # from this many links on, one repetition (about 2 minutes each)
 PAPER_MAX_LINKS = 6
 
 
@@ -165,7 +166,7 @@ def run(args):
     limit = args.derive_timeout
     rows, notes = [], []
     for n in links:
-        repeats = min(args.repeats, SLOW_REPEATS) if n >= SLOW_LINKS else args.repeats
+        repeats = (1 if n >= SLOWEST_LINKS else min(args.repeats, SLOW_REPEATS)) if n >= SLOW_LINKS else args.repeats
         # The two tools alternate repetition by repetition would need two live processes; instead
         # each (tool, n) runs its repetitions back to back, rrarm first, then LagrangesMethod.
         ours, ours_out = measure("rrarm", n, repeats, limit)
@@ -192,7 +193,8 @@ def run(args):
     header = ["links", "reps (rrarm/LM)", "rrarm dynamics s", "rrarm derive + functions, standard theta s",
               "rrarm derive + functions, eq. 22 theta s", "LagrangesMethod s", "dynamics / LM", "derive standard / LM"]
     notes = [
-        f"Median over the repetitions (fewer from {SLOW_LINKS} links on); each in a fresh spawned process, SymPy's "
+        f"Median over the repetitions ({SLOW_REPEATS} from {SLOW_LINKS} links on, 1 from {SLOWEST_LINKS}); each in a "
+        "fresh spawned process, SymPy's "
         "cache cleared before each derivation; imports not included.",
         "'rrarm dynamics' (H, C, G, D, fk, J, Jdot) is the like-for-like comparison with LagrangesMethod (mass matrix "
         "and forcing, no C matrix, no simplification).  'derive + functions' adds the regressors Y (with and "
