@@ -41,6 +41,8 @@ def build_report(scenario, results: dict) -> dict:
 
 
 def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -> dict:
+    """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
+    the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations."""
     report = build_report(scenario, results)
     write_timeseries(results, folder / "timeseries.csv")
     (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")

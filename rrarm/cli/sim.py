@@ -1,5 +1,6 @@
 """rrarm-sim SCENARIO.yaml [--out DIR]: run a scenario, write timeseries.csv, metrics.json and the
-figures into DIR (default runs/<scenario name>/), print a metrics table.
+figures into DIR (default runs/<scenario name>/), print a metrics table.  --animate adds
+animation.gif (the arm moving; written into the same hidden folder, so listed in the marker).
 
 Exit codes: 0 success; 2 bad input or an unusable --out (one line on stderr naming the file and
 the field, nothing written), including a write that fails (disk full: the errno text); 3 the
@@ -46,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-memory", type=float, metavar="MB",
                     help="memory budget for the stored samples (default: rrarm.sim.limits.MAX_MEMORY_MB)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--animate", action="store_true", help="also write animation.gif, the arm moving "
+                                                          "(at most 200 frames; rrarm.analysis.animation)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--schema", action="store_true", help="print the scenario JSON Schema and exit")
     return ap
@@ -129,6 +132,9 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             return EXIT_DIVERGED
         try:
             report = write_outputs(scenario, results, stage.run, figures=not args.no_figures)
+            if args.animate:             # before the marker, which lists every file of the run
+                from rrarm.analysis.animation import write_animations
+                write_animations(results, stage.run)
             write_marker(stage.run, scenario.name)
             text, failure = _render(summary, scenario, report)
             stage.install(shown)             # the last step that changes any file

@@ -1,0 +1,168 @@
+"""An animated GIF of a run of a planar arm (`rrarm-sim SCENARIO.yaml --animate`): the stick figure
+of the chain at each frame (rrarm.analysis.kinematics), the tip's path so far, the desired tip
+path, and the simulation time.
+
+Frames: at most MAX_FRAMES (200), subsampled evenly over the stored samples (the first and the
+last sample always among them), played at FPS (20 frames/s): a GIF is a picture of the motion, not
+a real-time replay, so its length is bounded (<= 10 s) whatever the horizon; the time stamp on
+each frame is the simulation time.  Drawn on an object-API Figure with the Agg canvas, like the
+PNG figures (no backend is selected, nothing is shown), by blitting (see write_animation), and
+written by Pillow (a matplotlib dependency) with one palette for all frames: a few ms per frame,
+about a second for a full GIF.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from rrarm.analysis.kinematics import Chain
+
+MAX_FRAMES = 200
+FPS = 20
+SIZE_IN, DPI = 4.5, 80          # 360 x 360 px: legible, and small enough to keep a frame ~10 ms
+
+
+def frame_indices(n_samples: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
+    """Sample indices of the frames: all samples when there are at most max_frames, otherwise
+    max_frames of them evenly spaced, first and last included."""
+    if n_samples < 1 or max_frames < 1:
+        raise ValueError(f"need at least one sample and one frame, got {n_samples} and {max_frames}")
+    if n_samples <= max_frames:
+        return np.arange(n_samples)
+    return np.unique(np.linspace(0, n_samples - 1, max_frames).round().astype(int))
+
+
+def robot_of(result):
+    """The rrarm.Robot a run moved, or None when its plant is not an arm (linear, mass-spring).
+    Read from result.meta['robot'] (a name, folder or Robot); runs that do not record it are of
+    the RR arm, the only robot the simulator knew before meta['robot'] (plant kinds 'rr_arm',
+    'rr_arm_wall')."""
+    from rrarm.model.robot import Robot
+    meta = getattr(result, "meta", {}) or {}
+    robot = meta.get("robot")
+    if robot is None:
+        if "arm" not in str(meta.get("plant", "")):
+            return None
+        robot = "rr"
+    if not isinstance(robot, Robot):
+        robot = Robot.load(robot)
+    return robot if robot.n == np.shape(result.q)[1] else None
+
+
+def chain_of(result, robot) -> Chain:
+    """The chain with the plant's true lengths when result.p holds the robot's parameters."""
+    p = np.asarray(getattr(result, "p", np.zeros((0, 0))))
+    row = p[0] if p.ndim == 2 and p.shape[1] == len(robot.parameter_names) else None
+    return Chain.of(robot, row)
+
+
+def _desired_tip_path(result, chain: Chain) -> np.ndarray | None:
+    """(N, 2): the task-space reference x_d when the run has one, else the tip path of q_d."""
+    desired = getattr(result, "desired", {}) or {}
+    if "x_d" in desired:
+        return np.asarray(desired["x_d"], float)
+    if "q_d" in desired:
+        return chain.points(desired["q_d"])[1][:, -1]
+    return None
+
+
+def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps: int = FPS) -> Path:
+    """Write the GIF of ``result`` to ``path``; ``robot`` defaults to robot_of(result).
+    ValueError when the run has no arm to draw."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+    robot = robot_of(result) if robot is None else robot
+    if robot is None:
+        raise ValueError(f"run {result.name!r}: plant {result.meta.get('plant')!r} is not an arm; nothing to animate")
+    chain = chain_of(result, robot)
+    idx = frame_indices(len(result.t), max_frames)
+    origins, tips = chain.points(np.asarray(result.q)[idx])
+    desired = _desired_tip_path(result, chain)
+
+    fig = Figure(figsize=(SIZE_IN, SIZE_IN), dpi=DPI)
+    # Fixed margins rather than a layout engine: the layout would be re-solved at every frame.
+    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.91)
+    ax = fig.subplots()
+    ax.set_title(f"{result.name or 'run'} ({robot.name})", fontsize="medium")
+    _frame_limits(ax, origins, tips, desired)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, alpha=0.3)
+    if desired is not None:
+        ax.plot(desired[:, 0], desired[:, 1], "k--", linewidth=1.0, alpha=0.6, label="desired tip path")
+    trace, = ax.plot([], [], color="C1", linewidth=1.2, label="tip path")
+    # One line per link and one per prismatic slide (tip of the previous link -> this origin).
+    links = [ax.plot([], [], color="C0", linewidth=4, solid_capstyle="round")[0] for _ in range(chain.n)]
+    slides = [ax.plot([], [], color="C0", linewidth=1.2, linestyle=":")[0] for _ in range(chain.n)]
+    joints, = ax.plot([], [], "o", color="k", markersize=5, zorder=5)
+    ax.plot([0.0], [0.0], "s", color="k", markersize=8, zorder=5)           # the base
+    stamp = ax.text(0.03, 0.95, "", transform=ax.transAxes, va="top", family="monospace")
+    ax.legend(loc="lower right", fontsize="x-small")
+
+    for artist in (trace, *links, *slides, joints, stamp):
+        artist.set_animated(True)         # left out of the background, drawn per frame below
+    # Blitting: the axes, ticks, labels and desired path are rendered once and each frame only
+    # draws the moving artists over a copy of them.  matplotlib.animation's PillowWriter would
+    # re-render the whole figure through savefig at every frame (~50 ms, mostly tick labels),
+    # 10 s and more for 200 frames; this is ~5 ms a frame.
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    size = canvas.get_width_height()
+    t = np.asarray(result.t)
+
+    def render(f: int, k: int, upto: int):
+        o, tp = origins[f], tips[f]
+        prev = np.vstack([[0.0, 0.0], tp[:-1]])                  # where each link's joint sits
+        for i in range(chain.n):
+            links[i].set_data([o[i, 0], tp[i, 0]], [o[i, 1], tp[i, 1]])
+            slides[i].set_data([prev[i, 0], o[i, 0]], [prev[i, 1], o[i, 1]])
+        joints.set_data(np.r_[prev[:, 0], tp[-1, 0]], np.r_[prev[:, 1], tp[-1, 1]])
+        trace.set_data(tips[:upto, -1, 0], tips[:upto, -1, 1])
+        stamp.set_text(f"t = {t[k]:7.3f} s")
+        canvas.restore_region(background)
+        for artist in (trace, *links, *slides, joints, stamp):
+            ax.draw_artist(artist)
+        return Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+
+    # One palette for every frame, from a frame with the whole tip path drawn (so it holds every
+    # colour of the figure): an adaptive palette per frame flickers and costs 10x the time.
+    palette = render(len(idx) - 1, idx[-1], len(idx)).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    frames = [render(f, k, f + 1).quantize(palette=palette, dither=Image.Dither.NONE) for f, k in enumerate(idx)]
+    path = Path(path)
+    frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=round(1000 / fps),
+                   loop=0, optimize=False, disposal=1)
+    fig.clear()
+    return path
+
+
+def _frame_limits(ax, origins, tips, desired) -> None:
+    """A square view that holds every drawn point (base, joints, tips, desired path), 8 % margin."""
+    pts = [np.zeros((1, 2)), origins.reshape(-1, 2), tips.reshape(-1, 2)]
+    if desired is not None:
+        pts.append(desired)
+    pts = np.concatenate(pts)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    center, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.05) * 1.08
+    ax.set_xlim(center[0] - half, center[0] + half)
+    ax.set_ylim(center[1] - half, center[1] + half)
+
+
+def write_animations(results: dict, folder) -> list[Path]:
+    """animation.gif of a single run (LABEL_animation.gif per run of a compare scenario, as the
+    figures are named) into folder.  A run without an arm (linear or mass-spring plant) gets one
+    warning line on stderr instead: the other outputs are still worth writing."""
+    written = []
+    for label, result in results.items():
+        robot = robot_of(result)
+        if robot is None:
+            print(f"warning: --animate: run {label!r} has no arm to draw (plant "
+                  f"{result.meta.get('plant')!r}); no animation written", file=sys.stderr)
+            continue
+        name = "animation.gif" if len(results) == 1 else f"{label}_animation.gif"
+        written.append(write_animation(result, Path(folder) / name, robot=robot))
+    return written

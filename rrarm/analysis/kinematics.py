@@ -1,0 +1,81 @@
+"""Where every link of a planar chain is: the origin and the tip of each link for a joint
+trajectory, in NumPy from the robot's manifest and description (docs/robots.md, "Geometry").
+
+The generated code has the tip of the last link only (Robot.fk); a stick figure needs every
+link, and the runtime never re-derives, so the chain is walked here:
+
+    phi_i = phi_{i-1} + angle_i + (q_i if joint i is revolute)        (phi_0 = 0, from +x)
+    origin_i = tip_{i-1} + (q_i if joint i is prismatic) e(phi_i)      (tip_0 = the base, 0)
+    tip_i = origin_i + L_i e(phi_i),   e(phi) = (cos phi, sin phi)
+
+The tests check tip_n against Robot.fk on every shipped robot (tests/numeric/test_animation.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Chain:
+    """The geometry of a planar chain: joint types, link lengths L_i [m], fixed angles [rad]."""
+
+    joint_types: tuple[str, ...]
+    lengths: tuple[float, ...]
+    angles: tuple[float, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_types)
+
+    @classmethod
+    def of(cls, robot, p=None) -> "Chain":
+        """The chain of a rrarm.Robot; ``p`` (the plant's parameter vector, in the order of
+        robot.parameter_names) overrides the lengths when given -- a run's true plant may differ
+        from the robot's defaults."""
+        values = robot.parameters if p is None else dict(zip(robot.parameter_names, map(float, p)))
+        return cls(joint_types=tuple(robot.joint_types),
+                   lengths=tuple(values[f"L{i + 1}"] for i in range(robot.n)),
+                   angles=fixed_angles(robot))
+
+    def points(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """(origins, tips), each (N, n, 2), of q : (N, n) or (n,) (then (n, 2) each)."""
+        q = np.asarray(q, float)
+        single = q.ndim == 1
+        Q = np.atleast_2d(q)
+        if Q.shape[1] != self.n:
+            raise ValueError(f"q must have {self.n} columns (one per joint), got shape {q.shape}")
+        N = Q.shape[0]
+        origins, tips = np.empty((N, self.n, 2)), np.empty((N, self.n, 2))
+        phi, tip = np.zeros(N), np.zeros((N, 2))
+        for i, kind in enumerate(self.joint_types):
+            revolute = kind == "revolute"
+            phi = phi + self.angles[i] + (Q[:, i] if revolute else 0.0)
+            e = np.column_stack([np.cos(phi), np.sin(phi)])
+            origin = tip + (0.0 if revolute else Q[:, i, None]) * e
+            tip = origin + self.lengths[i] * e
+            origins[:, i], tips[:, i] = origin, tip
+        return (origins[0], tips[0]) if single else (origins, tips)
+
+    def reach(self, q=None) -> float:
+        """An upper bound of |tip| over the trajectory q (sum of the lengths, plus the largest
+        prismatic extension in q when given): the half-width of a frame that holds every pose."""
+        r = float(sum(self.lengths))
+        if q is not None:
+            Q = np.atleast_2d(np.asarray(q, float))
+            r += sum(float(np.abs(Q[:, i]).max()) for i, k in enumerate(self.joint_types) if k == "prismatic")
+        return r
+
+
+def fixed_angles(robot) -> tuple[float, ...]:
+    """The fixed joint angles angle_i of the robot's description (0 where a link states none).
+    The manifest does not record them; the description copied into the generated folder does."""
+    import yaml
+    path = robot.folder / "description.yaml"
+    links = (yaml.safe_load(path.read_text()) or {}).get("links", []) if path.is_file() else []
+    angles = tuple(float(link.get("angle", 0.0)) for link in links)
+    if len(angles) != robot.n:
+        # No description beside the manifest (a hand-made folder): the chain without fixed angles.
+        return (0.0,) * robot.n
+    return angles
