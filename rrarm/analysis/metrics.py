@@ -18,7 +18,7 @@ import numpy as np
 # users' scripts import them as rrarm.analysis.metrics.NAME); each lives in its own module.
 from rrarm.analysis.comparison import compare, paper_claims  # noqa: F401
 from rrarm.analysis.parameters import (  # noqa: F401
-    FRICTION_NAMES, THETA_HAT, _parameters_at, base_error_history, base_labels, base_matrix, base_names,
+    FRICTION_NAMES, THETA_HAT, _parameters_at, arm_of, base_error_history, base_labels, base_matrix, base_names,
     base_of, theta_hat_of, theta_names, true_theta)
 from rrarm.analysis.samples import integral, plain_json, time_eps
 from rrarm.analysis.steps import step_response, switch_times_of, time_to_stay_within  # noqa: F401
@@ -108,10 +108,10 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
     hat = theta_hat_of(result)
     true = None if hat is None else true_theta(result, hat.shape[1])
     if hat is not None:
-        out.update(_parameters_at(hat, true, -1))
+        out.update(_parameters_at(hat, true, -1, *arm_of(result)))
         if true is not None:
             out["base_parameters"]["relative_error_initial"] = \
-                _parameters_at(hat, true, 0)["base_parameters"]["relative_error"]
+                _parameters_at(hat, true, 0, *arm_of(result))["base_parameters"]["relative_error"]
 
     if result.events:
         order = sorted(result.events, key=lambda ev: ev.time)
@@ -128,8 +128,8 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
             seg = {"start": a, "end": b, "label": labels[k],
                    **_tracking(t[closed], e[closed], edot[closed], tau[closed], a + settle_window)}
             if hat is not None:
-                seg["parameters_start"] = _parameters_at(hat, true, int(own[0]))
-                seg["parameters_end"] = _parameters_at(hat, true, int(own[-1]))
+                seg["parameters_start"] = _parameters_at(hat, true, int(own[0]), *arm_of(result))
+                seg["parameters_end"] = _parameters_at(hat, true, int(own[-1]), *arm_of(result))
             segments.append(seg)
         out["segments"] = segments
     # Task-space, force and singularity numbers of operational-space / force runs (rrarm.analysis.task_metrics).

@@ -11,31 +11,60 @@ FRICTION_NAMES = ("d1", "d2")
 
 
 # -- base parameters ----------------------------------------------------------------------------
-def base_names() -> list[str]:
-    """The base combinations as written in generated/rr/manifest.json, e.g. 'theta1 + theta2 + theta5'."""
-    from rrarm.model.generated import manifest
-    return list(manifest()["theta_b"])
+# Every function takes the run's robot (arm_of(result); default rr) and, for the base combinations
+# of a standard theta that carry the geometry (L1**2*theta4 + theta3), the plant's parameters.
+def base_names(robot=None) -> list[str]:
+    """The base combinations as written in the robot's manifest, e.g. 'theta1 + theta2 + theta5' (rr)."""
+    from rrarm.model.base_parameters import base_names as names
+    return names(_folder(robot))
 
 
-def base_matrix() -> np.ndarray:
-    """B : (5, 9), theta_b = B theta, read from the manifest's theta_b strings by
-    rrarm.model.base_parameters (docs/design.md §2: theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8,
-    theta9).  Then Y theta = Y_b B theta.  A copy: callers may modify it."""
+def base_matrix(robot=None, params=None) -> np.ndarray:
+    """B : (n_b, len(theta)), theta_b = B theta, read from the manifest's theta_b strings by
+    rrarm.model.base_parameters at the geometry of params (rr: (5, 9), docs/design.md §2:
+    theta1+theta2+theta5, theta3+theta6, theta4, theta7+theta8, theta9).  Then Y theta = Y_b B theta.
+    A copy: callers may modify it."""
     from rrarm.model.base_parameters import base_matrix as cached
-    return np.array(cached(), float)
+    return np.array(cached(_folder(robot), params), float)
 
 
-def base_of(theta) -> np.ndarray:
-    """Base parameters of theta : (..., 9) -> (..., 5).  With the friction pair, (..., 11) -> (..., 7):
-    the five combinations followed by d1, d2 (which are identifiable by themselves)."""
-    theta = np.asarray(theta, float)
-    B = base_matrix()
-    n = B.shape[1]
-    if theta.shape[-1] == n:
-        return theta @ B.T
-    if theta.shape[-1] == n + 2:
-        return np.concatenate([theta[..., :n] @ B.T, theta[..., n:]], axis=-1)
-    raise ValueError(f"theta must have {n} or {n + 2} entries in its last axis, got shape {theta.shape}")
+def base_of(theta, robot=None, params=None) -> np.ndarray:
+    """Base parameters of theta : (..., len(theta)) -> (..., n_b) (rr: 9 -> 5).  With the friction
+    entries, (..., len(theta) + n) -> (..., n_b + n): the combinations followed by d1..dn (which are
+    identifiable by themselves)."""
+    from rrarm.model.base_parameters import base_of as of
+    return of(theta, _folder(robot), params)
+
+
+def arm_of(result):
+    """(robot, parameters at the first sample) of an arm run, (None, None) otherwise (linear,
+    mass-spring).  The robot from result.meta (simulate records it); runs without it are of rr."""
+    from rrarm.model.robot import Robot
+    meta = getattr(result, "meta", {}) or {}
+    key = meta.get("robot_folder") or meta.get("robot")
+    if key is None:
+        if meta.get("plant", "rr_arm") not in ("rr_arm", "rr_arm_wall", "arm"):
+            return None, None
+        key = "rr"
+    robot = key if isinstance(key, Robot) else _robot(str(key))
+    p = np.asarray(result.p)
+    if p.ndim != 2 or p.shape[1] != len(robot.parameter_names):
+        return None, None
+    return robot, p[0]
+
+
+def _folder(robot):
+    return "rr" if robot is None else robot.folder
+
+
+_ROBOTS: dict = {}
+
+
+def _robot(key: str):
+    from rrarm.model.robot import Robot
+    if key not in _ROBOTS:
+        _ROBOTS[key] = Robot.load(key)
+    return _ROBOTS[key]
 
 
 # -- the adaptive parts of a result ------------------------------------------------------------------
@@ -54,31 +83,34 @@ def theta_hat_of(result) -> np.ndarray | None:
     return result.xc[:, [found[k] for k in range(1, n + 1)]]
 
 
-def _is_arm(result) -> bool:
-    from rrarm.model.arm import ArmParameters
-    return result.p.ndim == 2 and result.p.shape[1] == len(ArmParameters.names())
-
-
 def true_theta(result, n: int = 9) -> np.ndarray | None:
-    """(N, n) eq. 22 (n = 9), or with d1, d2 appended (n = 11), of the plant's true parameters at
-    each sample; None when the plant is not the arm."""
-    if not _is_arm(result):
+    """(N, n) theta of the plant's true parameters at each sample (rr: eq. 22, n = 9), or with
+    d1..dn appended (n = len(theta) + joints); None when the plant is not an arm, or n is neither."""
+    robot, _ = arm_of(result)
+    if robot is None or n not in (len(robot.theta_names), len(robot.theta_names) + robot.n):
         return None
-    from rrarm.model.arm import ArmParameters, RRArm
     rows, inverse = np.unique(result.p, axis=0, return_inverse=True)
     per_row = []
     for row in rows:
-        arm = RRArm(ArmParameters(*row))
-        per_row.append(arm.theta_friction if n == 11 else arm.theta)
+        arm = robot.with_parameters(**dict(zip(robot.parameter_names, map(float, row))))
+        per_row.append(arm.theta_friction if n > len(robot.theta_names) else arm.theta)
     return np.asarray(per_row)[np.ravel(inverse)]
 
 
-def theta_names(n: int = 9) -> list[str]:
-    return [f"theta{i + 1}" for i in range(9)] + (list(FRICTION_NAMES) if n == 11 else [])
+def _friction_names(n: int, robot) -> list[str]:
+    if robot is None:
+        return list(FRICTION_NAMES) if n == 11 else []
+    return [f"d{i + 1}" for i in range(robot.n)] if n > len(robot.theta_names) else []
 
 
-def base_labels(n: int = 9) -> list[str]:
-    return base_names() + (list(FRICTION_NAMES) if n == 11 else [])
+def theta_names(n: int = 9, robot=None) -> list[str]:
+    """The robot's theta names (rr: theta1..theta9 of eq. 22; standard: m1 mx1 Izz1 ...), then d1..dn."""
+    names = [f"theta{i + 1}" for i in range(9)] if robot is None else list(robot.theta_names)
+    return names + _friction_names(n, robot)
+
+
+def base_labels(n: int = 9, robot=None) -> list[str]:
+    return base_names(robot) + _friction_names(n, robot)
 
 
 def base_error_history(result) -> np.ndarray | None:
@@ -87,7 +119,8 @@ def base_error_history(result) -> np.ndarray | None:
     true = None if hat is None else true_theta(result, hat.shape[1])
     if true is None:
         return None
-    bh, bt = base_of(hat), base_of(true)
+    robot, params = arm_of(result)
+    bh, bt = base_of(hat, robot, params), base_of(true, robot, params)
     return np.linalg.norm(bh - bt, axis=1) / np.linalg.norm(bt, axis=1)
 
 
@@ -106,9 +139,12 @@ def _estimate(hat: np.ndarray, true: np.ndarray | None, names: list[str]) -> dic
     return out
 
 
-def _parameters_at(hat: np.ndarray, true: np.ndarray | None, i: int) -> dict:
-    """{'theta': ..., 'base_parameters': ...} at sample i (see _estimate)."""
+def _parameters_at(hat: np.ndarray, true: np.ndarray | None, i: int, robot=None, params=None) -> dict:
+    """{'theta': ..., 'base_parameters': ...} at sample i (see _estimate); robot, params: arm_of(result)."""
     n = hat.shape[1]
-    return {"theta": _estimate(hat[i], None if true is None else true[i], theta_names(n)),
-            "base_parameters": _estimate(base_of(hat[i]), None if true is None else base_of(true[i]),
-                                         base_labels(n))}
+    if true is None and robot is not None and n not in (len(robot.theta_names), len(robot.theta_names) + robot.n):
+        return {"theta": _estimate(hat[i], None, [f"theta{k + 1}" for k in range(n)])}
+    return {"theta": _estimate(hat[i], None if true is None else true[i], theta_names(n, robot)),
+            "base_parameters": _estimate(base_of(hat[i], robot, params),
+                                         None if true is None else base_of(true[i], robot, params),
+                                         base_labels(n, robot))}

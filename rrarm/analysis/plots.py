@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from rrarm.analysis.metrics import base_labels, base_of, theta_hat_of, theta_names, true_theta
+from rrarm.analysis.metrics import arm_of, base_labels, base_of, theta_hat_of, theta_names, true_theta
 
 DPI = 120
 
@@ -111,8 +111,13 @@ def theta_hat(result) -> Figure:
     values of the plant, changing at events, dashed."""
     hat = _require_theta_hat(result)
     true = true_theta(result, hat.shape[1])
-    labels = [f"{n} ({'hat' if true is None else 'hat / true'})" for n in theta_names(hat.shape[1])]
-    return _estimate_grid(result, hat, true, labels, _title(result, "Parameter estimates theta_hat (eq. 22)"))
+    robot, _ = arm_of(result)
+    names = theta_names(hat.shape[1], robot) if true is not None or robot is None else \
+        [f"theta{k + 1}" for k in range(hat.shape[1])]
+    labels = [f"{n} ({'hat' if true is None else 'hat / true'})" for n in names]
+    paper = robot is None or robot.manifest.get("theta_kind") == "paper"     # rr's theta is eq. 22
+    return _estimate_grid(result, hat, true, labels,
+                          _title(result, "Parameter estimates theta_hat" + (" (eq. 22)" if paper else "")))
 
 
 def base_parameters(result) -> Figure:

@@ -65,8 +65,7 @@ def step_response(t, y, y_d, e, t_switch: float, t_end: float = math.inf, tol: f
 
 def switch_times_of(reference, t_final: float) -> dict[int, list[float]]:
     """{joint: [times at which its command switches]} for a PulseTrains reference, {} otherwise."""
-    from rrarm.sim.references import PulseTrains
-    if isinstance(reference, PulseTrains):
-        return {0: [float(x) for x in reference.r1.switch_times(t_final)],
-                1: [float(x) for x in reference.r2.switch_times(t_final)]}
+    if hasattr(reference, "pulse_trains"):
+        # one train per joint (r1, r2 of Fig. 4 for the paper's arm)
+        return {j: [float(x) for x in pulse.switch_times(t_final)] for j, (_, pulse) in enumerate(reference.pulse_trains())}
     return {}

@@ -85,12 +85,11 @@ def _main(argv, state: dict) -> int:
     try:
         scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
         if args.t_final is not None:
-            out_dt = scenario.simulation.output_dt
-            # finite first: round() of an overflowing ratio raises instead of answering False.
-            if not (math.isfinite(args.t_final) and math.isfinite(args.t_final / out_dt) and args.t_final >= out_dt
-                    and math.isclose(round(args.t_final / out_dt) * out_dt, args.t_final, rel_tol=1e-9)):
-                raise ScenarioError(f"{args.scenario}: --t-final: must be a positive multiple of output_dt "
-                                    f"({out_dt}), got {args.t_final}")
+            from rrarm.sim.grid import GridError, check_horizon
+            try:
+                check_horizon(args.t_final, scenario.simulation.output_dt)    # the grid rule of rrarm.sim.grid
+            except GridError as exc:
+                raise ScenarioError(f"{args.scenario}: --t-final: {exc}") from None
             scenario = scenario.with_horizon(args.t_final)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -4,7 +4,10 @@
     tau = Y(q, qd, qrd, qrdd) theta_hat - K_D s                          (eq. 6)
     theta_hat_dot = -Gamma Y^T s                                          (eq. 7)
 
-theta_hat has the 9 entries of eq. 22, or 11 with the friction pair d1, d2.
+On any robot (`model`, the controller's belief: a rrarm.Robot, or ArmParameters for rr): theta_hat
+has len(robot.theta_names) entries (rr: the 9 of eq. 22), or n more with the friction d1..dn.
+Y takes the belief's p: eq. 22's Y does not depend on it (any valid p gives the same Y), a
+standard-theta Y does through the known lengths L_i and g (docs/robots.md).
 """
 from __future__ import annotations
 
@@ -14,31 +17,44 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from rrarm.model.arm import ArmParameters
-from rrarm.model.symbolic import functions
-from rrarm.control.base import register, trajectory_desired
-
-# Eq. 22's Y (and Y_friction) do not depend on the physical parameters; their input p is given
-# the nominal arm's (any valid p gives the same Y).
-_NOMINAL_P = ca.DM(ArmParameters().vector())
+from rrarm.model.arm import as_robot
+from rrarm.control.base import check_shape, register, robot_functions, trajectory_desired
 
 
 @register
 @dataclass(frozen=True)
 class SlotineLi:
-    K_D: np.ndarray          # (2, 2)
-    lam: np.ndarray          # (2, 2) lambda, usually lambda I
+    K_D: np.ndarray          # (n, n)
+    lam: np.ndarray          # (n, n) lambda, usually lambda I
     Gamma: np.ndarray        # (p, p) adaptation gain
     theta_hat0: np.ndarray   # (p,)
     friction: bool = False
+    model: object = None     # Robot or ArmParameters (rr); None: rr with the paper's defaults
     name: ClassVar[str] = "adaptive"
 
     def __post_init__(self):
-        p = 11 if self.friction else 9
+        robot, n = self.robot, self.robot.n
+        p = self.n_theta
         if np.shape(self.theta_hat0) != (p,):
-            raise ValueError(f"theta_hat0 must have {p} entries, got {np.shape(self.theta_hat0)}")
+            raise ValueError(f"theta_hat0 must have {p} entries for robot {robot.name}, got {np.shape(self.theta_hat0)}")
         if np.shape(self.Gamma) != (p, p):
-            raise ValueError(f"Gamma must be {p}x{p}, got {np.shape(self.Gamma)}")
+            raise ValueError(f"Gamma must be {p}x{p} for robot {robot.name}, got {np.shape(self.Gamma)}")
+        for key in ("K_D", "lam"):
+            check_shape(key, getattr(self, key), (n, n), robot)
+
+    @property
+    def robot(self):
+        return as_robot(self.model)
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
+
+    @property
+    def n_theta(self) -> int:
+        """len(theta), plus n with the friction parameters."""
+        robot = self.robot
+        return len(robot.theta_names) + (robot.n if self.friction else 0)
 
     @property
     def n_states(self) -> int:
@@ -60,7 +76,8 @@ class SlotineLi:
 
     def law(self, t, q, qd, xc, ref):
         s, qrd, qrdd = self.sliding(q, qd, ref)
-        Y = (functions().Y_friction if self.friction else functions().Y)(q, qd, qrd, qrdd, _NOMINAL_P)
+        fn, robot = robot_functions(self.robot), self.robot
+        Y = (fn.Y_friction if self.friction else fn.Y)(q, qd, qrd, qrdd, ca.DM(robot.p))
         tau = ca.mtimes(Y, xc) - ca.mtimes(ca.DM(self.K_D), s)
         theta_hat_dot = -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Y.T, s))
         return tau, theta_hat_dot

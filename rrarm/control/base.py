@@ -31,8 +31,9 @@ def register(cls):
     return cls
 
 
-def gain_matrix(value, n: int, name: str) -> np.ndarray:
-    """A gain given as a scalar (value * I), a length-n list (diagonal) or an n x n matrix."""
+def gain_matrix(value, n: int, name: str, robot: str | None = None) -> np.ndarray:
+    """A gain given as a scalar (value * I), a length-n list (diagonal) or an n x n matrix; `robot`
+    (a name) goes into the error: the size comes from that robot (its joints, or its theta)."""
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
         out = float(a) * np.eye(n)
@@ -41,10 +42,24 @@ def gain_matrix(value, n: int, name: str) -> np.ndarray:
     elif a.shape == (n, n):
         out = a
     else:
-        raise ValueError(f"{name} must be a scalar, a length-{n} list or a {n}x{n} matrix, got shape {a.shape}")
+        where = f" for robot {robot}" if robot else ""
+        raise ValueError(f"{name} must be a scalar, a length-{n} list or a {n}x{n} matrix{where}, got shape {a.shape}")
     if not np.all(np.isfinite(out)):
         raise ValueError(f"{name} must be finite")
     return out
+
+
+def check_shape(name: str, value, shape: tuple, robot) -> None:
+    """ValueError naming the field when a gain or initial state does not fit the robot."""
+    if np.shape(value) != shape:
+        size = "x".join(map(str, shape))
+        raise ValueError(f"{name} must be {size} for robot {robot.name}, got shape {np.shape(value)}")
+
+
+def robot_functions(robot):
+    """The robot's generated SX Functions (rrarm.model.symbolic), inlined into the closed loop."""
+    from rrarm.model.symbolic import functions
+    return functions(robot.folder)
 
 
 def no_states():

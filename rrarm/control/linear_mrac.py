@@ -26,9 +26,13 @@ class LinearMRAC:
     Q: tuple = ((1.0, 0.0), (0.0, 1.0))
     a_m1: float = 8.0
     a_m0: float = 25.0
-    k0: tuple = (0.0, 0.0, 0.0)     # initial (k_x1, k_x2, k_r), same for both joints
+    k0: tuple = (0.0, 0.0, 0.0)     # initial (k_x1, k_x2, k_r), same for every joint
+    n: int = 2                      # joints: one copy of eq. 25 (and of this law) per joint
     name: ClassVar[str] = "linear_mrac"
-    n_states: ClassVar[int] = 6
+
+    @property
+    def n_states(self) -> int:
+        return 3 * self.n
 
     @property
     def A_m(self) -> np.ndarray:
@@ -41,15 +45,15 @@ class LinearMRAC:
         return lyapunov_P(self.A_m, np.asarray(self.Q, float))
 
     def initial_state(self):
-        return np.tile(np.asarray(self.k0, float), 2)
+        return np.tile(np.asarray(self.k0, float), self.n)
 
     def state_names(self):
-        return [f"k_{n}_{j}" for j in (1, 2) for n in ("x1", "x2", "r")]
+        return [f"k_{n}_{j + 1}" for j in range(self.n) for n in ("x1", "x2", "r")]
 
     def law(self, t, q, qd, xc, ref):
         Pb = self.P[:, 1]            # P b with b = (0, 1)
         u, k_dot = [], []
-        for j in range(2):
+        for j in range(self.n):
             k = xc[3 * j:3 * j + 3]
             phi = ca.vertcat(q[j], qd[j], ref["r"][j])
             e = ca.vertcat(q[j] - ref["q_d"][j], qd[j] - ref["qd_d"][j])

@@ -4,7 +4,8 @@ the command r, produces the desired q_d, qd_d, qdd_d that an inner controller tr
     W_m(s) = b_m / (s^2 + a_m1 s + a_m0),  eq. 24: a_m1 = 8, a_m0 = 25, b_m = 1
     ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r,   q_d = y_m, qd_d = yd_m, qdd_d = ydd_m
 
-xc = (y_m1, y_m2, yd_m1, yd_m2, inner states...).  The inner controller still sees r in ref.
+xc = (y_m1..y_mn, yd_m1..yd_mn, inner states...), one W_m per joint (n = the inner law's joints).
+The inner controller still sees r in ref.
 """
 from __future__ import annotations
 
@@ -24,8 +25,9 @@ class ReferenceModel:
     b_m: float = 1.0
 
     def derivatives(self, x_m, r):
-        """(yd_m, ydd_m) for x_m = (y_m1, y_m2, yd_m1, yd_m2)."""
-        y, yd = x_m[0:2], x_m[2:4]
+        """(yd_m, ydd_m) for x_m = (y_m1..y_mn, yd_m1..yd_mn)."""
+        n = x_m.shape[0] // 2
+        y, yd = x_m[0:n], x_m[n:2 * n]
         return yd, -self.a_m1 * yd - self.a_m0 * y + self.b_m * r
 
 
@@ -36,22 +38,28 @@ class ModelReference:
     name: ClassVar[str] = "model_reference"
 
     @property
+    def n(self) -> int:
+        return getattr(self.inner, "n", 2)
+
+    @property
     def n_states(self) -> int:
-        return 4 + self.inner.n_states
+        return 2 * self.n + self.inner.n_states
 
     def initial_state(self):
-        return np.concatenate([np.zeros(4), self.inner.initial_state()])
+        return np.concatenate([np.zeros(2 * self.n), self.inner.initial_state()])
 
     def state_names(self):
-        return ["y_m1", "y_m2", "yd_m1", "yd_m2", *self.inner.state_names()]
+        n = self.n
+        return [*(f"y_m{i + 1}" for i in range(n)), *(f"yd_m{i + 1}" for i in range(n)), *self.inner.state_names()]
 
     def desired(self, t, xc, ref) -> dict:
-        yd, ydd = self.model.derivatives(xc[0:4], ref["r"])
-        return {"q_d": xc[0:2], "qd_d": yd, "qdd_d": ydd}
+        n = self.n
+        yd, ydd = self.model.derivatives(xc[0:2 * n], ref["r"])
+        return {"q_d": xc[0:n], "qd_d": yd, "qdd_d": ydd}
 
     def law(self, t, q, qd, xc, ref):
         inner_ref = {**ref, **self.desired(t, xc, ref)}
-        tau, inner_dot = self.inner.law(t, q, qd, xc[4:], inner_ref)
+        tau, inner_dot = self.inner.law(t, q, qd, xc[2 * self.n:], inner_ref)
         return tau, ca.vertcat(inner_ref["qd_d"], inner_ref["qdd_d"], inner_dot)
 
 
@@ -62,6 +70,10 @@ class Sum:
 
     parts: tuple
     name: ClassVar[str] = "sum"
+
+    @property
+    def n(self) -> int:
+        return getattr(self.parts[0], "n", 2)
 
     @property
     def n_states(self) -> int:

@@ -3,9 +3,10 @@
     u = Kp x + Ki/s x + Kd N s/(s + N) x
       = Kp x + Ki z_i + Kd N (x - z_f),   z_i' = x,   z_f' = N (x - z_f)
 
-Four blocks: on the position errors q_i - q_di and on the velocity errors qd_i - qd_di of both
-joints; joint i's torque is the sum of its two blocks.  The gains are negative because the error
-is measured minus desired.
+Two blocks per joint: on the position error q_i - q_di (block q<i>) and on the velocity error
+qd_i - qd_di (block qd<i>); joint i's torque is the sum of its two blocks.  The gains are negative
+because the error is measured minus desired.  Table II gives the paper's four blocks of the RR arm;
+a robot of another n has no default (the scenario must state the 2n blocks).
 """
 from __future__ import annotations
 
@@ -49,27 +50,44 @@ TABLE_II = {
 BLOCKS = ("q1", "q2", "qd1", "qd2")
 
 
+def block_names(n: int) -> tuple:
+    """q1..qn, qd1..qdn: the blocks of an n-joint PID, in the order of its states."""
+    return tuple(f"q{i + 1}" for i in range(n)) + tuple(f"qd{i + 1}" for i in range(n))
+
+
 @register
 @dataclass(frozen=True)
 class PID:
-    blocks: dict            # name in BLOCKS -> PIDBlock
+    blocks: dict            # q1..qn, qd1..qdn -> PIDBlock (n = 2: BLOCKS, Table II)
     name: ClassVar[str] = "pid"
-    n_states: ClassVar[int] = 8   # (integrator, derivative filter) per block
+
+    def __post_init__(self):
+        if set(self.blocks) != set(block_names(self.n)):
+            raise ValueError(f"PID blocks must be {' '.join(block_names(self.n))}, got {' '.join(self.blocks)}")
+
+    @property
+    def n(self) -> int:
+        return len(self.blocks) // 2
+
+    @property
+    def n_states(self) -> int:
+        return 2 * len(self.blocks)       # (integrator, derivative filter) per block
 
     def initial_state(self):
-        return np.zeros(8)
+        return np.zeros(self.n_states)
 
     def state_names(self):
-        return [f"pid_{b}_{k}" for b in BLOCKS for k in ("int", "filt")]
+        return [f"pid_{b}_{k}" for b in block_names(self.n) for k in ("int", "filt")]
 
     def law(self, t, q, qd, xc, ref):
+        n = self.n
         e, edot = q - ref["q_d"], qd - ref["qd_d"]
-        inputs = {"q1": e[0], "q2": e[1], "qd1": edot[0], "qd2": edot[1]}
-        tau = [0, 0]
+        tau = [0] * n
         xc_dot = []
-        for k, b in enumerate(BLOCKS):
-            u, di, df = self.blocks[b].output(inputs[b], xc[2 * k], xc[2 * k + 1])
-            tau[int(b[-1]) - 1] = tau[int(b[-1]) - 1] + u
+        for k, b in enumerate(block_names(n)):
+            j = k % n                     # joint of the block; the q blocks come first
+            u, di, df = self.blocks[b].output(e[j] if k < n else edot[j], xc[2 * k], xc[2 * k + 1])
+            tau[j] = tau[j] + u
             xc_dot += [di, df]
         return ca.vertcat(*tau), ca.vertcat(*xc_dot)
 

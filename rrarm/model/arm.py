@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -156,3 +157,20 @@ class RRArm(Robot):
     def Yx_batch(self, q, qd, xrd, xrdd):
         self._regular(q)
         return self._fn.Yx_batch(q, qd, xrd, xrdd, self._p)
+
+
+def as_robot(model=None) -> Robot:
+    """A plant's truth or a controller's belief as a Robot: a Robot as it is, ArmParameters as the
+    paper's arm rr with those values (the API before robots were data), None the rr defaults."""
+    if isinstance(model, Robot):
+        return model
+    if model is None:
+        model = ArmParameters()
+    if isinstance(model, ArmParameters):
+        return _rr_arm(model)
+    raise ValueError(f"a robot model is a rrarm.Robot or ArmParameters, got {type(model).__name__}")
+
+
+@lru_cache(maxsize=256)
+def _rr_arm(params: ArmParameters) -> "RRArm":
+    return RRArm(params)

@@ -115,3 +115,14 @@ def one_line(exc: ValidationError, tags: set) -> tuple[str, str]:
     """(field path, reason) of the error to report."""
     err = most_relevant(exc.errors())
     return location(err, tags), message(err)
+
+
+# -- the base of every spec, and the shapes a robot fixes -------------------------------------------------
+from pydantic import BaseModel, ConfigDict  # noqa: E402
+
+Vector = list[Number]                                        # one entry per joint (length checked against the robot)
+
+
+class Spec(BaseModel):
+    # NaN and +-inf are bad input everywhere in a scenario; unknown keys are errors.
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)

@@ -9,7 +9,7 @@ from rrarm.sim.simulate import simulate as simulate_loop
 def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
     """Run every controller of the scenario on its plant and reference; {label: SimResult}
     (label 'controller' for a single-controller scenario, the compare keys otherwise)."""
-    plant = scenario.plant.build()
+    plant = scenario.build_plant()
     reference = scenario.reference.build()
     sim = scenario.simulation
     events = scenario.events_for(plant) if scenario.events else ()

@@ -121,7 +121,7 @@ def check_scenario(scenario) -> None:
 def check_scenario_memory(scenario, max_memory_mb: float) -> None:
     """The stored samples of every controller's run (run_scenario keeps them all)."""
     sim = scenario.simulation
-    plant, reference = scenario.plant.build(), scenario.reference.build()
+    plant, reference = scenario.build_plant(), scenario.reference.build()
     controllers = scenario.build_controllers()
     columns = sum(stored_columns(plant, c, reference) for c in controllers.values())
     what = f" ({len(controllers)} controllers)" if len(controllers) > 1 else ""

@@ -1,5 +1,10 @@
 """Plants: the true system a controller acts on.  The plant's parameters are an input of the
-compiled closed loop (not baked in), so a payload grasped mid-run changes them without a rebuild."""
+compiled closed loop (not baked in), so a payload grasped mid-run changes them without a rebuild.
+
+Every plant declares its layout instead of the simulator guessing it from shapes: ``n`` (the
+joints, i.e. the size of q, qd and of the input), ``n_states``, ``state_names()``, ``outputs(x)``
+(q, qd measured by the controller), ``parameter_vector()`` (p) and ``kind``; an arm plant also its
+``robot`` (the truth, a rrarm.Robot)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -7,61 +12,105 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from rrarm.model.arm import ArmParameters
+from rrarm.model.arm import ArmParameters, as_robot
 from rrarm.model.symbolic import functions
 
 
-class JointStates:
-    """Plants whose state is x = (q1, q2, qd1, qd2), measured directly."""
+def _initial(name: str, value, n: int) -> tuple:
+    """q0 / qd0: zeros by default, else n finite numbers."""
+    if value is None:
+        return (0.0,) * n
+    out = tuple(float(v) for v in np.atleast_1d(np.asarray(value, float)))
+    if len(out) != n:
+        raise ValueError(f"{name} must have {n} entries (one per joint), got {len(out)}")
+    return out
 
-    n_states = 4
+
+class JointStates:
+    """Plants whose state is x = (q1..qn, qd1..qdn), measured directly."""
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n
+
+    def state_names(self) -> list[str]:
+        return [f"q{i + 1}" for i in range(self.n)] + [f"qd{i + 1}" for i in range(self.n)]
 
     def initial_state(self) -> np.ndarray:
         return np.array([*self.q0, *self.qd0], float)
 
-    @staticmethod
-    def outputs(x):
+    def outputs(self, x):
         """(q, qd) measured by the controller."""
-        return x[0:2], x[2:4]
+        return x[0:self.n], x[self.n:2 * self.n]
 
 
 @dataclass(frozen=True)
 class ArmPlant(JointStates):
-    """The RR arm, state x = (q, qd):  xdot = (qd, H^-1 (tau - C qd - D qd - G))   (eq. 5)."""
+    """A robot arm of n joints, state x = (q, qd):  xdot = (qd, H^-1 (tau - C qd - D qd - G))   (eq. 5).
 
-    params: ArmParameters = field(default_factory=ArmParameters)
-    q0: tuple = (0.0, 0.0)
-    qd0: tuple = (0.0, 0.0)
-    kind = "rr_arm"
+    params: the truth, a rrarm.Robot (any generated robot) or ArmParameters (the paper's arm rr)."""
+
+    params: object = field(default_factory=ArmParameters)
+    q0: tuple | None = None
+    qd0: tuple | None = None
+
+    def __post_init__(self):
+        n = self.robot.n
+        object.__setattr__(self, "q0", _initial("q0", self.q0, n))
+        object.__setattr__(self, "qd0", _initial("qd0", self.qd0, n))
+
+    @property
+    def robot(self):
+        return as_robot(self.params)
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
+
+    @property
+    def kind(self) -> str:
+        # "rr_arm" for the paper's arm (as before robots were data), "arm" for any other robot.
+        return "rr_arm" if self.robot.name == "rr" else "arm"
 
     def parameter_vector(self) -> np.ndarray:
-        return self.params.vector()
+        return self.robot.p
 
-    @staticmethod
-    def dynamics(x, tau, p):
-        q, qd = x[0:2], x[2:4]
-        return ca.vertcat(qd, functions().forward_dynamics(q, qd, tau, p))
+    def payload_vector(self, p, mass: float) -> np.ndarray:
+        """The parameter vector after a point mass is grasped at the last link's tip, from p."""
+        robot = self.robot
+        after = robot.with_parameters(**dict(zip(robot.parameter_names, map(float, p)))).payload_parameters(mass)
+        return np.array([after[k] for k in robot.parameter_names])
+
+    def dynamics(self, x, tau, p):
+        n = self.n
+        q, qd = x[0:n], x[n:2 * n]
+        return ca.vertcat(qd, functions(self.robot.folder).forward_dynamics(q, qd, tau, p))
 
 
 @dataclass(frozen=True)
 class LinearPlant(JointStates):
-    """Two decoupled copies of G_p = b / (s^2 + a1 s + a0) (eq. 25: a1 = 3, a0 = 25, b = 1), one per
-    joint, in companion form x_i = (y_i, ydot_i).  p = (a1, a0, b) per joint."""
+    """n decoupled copies of G_p = b / (s^2 + a1 s + a0) (eq. 25: a1 = 3, a0 = 25, b = 1), one per
+    joint (n = 2 for the paper), in companion form x_i = (y_i, ydot_i).  p = (a1, a0, b) per joint."""
 
     a1: float = 3.0
     a0: float = 25.0
     b: float = 1.0
-    q0: tuple = (0.0, 0.0)
-    qd0: tuple = (0.0, 0.0)
+    q0: tuple | None = None
+    qd0: tuple | None = None
+    n: int = 2
     kind = "linear"
 
-    def parameter_vector(self) -> np.ndarray:
-        return np.array([self.a1, self.a0, self.b] * 2, float)
+    def __post_init__(self):
+        object.__setattr__(self, "q0", _initial("q0", self.q0, self.n))
+        object.__setattr__(self, "qd0", _initial("qd0", self.qd0, self.n))
 
-    @staticmethod
-    def dynamics(x, u, p):
-        q, qd = x[0:2], x[2:4]
-        a1, a0, b = ca.vertcat(p[0], p[3]), ca.vertcat(p[1], p[4]), ca.vertcat(p[2], p[5])
+    def parameter_vector(self) -> np.ndarray:
+        return np.array([self.a1, self.a0, self.b] * self.n, float)
+
+    def dynamics(self, x, u, p):
+        n = self.n
+        q, qd = x[0:n], x[n:2 * n]
+        a1, a0, b = (ca.vertcat(*(p[3 * j + k] for j in range(n))) for k in range(3))
         return ca.vertcat(qd, -a1 * qd - a0 * q + b * u)
 
 
@@ -70,15 +119,20 @@ class MassSpringPlant(JointStates):
     """The 1-DOF force-control model of eq. 16, m xdd + k_e x = f (Table I): a mass m on a spring
     of stiffness k_e, x from the spring's rest position; contact force f_e = k_e x.
 
-    The simulator's plants have two axes, so the state is padded with an inert second axis:
-    x = (x, 0, xdot, 0), outputs q = (x, 0), qd = (xdot, 0), and the second entry of the input
-    (the controller sets it to 0) is ignored.  p = (m, k_e)."""
+    Padded to two axes (n = 2, declared): x = (x, 0, xdot, 0), outputs q = (x, 0), qd = (xdot, 0),
+    and the second entry of the input (the controller sets it to 0) is ignored.  p = (m, k_e).
+    A 1-D plant would need the force law, its desired signals, the torque limit and the task and
+    force metrics (which read column 0 of q) to drop the second axis too; the padding stays."""
 
     m: float = 1.0
     k_e: float = 1000.0
     x0: float = 0.0
     xd0: float = 0.0
     kind = "mass_spring"
+    n = 2                            # padded (see above)
+
+    def state_names(self) -> list[str]:
+        return ["x", "pad", "xd", "pad_d"]
 
     def __post_init__(self):
         for key in ("m", "k_e"):
@@ -114,7 +168,8 @@ class ArmOnWallPlant(JointStates):
         F_env = (-k_e (x - wall_x)^+, 0),   H qdd + C qd + D qd + G = tau + J^T F_env
 
     State, outputs and p as ArmPlant (p = the arm's 11 parameters, so payload events apply);
-    wall_x and k_e are fixed.  The contact force on the wall is f_e = k_e (x - wall_x)^+."""
+    wall_x and k_e are fixed.  The contact force on the wall is f_e = k_e (x - wall_x)^+.  The
+    paper's arm rr only (force control along the wall is the operational-space law of eq. 12)."""
 
     params: ArmParameters = field(default_factory=ArmParameters)
     q0: tuple = (0.0, 0.0)
@@ -122,13 +177,21 @@ class ArmOnWallPlant(JointStates):
     wall_x: float = 1.0
     k_e: float = 5000.0
     kind = "rr_arm_wall"
+    n = 2
 
     def __post_init__(self):
         if not self.k_e > 0:
             raise ValueError(f"k_e must be positive, got {self.k_e}")
 
+    @property
+    def robot(self):
+        return as_robot(self.params)
+
     def parameter_vector(self) -> np.ndarray:
         return self.params.vector()
+
+    def payload_vector(self, p, mass: float) -> np.ndarray:
+        return ArmPlant(self.params).payload_vector(p, mass)
 
     def contact_force(self, q, p):
         """f_e = k_e (x - wall_x)^+ at the tip position of q (lengths from p)."""

@@ -1,5 +1,6 @@
 """Reference signals as CasADi expressions of time t.  signals(t) returns a dict with
-q_d, qd_d, qdd_d (desired trajectories) and/or r (command into a reference model)."""
+q_d, qd_d, qdd_d (desired trajectories) and/or r (command into a reference model).  The
+joint-space ones have one entry per joint (``n``); the task-space and force ones are the RR arm's."""
 from __future__ import annotations
 
 import math
@@ -11,10 +12,20 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Sinusoid:
-    """q_d,i = A_i sin(w_i t); paper eq. 23: A = (0.4, -0.5), w = (0.4 pi, 0.5 pi)."""
+    """q_d,i = A_i sin(w_i t), one per joint; paper eq. 23 (the default, 2 joints): A = (0.4, -0.5),
+    w = (0.4 pi, 0.5 pi).  A prismatic joint's A_i is in metres."""
 
     amplitude: tuple = (0.4, -0.5)
     omega: tuple = (0.4 * np.pi, 0.5 * np.pi)
+
+    def __post_init__(self):
+        if len(self.amplitude) != len(self.omega):
+            raise ValueError(f"amplitude and omega must have one entry per joint, got {len(self.amplitude)} "
+                             f"and {len(self.omega)}")
+
+    @property
+    def n(self) -> int:
+        return len(self.amplitude)
 
     def signals(self, t) -> dict:
         A, w = ca.DM(self.amplitude), ca.DM(self.omega)
@@ -31,8 +42,12 @@ class Setpoint:
 
     q_d: tuple = (0.0, 0.0)
 
+    @property
+    def n(self) -> int:
+        return len(self.q_d)
+
     def signals(self, t) -> dict:
-        z = ca.DM.zeros(2)
+        z = ca.DM.zeros(self.n)
         return {"q_d": ca.DM(self.q_d) + 0 * t, "qd_d": z + 0 * t, "qdd_d": z + 0 * t}
 
 
@@ -71,18 +86,32 @@ class Pulse:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class PulseTrains:
-    """r = (r1(t), r2(t)) for a reference model (paper Fig. 4)."""
+    """r = (r1(t), .., rn(t)), one pulse train per joint, for a reference model (paper Fig. 4:
+    PulseTrains(r1, r2)); the trains are also attributes r1, r2, ..."""
 
-    r1: Pulse
-    r2: Pulse
+    trains: tuple
+
+    def __init__(self, *trains: Pulse):
+        if not trains:
+            raise ValueError("PulseTrains needs one pulse train per joint")
+        object.__setattr__(self, "trains", tuple(trains))
+
+    def __getattr__(self, name: str):
+        if name.startswith("r") and name[1:].isdigit() and 1 <= int(name[1:]) <= len(self.trains):
+            return self.trains[int(name[1:]) - 1]
+        raise AttributeError(name)
+
+    @property
+    def n(self) -> int:
+        return len(self.trains)
 
     def signals(self, t) -> dict:
-        return {"r": ca.vertcat(self.r1(t), self.r2(t))}
+        return {"r": ca.vertcat(*(p(t) for p in self.trains))}
 
     def pulse_trains(self) -> tuple:
-        return (("r1", self.r1), ("r2", self.r2))
+        return tuple((f"r{i + 1}", p) for i, p in enumerate(self.trains))
 
     def time_scales(self) -> list:
         return [(f"{name}.{field}", s, what) for name, p in self.pulse_trains() for field, s, what in p.time_scales()]

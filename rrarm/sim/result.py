@@ -19,7 +19,7 @@ def register_analysis(**functions) -> None:
 
 def _analysis(name: str):
     if name not in _ANALYSIS:
-        raise RuntimeError(f"SimResult.{name}: import rrarm.analysis first (rrarm does on import)")
+        raise RuntimeError(f"SimResult.{name}: import rrarm.analysis first (using any public name of rrarm does)")
     return _ANALYSIS[name]
 
 
@@ -27,12 +27,12 @@ def _analysis(name: str):
 class SimResult:
     name: str
     t: np.ndarray            # (N,) sample times
-    q: np.ndarray            # (N, 2) joint positions
-    qd: np.ndarray           # (N, 2) joint velocities
-    tau: np.ndarray          # (N, 2) applied torque (after saturation)
+    q: np.ndarray            # (N, n) joint positions (n = the plant's joints)
+    qd: np.ndarray           # (N, n) joint velocities
+    tau: np.ndarray          # (N, n) applied torque (after saturation)
     xc: np.ndarray           # (N, n_c) controller states
     xc_names: list
-    desired: dict            # q_d, qd_d, qdd_d: (N, 2) each
+    desired: dict            # q_d, qd_d, qdd_d: (N, n) each
     p: np.ndarray            # (N, n_p) plant's true parameters at each sample
     events: tuple = ()
     meta: dict = field(default_factory=dict)
@@ -42,18 +42,23 @@ class SimResult:
     def from_states(cls, loop, Z: np.ndarray, S: np.ndarray, name: str, events=()) -> "SimResult":
         """Z: (N, nz) stored z = (x, n, p) per sample; S: (N, n_sig) the loop's logged signals
         (loop.signal_layout gives their names and sizes)."""
-        nx, np_ = loop.nx, loop.plant.n_states
+        nx, np_, n = loop.nx, loop.plant.n_states, loop.plant.n
         named, k = {}, 0
         for key, size in loop.signal_layout:
             # Scalar signals (f_d, det_J, ...) as (N,), the others (N, size).
             named[key] = S[:, k] if size == 1 and key != "tau" else S[:, k:k + size]
             k += size
         extra = {k: named.pop(k) for k in getattr(loop, "extra_signal_names", ())}
-        return cls(name=name, t=Z[:, nx] * loop.dt, q=Z[:, 0:2].copy(), qd=Z[:, 2:4].copy(), tau=named.pop("tau"),
+        meta = {"dt": loop.dt, "plant": loop.plant.kind, "controller": type(loop.controller).__name__, "n": n}
+        robot = getattr(loop.plant, "robot", None)
+        if robot is not None:
+            # The truth's robot (folder as text): the analysis layer's true theta and base parameters.
+            meta.update(robot=robot.name, robot_folder=str(robot.folder))
+        # q, qd from the plant's declared layout (JointStates: q1..qn, qd1..qdn).
+        q, qd = loop.plant.outputs(Z[:, :np_].T)
+        return cls(name=name, t=Z[:, nx] * loop.dt, q=np.array(q.T), qd=np.array(qd.T), tau=named.pop("tau"),
                    xc=Z[:, np_:nx].copy(), xc_names=list(loop.controller.state_names()), desired=named,
-                   p=Z[:, nx + 1:].copy(), events=tuple(events),
-                   meta={"dt": loop.dt, "plant": loop.plant.kind, "controller": type(loop.controller).__name__},
-                   signals=extra)
+                   p=Z[:, nx + 1:].copy(), events=tuple(events), meta=meta, signals=extra)
 
     @property
     def e(self) -> np.ndarray:
@@ -97,22 +102,14 @@ class SimResult:
         return pd.DataFrame(self.columns())
 
     def columns(self) -> dict:
-        """{name: (N,) array}: t, q1 q2 qd1 qd2 q_d1 q_d2 qd_d1 qd_d2 e1 e2 edot1 edot2 tau1 tau2,
-        the controller states (theta_hat1.., ...), then task-space and force signals if any."""
+        """{name: (N,) array}: t, q1..qn qd1..qdn q_d1..q_dn qd_d1..qd_dn e1..en edot1..edotn
+        tau1..taun, the controller states (theta_hat1.., ...), then task-space and force signals if any."""
         cols = {"t": self.t}
-        for i in range(2):
-            cols[f"q{i + 1}"] = self.q[:, i]
-        for i in range(2):
-            cols[f"qd{i + 1}"] = self.qd[:, i]
-        for key in ("q_d", "qd_d"):
-            for i in range(2):
-                cols[f"{key}{i + 1}"] = self.desired[key][:, i]
-        for i in range(2):
-            cols[f"e{i + 1}"] = self.e[:, i]
-        for i in range(2):
-            cols[f"edot{i + 1}"] = self.edot[:, i]
-        for i in range(2):
-            cols[f"tau{i + 1}"] = self.tau[:, i]
+        n = self.q.shape[1]
+        for key, value in (("q", self.q), ("qd", self.qd), ("q_d", self.desired["q_d"]),
+                           ("qd_d", self.desired["qd_d"]), ("e", self.e), ("edot", self.edot), ("tau", self.tau)):
+            for i in range(n):
+                cols[f"{key}{i + 1}"] = value[:, i]
         for j, n in enumerate(self.xc_names):
             cols[n] = self.xc[:, j]
         # Task-space and force signals when the run has them (x_d1 x_d2 f_d, x1 x2 f_e det_J ...).

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import bisect
 import dataclasses
-import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
-from rrarm.sim import limits
+from rrarm.sim import grid, limits
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
 from rrarm.sim.closed_loop import ClosedLoop, buffered
 from rrarm.sim.result import SimResult
@@ -46,30 +44,18 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     MAX_RK4_STEPS steps, a reference time scale shorter than MIN_STEPS_PER_PERIOD steps, and
     stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays and one
     chunk of states and signals, nothing else that grows with the number of samples."""
-    if not all(isinstance(v, numbers.Real) and math.isfinite(v) for v in (t_final, dt, output_dt)):
-        raise ValueError(f"t_final, dt and output_dt must be finite numbers; got {t_final}, {dt}, {output_dt}")
-    if not (dt > 0 and output_dt >= dt and t_final >= output_dt):
-        raise ValueError(f"need dt > 0, output_dt >= dt and t_final >= output_dt; got {dt}, {output_dt}, {t_final}")
-    limits.check_steps(t_final, dt)       # first: t_final / dt bounds the counts below
-    k = round(output_dt / dt)
-    if not math.isclose(k * dt, output_dt, rel_tol=1e-9):
-        raise ValueError(f"output_dt = {output_dt} must be a multiple of dt = {dt}")
-    n_samples = round(t_final / output_dt)
-    if not math.isclose(n_samples * output_dt, t_final, rel_tol=1e-9):
-        raise ValueError(f"t_final = {t_final} must be a multiple of output_dt = {output_dt}")
+    k, n_samples = grid.check_grid(t_final, dt, output_dt)    # the one check of the grid (rrarm.sim.grid)
+    limits.check_steps(t_final, dt)
     limits.check_reference(reference, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
     loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
                       samples_per_chunk=min(samples_per_chunk, n_samples),
-                      tau_max=None if tau_max is None else tuple(np.broadcast_to(tau_max, (2,))))
+                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n))
     limits.check_memory(n_samples + 1, loop.nz + sum(size for _, size in loop.signal_layout), budget,
                         "t_final", "raise max_memory_mb")
     stops = {}
     for ev in events:
-        i = round(ev.time / output_dt)
-        if not math.isclose(i * output_dt, ev.time, abs_tol=1e-9) or not 0 <= i < n_samples:
-            raise ValueError(f"event time {ev.time} must be a multiple of output_dt = {output_dt} within [0, {t_final})")
-        stops[i] = ev
+        stops[grid.event_sample(ev.time, output_dt, t_final)] = ev
     stop_at = sorted(stops)
     fns = _functions(loop, compiled)
     chunk, sample = buffered(fns.chunk), buffered(fns.sample)
@@ -106,6 +92,14 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     result = store.result()
     result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
     return result
+
+
+def _per_joint(tau_max, n: int) -> tuple:
+    """A torque limit for each of the plant's n joints (a scalar applies to all)."""
+    a = np.atleast_1d(np.asarray(tau_max, float))
+    if a.shape not in ((1,), (n,)):
+        raise ValueError(f"tau_max must be a number or {n} numbers (one per joint), got {a.size}")
+    return tuple(np.broadcast_to(a, (n,)))
 
 
 class _Store:

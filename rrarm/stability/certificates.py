@@ -205,3 +205,51 @@ def requirement_met(requirement: str, M, bound=None) -> tuple[bool, str]:
     raise ValueError(f"unknown requirement {requirement!r}")
 
 
+
+
+# -- robots other than rr: the lemmas a certificate rests on ----------------------------------------------
+# The certificates are proved symbolically on rr's derivation (generated/rr/certificates.json).  Their
+# joint-space arguments use only these identities of the model, which derive proves per robot and
+# records in its manifest (derive/lemmas.py): so a certificate applies to another robot exactly when
+# its lemmas hold there.
+#   V = 1/2 s^T H s (+ ...), Vdot: the C term cancels by skew-symmetry of Hdot - 2C (docs/design.md §3);
+#   the adaptive error dynamics H sdot + (C + D + K_D) s = Y theta_tilde need Y theta = H qrdd + C qrd + G
+#   (paper eq. 21), with D qrd when friction is in theta.
+LEMMAS = {
+    "pd_uncompensated": ("inertia_symmetric", "skew_symmetry"),
+    "pd_gravity_compensated": ("inertia_symmetric", "skew_symmetry"),
+    "computed_torque": (),
+    "adaptive_joint_space_no_friction": ("regressor_identity", "skew_symmetry"),
+    "adaptive_joint_space": ("regressor_identity_friction", "skew_symmetry"),
+    "hybrid_adaptive_pid": ("regressor_identity", "skew_symmetry"),
+}
+_LEMMA_TEXT = {"regressor_identity": "Y theta = H qrdd + C qrd + G (eq. 21)",
+               "regressor_identity_friction": "Y_f theta_f = H qrdd + C qrd + G + D qrd",
+               "skew_symmetry": "Hdot - 2C skew-symmetric", "inertia_symmetric": "H = H^T"}
+
+
+def lemma_conditions(name: str, robot, friction: bool = False) -> list[ConditionCheck]:
+    """The lemmas certificate `name` needs, as conditions on `robot` (none for rr, where the
+    certificate itself was derived).  A lemma the manifest does not record is not proved."""
+    if robot is None or robot.name == "rr":
+        return []
+    needed = list(LEMMAS.get(name, ()))
+    if name == "hybrid_adaptive_pid" and friction:
+        needed[0] = "regressor_identity_friction"
+    recorded = robot.manifest.get("lemmas")
+    out = []
+    for lemma in needed:
+        why = (f"the certificate is proved for rr; on robot {robot.name} it rests on this identity of the "
+               "model (derive/lemmas.py)")
+        if recorded is None or lemma not in recorded:
+            value, met = f"not proved: {robot.name}'s manifest records no lemma {lemma!r} (run `make derive`)", False
+        else:
+            met = bool(recorded[lemma])
+            value = f"proved by derive for {robot.name}" if met else f"refuted by derive for {robot.name}"
+        out.append(ConditionCheck(f"lemma {lemma}: {_LEMMA_TEXT.get(lemma, lemma)}", "holds", why, value, met,
+                                  "certificate"))
+    if name not in LEMMAS:
+        out.append(ConditionCheck("certificate", "applies to this robot",
+                                  f"{name} is proved for robot rr only (its model is rr's)", f"robot {robot.name}",
+                                  False, "certificate"))
+    return out

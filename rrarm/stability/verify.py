@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrarm.stability.certificates import CertificateCheck, ConditionCheck, _fmt, certificate, evaluate, load_certificates, requirement_met
+from rrarm.stability.certificates import (CertificateCheck, ConditionCheck, _fmt, certificate, evaluate,
+                                         lemma_conditions, load_certificates, requirement_met)
 
 
 # -- the scenario side --------------------------------------------------------------------------
@@ -25,21 +26,36 @@ class Setting:
     label: str
     controller: object
     plant: object
-    phases: list                       # [(text, ArmParameters)] of the arm plant, or []
+    phases: list                       # [(text, {parameter: value})] of the arm plant, or []
     reference_model: object | None = None
     notes: list = field(default_factory=list)
     whole: object = None               # the scenario's controller (a Sum for the hybrid)
     type: str = ""                     # its scenario `type:`
 
 
+def _parameters(robot, p) -> dict:
+    """{name: value} of a parameter vector of the robot."""
+    return dict(zip(robot.parameter_names, map(float, p)))
+
+
 def _phases(scenario, plant):
-    if not hasattr(plant, "params"):
+    """The arm plant's true parameters between payload events, by the robot's parameter names."""
+    robot = getattr(plant, "robot", None)
+    if robot is None:
         return []
-    out, params = [("t >= 0", plant.params)], plant.params
+    p = plant.parameter_vector()
+    out = [("t >= 0", _parameters(robot, p))]
     for ev in sorted(scenario.events, key=lambda e: e.time):
-        params = params.with_payload(ev.mass)
-        out.append((f"after {ev.time:g} s ({ev.mass:g} kg payload)", params))
+        p = plant.payload_vector(p, ev.mass)
+        out.append((f"after {ev.time:g} s ({ev.mass:g} kg payload)", _parameters(robot, p)))
     return out
+
+
+def _model_parameters(model) -> dict:
+    """A controller's belief (a Robot or ArmParameters) by parameter name."""
+    if hasattr(model, "parameters") and not callable(model.parameters):
+        return dict(model.parameters)
+    return {k: float(getattr(model, k)) for k in model.names()}
 
 
 def _gain(obj, name):
@@ -55,8 +71,9 @@ def _names(setting: Setting, params=None) -> dict:
         v = _gain(c, attr)
         if v is not None:
             out[key] = v
-    n = 2
-    d = [params.d1, params.d2] if params is not None else [0.0, 0.0]
+    robot = getattr(setting.plant, "robot", None)
+    n = robot.n if robot is not None else getattr(setting.plant, "n", 2)
+    d = [params.get(f"d{i + 1}", 0.0) for i in range(n)] if params is not None else [0.0] * n
     out["D"] = np.diag(d)
     if "K_P" in out and "K_D" in out:
         out["A_e"] = np.block([[np.zeros((n, n)), np.eye(n)], [-out["K_P"], -out["K_D"]]])
@@ -106,10 +123,12 @@ def _evaluate_condition(rec: dict, setting: Setting, source="certificate") -> li
         if model is None or not plant_phases:
             return [check(False, "no controller model to compare")]
         out = []
+        robot = getattr(setting.plant, "robot", None)
+        # rr: the certificate's expressions (theta of eq. 22 and d); another robot: all its parameters.
+        attrs = rec["parameters"] if robot is None or robot.name == "rr" else list(robot.parameter_names)
         for text, params in plant_phases:
-            mine = {k: getattr(model, k) for k in model.names()}
-            true = {k: getattr(params, k) for k in params.names()}
-            bad = [p for p in rec["parameters"]
+            mine, true = _model_parameters(model), params
+            bad = [p for p in attrs
                    if not math.isclose(evaluate(p, mine), evaluate(p, true), rel_tol=1e-12, abs_tol=1e-15)]
             out.append(check(not bad, f"{text}: " + ("model = plant" if not bad else f"differ in {', '.join(bad)}")))
         return out
@@ -140,8 +159,7 @@ def _evaluate_condition(rec: dict, setting: Setting, source="certificate") -> li
             continue
         bound = None
         if "bound" in rec:
-            true = {k: getattr(params or setting.phases[0][1], k) for k in (params or setting.phases[0][1]).names()}
-            bound = evaluate(rec["bound"], true)
+            bound = evaluate(rec["bound"], params or setting.phases[0][1])
         met, value = requirement_met(req, M, bound)
         if subject == "A_e" and met:
             from rrarm.stability.linear import lyapunov_P
@@ -263,7 +281,8 @@ def _linear_pid_loop(setting: Setting) -> CertificateCheck:
 # -- which certificate for which controller ------------------------------------------------------------
 def _from_certificate(name: str, setting: Setting, extra=()) -> CertificateCheck:
     rec = certificate(name)
-    conds = []
+    robot = getattr(setting.plant, "robot", None)
+    conds = lemma_conditions(name, robot, getattr(setting.controller, "friction", False))
     for r in rec["conditions"]:
         conds += _evaluate_condition(r, setting)
     if not rec["holds"]:
@@ -326,7 +345,7 @@ def _checks_for(setting: Setting) -> list[CertificateCheck]:
 
 def verify_scenario(scenario) -> list[CertificateCheck]:
     """The certificate checks of every controller of a loaded scenario (rrarm.load_scenario)."""
-    plant = scenario.plant.build()
+    plant = scenario.build_plant()
     phases = _phases(scenario, plant)
     specs = scenario.controllers_spec()
     out = []

@@ -1,0 +1,65 @@
+"""The time grid of a run, validated in one place for the scenario schema (simulation.*), the
+CLI's --t-final and simulate(): RK4 steps of dt, one stored sample every output_dt (a whole number
+of steps), t_final a whole number of samples; event times on the sample grid, inside [0, t_final).
+
+    steps_per_sample, n_samples = check_grid(t_final, dt, output_dt)
+"""
+from __future__ import annotations
+
+import math
+import numbers
+
+REL_TOL = 1e-9          # a ratio within 1e-9 of an integer is that integer (0.3 / 0.01 = 29.999999999999996)
+EVENT_ABS_TOL = 1e-9    # [s] an event time within 1 ns of a sample is at that sample
+
+
+class GridError(ValueError):
+    """A time grid that cannot be run; ``field`` names what to change (t_final, dt, output_dt)."""
+
+    def __init__(self, field: str, reason: str):
+        super().__init__(reason)
+        self.field, self.reason = field, reason
+
+
+def check_grid(t_final, dt, output_dt) -> tuple[int, int]:
+    """(steps per sample, number of samples) of a grid, or GridError naming the field."""
+    values = {"t_final": t_final, "dt": dt, "output_dt": output_dt}
+    for key, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            raise GridError(key, f"t_final, dt and output_dt must be finite numbers; got {t_final}, {dt}, {output_dt}")
+    for key, v in values.items():
+        if not v > 0:
+            raise GridError(key, f"{key} must be positive, got {v}")
+    if not all(math.isfinite(r) for r in (t_final / dt, output_dt / dt, t_final / output_dt)):
+        # e.g. t_final 1e308, dt 1e-300: the step counts would overflow.
+        raise GridError("t_final", f"t_final / dt = {t_final:g} / {dt:g} is not a finite number of RK4 steps")
+    if output_dt < dt:
+        raise GridError("output_dt", f"output_dt ({output_dt}) must be >= dt ({dt})")
+    k = round(output_dt / dt)
+    if not math.isclose(k * dt, output_dt, rel_tol=REL_TOL):
+        raise GridError("output_dt", f"output_dt ({output_dt}) must be a multiple of dt ({dt})")
+    if t_final < output_dt:
+        raise GridError("t_final", f"t_final ({t_final}) is shorter than output_dt ({output_dt})")
+    n = round(t_final / output_dt)
+    if not math.isclose(n * output_dt, t_final, rel_tol=REL_TOL):
+        raise GridError("t_final", f"t_final ({t_final}) must be a multiple of output_dt ({output_dt})")
+    return int(k), int(n)
+
+
+def check_horizon(t_final, output_dt) -> int:
+    """A new horizon for a grid of sample spacing output_dt (the CLI's --t-final): its sample count."""
+    if isinstance(t_final, bool) or not isinstance(t_final, numbers.Real) or not math.isfinite(t_final) \
+            or not math.isfinite(t_final / output_dt) or t_final < output_dt \
+            or not math.isclose(round(t_final / output_dt) * output_dt, t_final, rel_tol=REL_TOL):
+        raise GridError("t_final", f"must be a positive multiple of output_dt ({output_dt}), got {t_final}")
+    return round(t_final / output_dt)
+
+
+def event_sample(time, output_dt, t_final) -> int:
+    """The sample index of an event time: a multiple of output_dt before t_final, else GridError."""
+    if not time < t_final:
+        raise GridError("time", f"event at {time} s is not before t_final {t_final}")
+    i = round(time / output_dt)
+    if not math.isclose(i * output_dt, time, abs_tol=EVENT_ABS_TOL) or i < 0:
+        raise GridError("time", f"event time {time} must be a multiple of output_dt {output_dt}")
+    return i
