@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rrarm.analysis.kinematics import Chain
+from rrarm.analysis.run_robot import plant_parameters, robot_of
 
 MAX_FRAMES = 200
 FPS = 20
@@ -35,28 +36,10 @@ def frame_indices(n_samples: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
     return np.unique(np.linspace(0, n_samples - 1, max_frames).round().astype(int))
 
 
-def robot_of(result):
-    """The rrarm.Robot a run moved, or None when its plant is not an arm (linear, mass-spring).
-    Read from result.meta['robot'] (a name, folder or Robot); runs that do not record it are of
-    the RR arm, the only robot the simulator knew before meta['robot'] (plant kinds 'rr_arm',
-    'rr_arm_wall')."""
-    from rrarm.model.robot import Robot
-    meta = getattr(result, "meta", {}) or {}
-    robot = meta.get("robot")
-    if robot is None:
-        if "arm" not in str(meta.get("plant", "")):
-            return None
-        robot = "rr"
-    if not isinstance(robot, Robot):
-        robot = Robot.load(robot)
-    return robot if robot.n == np.shape(result.q)[1] else None
-
-
 def chain_of(result, robot) -> Chain:
     """The chain with the plant's true lengths when result.p holds the robot's parameters."""
-    p = np.asarray(getattr(result, "p", np.zeros((0, 0))))
-    row = p[0] if p.ndim == 2 and p.shape[1] == len(robot.parameter_names) else None
-    return Chain.of(robot, row)
+    P = plant_parameters(result, robot)
+    return Chain.of(robot, None if P is None else P[0])
 
 
 def _desired_tip_path(result, chain: Chain) -> np.ndarray | None:

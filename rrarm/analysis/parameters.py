@@ -38,19 +38,12 @@ def base_of(theta, robot=None, params=None) -> np.ndarray:
 
 def arm_of(result):
     """(robot, parameters at the first sample) of an arm run, (None, None) otherwise (linear,
-    mass-spring).  The robot from result.meta (simulate records it); runs without it are of rr."""
-    from rrarm.model.robot import Robot
-    meta = getattr(result, "meta", {}) or {}
-    key = meta.get("robot_folder") or meta.get("robot")
-    if key is None:
-        if meta.get("plant", "rr_arm") not in ("rr_arm", "rr_arm_wall", "arm"):
-            return None, None
-        key = "rr"
-    robot = key if isinstance(key, Robot) else _robot(str(key))
-    p = np.asarray(result.p)
-    if p.ndim != 2 or p.shape[1] != len(robot.parameter_names):
-        return None, None
-    return robot, p[0]
+    mass-spring, or a result.p that is not the robot's parameters).  The robot is
+    rrarm.analysis.run_robot.robot_of's reading of result.meta (runs without one are of rr)."""
+    from rrarm.analysis.run_robot import plant_parameters, robot_of
+    robot = robot_of(result)
+    P = None if robot is None else plant_parameters(result, robot)
+    return (None, None) if P is None else (robot, P[0])
 
 
 def _folder(robot):

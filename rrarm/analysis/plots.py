@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rrarm.analysis.metrics import arm_of, base_labels, base_of, theta_hat_of, theta_names, true_theta
+from rrarm.analysis.run_robot import joint_types_of, unit
 
 DPI = 120
 
@@ -46,33 +47,43 @@ def _title(result, what: str) -> str:
 
 
 def tracking_errors(result) -> Figure:
-    """e1, e2 (rad) and edot1, edot2 (rad/s) against t (paper Figs. 2, 6, 11)."""
-    fig, axes = _figure(2, 2, _title(result, "Tracking errors"))
+    """e_i and edot_i against t, one row per joint (paper Figs. 2, 6, 11); rad or m by joint type."""
+    n = result.q.shape[1]
+    fig, axes = _figure(n, 2, _title(result, "Tracking errors"))
     e, edot = result.e, result.edot
-    for ax, y in zip(axes, (e[:, 0], e[:, 1], edot[:, 0], edot[:, 1])):
-        ax.plot(result.t, y, linewidth=1.0)
-    _finish(axes, result, ["e1 = q1 - q_d1 (rad)", "e2 = q2 - q_d2 (rad)",
-                           "edot1 (rad/s)", "edot2 (rad/s)"], cols=2)
+    labels = []
+    for i in range(n):
+        axes[2 * i].plot(result.t, e[:, i], linewidth=1.0)
+        axes[2 * i + 1].plot(result.t, edot[:, i], linewidth=1.0)
+        j = i + 1
+        labels += [f"e{j} = q{j} - q_d{j} ({unit(result, i)})", f"edot{j} ({unit(result, i, 'qd')})"]
+    _finish(axes, result, labels, cols=2)
     return fig
 
 
+def _joints_title(result, revolute: str, mixed: str) -> str:
+    return _title(result, revolute if set(joint_types_of(result)) == {"revolute"} else mixed)
+
+
 def joint_angles(result) -> Figure:
-    """q_i against the desired q_d,i."""
-    fig, axes = _figure(2, 1, _title(result, "Joint angles"), width=8.0)
+    """q_i against the desired q_d,i, one panel per joint."""
+    n = result.q.shape[1]
+    fig, axes = _figure(n, 1, _joints_title(result, "Joint angles", "Joint positions"), width=8.0)
     for i, ax in enumerate(axes):
         ax.plot(result.t, result.desired["q_d"][:, i], "k--", linewidth=1.0, label=f"q_d{i + 1}")
         ax.plot(result.t, result.q[:, i], linewidth=1.2, label=f"q{i + 1}")
         ax.legend(loc="upper right", fontsize="small")
-    _finish(axes, result, ["q1 (rad)", "q2 (rad)"])
+    _finish(axes, result, [f"q{i + 1} ({unit(result, i)})" for i in range(n)])
     return fig
 
 
 def torques(result) -> Figure:
-    """Applied joint torques tau_1, tau_2."""
-    fig, axes = _figure(2, 1, _title(result, "Joint torques"), width=8.0)
+    """Applied joint torques tau_i (a force, in N, at a prismatic joint), one panel per joint."""
+    n = result.q.shape[1]
+    fig, axes = _figure(n, 1, _joints_title(result, "Joint torques", "Joint torques and forces"), width=8.0)
     for i, ax in enumerate(axes):
         ax.plot(result.t, result.tau[:, i], linewidth=1.0)
-    _finish(axes, result, ["tau1 (N m)", "tau2 (N m)"])
+    _finish(axes, result, [f"tau{i + 1} ({unit(result, i, 'tau')})" for i in range(n)])
     return fig
 
 
@@ -125,8 +136,9 @@ def base_parameters(result) -> Figure:
     dashed, which change at events."""
     hat = _require_theta_hat(result)
     true = true_theta(result, hat.shape[1])
-    return _estimate_grid(result, base_of(hat), None if true is None else base_of(true),
-                          base_labels(hat.shape[1]), _title(result, "Base parameters"))
+    robot, params = arm_of(result)       # the run's robot: its base combinations at its geometry
+    return _estimate_grid(result, base_of(hat, robot, params), None if true is None else base_of(true, robot, params),
+                          base_labels(hat.shape[1], robot), _title(result, "Base parameters"))
 
 
 def _zoom_ylim(ax, curves, lo: float, hi: float) -> None:
@@ -158,7 +170,8 @@ def compare_q1(results: dict, zoom=(195.0, 230.0), joint: int = 0) -> Figure:
             if not zoomed:
                 q_curves.append((r.t, r.q[:, joint]))
                 e_curves.append((r.t, r.e[:, joint]))
-        for ax, label in ((ax_q, f"q{j} (rad)"), (ax_e, f"e{j} (rad)")):
+        u = unit(first, joint)
+        for ax, label in ((ax_q, f"q{j} ({u})"), (ax_e, f"e{j} ({u})")):
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
             _events(ax, first)

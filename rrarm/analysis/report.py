@@ -82,14 +82,18 @@ def summary(scenario, report: dict) -> str:
     from rich.table import Table
     from rich.text import Text
     table = Table(title=Text(f"{scenario.name}: {scenario.description}"))
-    for col in ("controller", "IAE e1", "IAE e2", "max|e| settled", "base-param rel. error", "expect"):
+    # One IAE column per joint, as many as the run with the most joints has.
+    n = max((len(m.get("joints", [])) for m in report["controllers"].values()), default=0)
+    for col in ("controller", *(f"IAE e{i + 1}" for i in range(n)), "max|e| settled", "base-param rel. error",
+                "expect"):
         table.add_column(col, justify="right" if col != "controller" else "left")
     for label, m in report["controllers"].items():
-        joints = m.get("joints", [{}, {}])
+        joints = m.get("joints", [])
+        joints = joints + [{}] * (n - len(joints))
         checks = report["expect"].get(label, [])
         verdict = "-" if not checks else ("ok" if all(c["ok"] for c in checks) else "FAIL")
         shown = scenario.controller.type if label == "controller" else label
-        table.add_row(Text(shown), _fmt(joints[0].get("iae")), _fmt(joints[1].get("iae")),
+        table.add_row(Text(shown), *(_fmt(j.get("iae")) for j in joints),
                       _fmt(m.get("max_abs_e_settled")), _fmt(m.get("base_parameters", {}).get("relative_error")),
                       verdict)
     console = Console(width=110, record=True, file=io.StringIO())
