@@ -43,6 +43,11 @@ EXPECTED = {
     "compare": (EXIT_NOT_CERTIFIED, "joint 2 (Table II, Q = I) positive real: not met"),
     "compare_linear": (EXIT_NOT_CERTIFIED, "joint 2 (Table II, Q = I) positive real: not met"),
     "payload": (EXIT_NOT_CERTIFIED, "after 200 s (2 kg payload): differ in"),
+    # other robots: the joint-space certificates of rr, through the lemmas of their manifests
+    "planar3_adaptive": (EXIT_OK, None),
+    "planar3_mrac": (EXIT_OK, None),
+    "rp_computed_torque": (EXIT_OK, None),
+    "rr_standard_adaptive": (EXIT_OK, None),
 }
 
 
@@ -387,3 +392,37 @@ def test_mass_dependent_bound_is_checked_after_a_payload_too():
                                "simulation": {"t_final": 2.0}, "events": events})
     assert all(c.ok for c in verify_scenario(scenario([])))
     assert not all(c.ok for c in verify_scenario(scenario([{"type": "payload", "time": 1.0, "mass": 5.0}])))
+
+
+# -- robots other than rr: a certificate applies when the lemmas it rests on hold -----------------------
+def _lemma_checks(check):
+    return {c.subject.split(":")[0]: (c.met, c.value) for c in check.conditions if c.subject.startswith("lemma ")}
+
+
+def test_planar3_adaptive_rests_on_its_lemmas():
+    scenario = rrarm.load_scenario(ROOT / "scenarios" / "planar3_adaptive.yaml")
+    (check,) = verify_scenario(scenario)
+    lemmas = _lemma_checks(check)
+    assert set(lemmas) == {"lemma regressor_identity", "lemma skew_symmetry"}
+    assert all(met for met, _ in lemmas.values()) and check.ok
+
+
+def test_rr_needs_no_lemma():
+    (check,) = verify_scenario(rrarm.load_scenario(ROOT / "scenarios" / "adaptive.yaml"))
+    assert _lemma_checks(check) == {}
+
+
+@pytest.mark.parametrize("lemmas, value", [(None, "not proved"), ({"regressor_identity": True}, "not proved"),
+                                           ({"regressor_identity": True, "skew_symmetry": False}, "refuted")])
+def test_a_missing_or_refuted_lemma_refuses_the_certificate(monkeypatch, lemmas, value):
+    """Broken variants: the manifest records no lemmas (yet), or skew-symmetry refuted."""
+    scenario = rrarm.load_scenario(ROOT / "scenarios" / "planar3_adaptive.yaml")
+    robot = scenario.build_plant().robot
+    if lemmas is None:
+        monkeypatch.delitem(robot.manifest, "lemmas")
+    else:
+        monkeypatch.setitem(robot.manifest, "lemmas", lemmas)
+    (check,) = verify_scenario(scenario)
+    met, text = _lemma_checks(check)["lemma skew_symmetry"]
+    assert met is False and value in text and not check.ok
+    assert any("lemma skew_symmetry" in f for f in check.failures)
