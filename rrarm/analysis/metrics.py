@@ -10,6 +10,7 @@ Integrals are trapezoid sums over the stored samples.
 """
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -92,17 +93,21 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
            **_tracking(t, e, edot, tau, t0 + settle_window)}
 
     steps = []
+    # Linear in the number of switches: eps once, the next switch by bisection (a pulse train may
+    # switch thousands of times; rescanning the list and np.diff(t) per switch was quadratic).
+    eps = time_eps(t)
     all_switches = sorted({float(s) for times in (switch_times or {}).values() for s in times})
     for j, times in sorted((switch_times or {}).items()):
         j = int(j)
         if not 0 <= j < result.q.shape[1]:
             raise ValueError(f"switch_times names joint {j}; joints are 0..{result.q.shape[1] - 1}")
         for ts in sorted(float(s) for s in times):
-            if not t0 - time_eps(t) <= ts < t1 - time_eps(t):
+            if not t0 - eps <= ts < t1 - eps:
                 continue
-            t_next = min([s for s in all_switches if s > ts + time_eps(t)], default=math.inf)
+            k = bisect.bisect_right(all_switches, ts + eps)
+            t_next = all_switches[k] if k < len(all_switches) else math.inf
             steps.append({"joint": j, **step_response(t, result.q[:, j], result.desired["q_d"][:, j], e[:, j],
-                                                      ts, t_next, tol=tol, min_step=min_step)})
+                                                      ts, t_next, tol=tol, min_step=min_step, eps=eps)})
     out["steps"] = sorted(steps, key=lambda s: (s["time"], s["joint"]))
 
     hat = theta_hat_of(result)

@@ -26,7 +26,7 @@ def time_to_stay_within(t: np.ndarray, x: np.ndarray, band: float, t_start: floa
 
 
 def step_response(t, y, y_d, e, t_switch: float, t_end: float = math.inf, tol: float = 0.02,
-                  min_step: float = 1e-6) -> dict:
+                  min_step: float = 1e-6, eps: float | None = None) -> dict:
     """Response of one joint to a change of its desired value at t_switch, over the window
     W = {t_k : t_switch <= t_k < t_end} (the whole remainder when t_end is inf).
 
@@ -38,15 +38,16 @@ def step_response(t, y, y_d, e, t_switch: float, t_end: float = math.inf, tol: f
     - settling time   Ts = (time after t_switch from which |y - yf| <= tol |D| for the rest of W)
     - peak error      max_W |e|, and the time of that peak after t_switch
     - peak time       time after t_switch of the largest excursion beyond yf (None without overshoot)
+    eps: the time tolerance (samples.time_eps(t) unless given: callers over many switches pass it).
     """
     t, y, y_d, e = (np.asarray(a, float) for a in (t, y, y_d, e))
-    eps = time_eps(t)
-    in_w = (t >= t_switch - eps) & (t < t_end - eps)
-    idx = np.flatnonzero(in_w)
+    eps = time_eps(t) if eps is None else eps
+    # t is increasing: the window is one slice (bisection, not a mask over the whole run).
+    i0, i1 = np.searchsorted(t, t_switch - eps, "left"), np.searchsorted(t, t_end - eps, "left")
+    idx = np.arange(i0, i1)
     if idx.size == 0:
         raise ValueError(f"no samples in the window [{t_switch}, {t_end})")
-    before = np.flatnonzero(t < t_switch - eps)
-    y0 = y_d[before[-1]] if before.size else y[0]
+    y0 = y_d[i0 - 1] if i0 > 0 else y[0]
     yf = y_d[idx[-1]]
     D = yf - y0
     tw, yw, ew = t[idx], y[idx], e[idx]

@@ -187,3 +187,19 @@ def test_expect_bound_on_max_abs_e_sees_every_joint():
     expect = SimpleNamespace(max_abs_e_after=(1.0, 0.1), base_rel_error_below=None, max_abs_tau_below=None)
     (check,) = check_expect(expect, make_result(t, e, 0 * e))
     assert check.value == pytest.approx(0.5) and not check.ok
+
+
+def test_step_response_with_a_given_eps_and_window_slices_equals_the_default():
+    """metrics() passes eps once for all switches and finds windows by bisection: the same numbers
+    as step_response's own defaults, at switches on and between samples."""
+    from rrarm.analysis.steps import step_response
+    from rrarm.analysis.samples import time_eps
+    t = np.linspace(0.0, 10.0, 1001)
+    rng = np.random.default_rng(5)
+    y_d = np.where(t >= 4.0, 1.0, 0.0)
+    y = y_d + 0.1 * np.exp(-t) * rng.standard_normal(t.size)
+    e = y - y_d
+    for ts, te in ((4.0, 7.0), (4.005, 9.99), (0.0, np.inf), (9.99, np.inf)):
+        a = step_response(t, y, y_d, e, ts, te)
+        b = step_response(t, y, y_d, e, ts, te, eps=time_eps(t))
+        assert a == b
