@@ -26,7 +26,7 @@ def test_memory_budget_refusal_names_the_flag_and_the_flag_raises_it(capsys, pat
 def test_default_budget_is_the_documented_constant(capsys, paths, tmp_path):
     """Without the flag the budget is limits.MAX_MEMORY_MB: the same run passes the load check
     with it raised and is refused at its default when the horizon asks for more."""
-    per_sample_bytes = 8 * 10             # at least the 10 named arm columns per stored sample
+    per_sample_bytes = 8 * 10 * limits.RUN_MEMORY_FACTOR   # >= 10 arm columns per sample, with the outputs
     t_final = (limits.MAX_MEMORY_MB * 2**20 / per_sample_bytes) * 0.01 * 2
     code, io = run(capsys, paths.scenarios / "pd.yaml", "--out", tmp_path / "o", "--t-final", round(t_final))
     assert code == 2 and "--max-memory" in io.err, io.err

@@ -5,6 +5,7 @@ the numbers that must stay accepted.  (The one-line messages of the CLI: test_ba
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 import tracemalloc
 
 import numpy as np
@@ -20,6 +21,7 @@ from rrarm.scenario.schema import parse_scenario
 from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
 from rrarm.scenario.yaml_loader import YAMLRefused, load_yaml
 
+ROOT = Path(__file__).resolve().parents[2]
 BASE = {"name": "lim", "reference": {"type": "sinusoid"}, "controller": {"type": "computed_torque"},
         "simulation": {"t_final": 20.0}}
 PLANT, LAW, HOLD = ArmPlant(q0=(0.1, 0.0)), PD(100 * np.eye(2), 20 * np.eye(2), True), Setpoint((0.0, 0.0))
@@ -33,13 +35,17 @@ def write(tmp_path, data, name="s.yaml"):
 
 # -- the memory budget of a scenario ------------------------------------------------------------------
 def test_load_scenario_takes_a_memory_budget(tmp_path):
-    """20 s at 100 Hz of computed torque: 2001 samples x 24 values = 0.37 MB."""
+    """20 s at 100 Hz of computed torque: 2001 samples x 24 values = 0.37 MB, x 8 with the run's
+    outputs (RUN_MEMORY_FACTOR) = 2.93 MB."""
     path = write(tmp_path, BASE)
     assert rrarm.load_scenario(path).max_memory_mb == limits.MAX_MEMORY_MB == 2048
+    assert limits.RUN_MEMORY_FACTOR == 8
     with pytest.raises(rrarm.ScenarioError, match=r"simulation\.t_final: storing 2001 samples x 24 values "
-                                                  r"needs 0\.366 MB, over the memory budget of 0\.1 MB.*--max-memory MB"):
-        rrarm.load_scenario(path, max_memory_mb=0.1)
-    assert rrarm.load_scenario(path, max_memory_mb=0.5).max_memory_mb == 0.5
+                                                  r"needs 2\.93 MB with the run's outputs \(x 8, "
+                                                  r"rrarm\.sim\.limits\.RUN_MEMORY_FACTOR\), over the memory budget "
+                                                  r"of 1 MB.*--max-memory MB"):
+        rrarm.load_scenario(path, max_memory_mb=1.0)
+    assert rrarm.load_scenario(path, max_memory_mb=3.0).max_memory_mb == 3.0
 
 
 def test_compare_adds_up_its_controllers(tmp_path):
@@ -47,7 +53,7 @@ def test_compare_adds_up_its_controllers(tmp_path):
     del data["controller"]
     path = write(tmp_path, data)
     with pytest.raises(rrarm.ScenarioError, match=r"x 57 values \(2 controllers\)"):
-        rrarm.load_scenario(path, max_memory_mb=0.5)
+        rrarm.load_scenario(path, max_memory_mb=4.0)
 
 
 @pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), "100", True, [1]])
@@ -60,9 +66,9 @@ def test_bad_memory_budget_is_named(tmp_path, bad):
 def test_a_longer_horizon_is_checked_too(tmp_path):
     """The CLI's --t-final goes through with_horizon: the limits of the file apply."""
     path = write(tmp_path, BASE)
-    scenario = rrarm.load_scenario(path, max_memory_mb=1.0)
-    assert scenario.with_horizon(10.0).max_memory_mb == 1.0          # shorter: kept, not re-checked
-    with pytest.raises(rrarm.ScenarioError, match=rf"^{path}: simulation\.t_final: storing .* budget of 1 MB"):
+    scenario = rrarm.load_scenario(path, max_memory_mb=4.0)
+    assert scenario.with_horizon(10.0).max_memory_mb == 4.0          # shorter: kept, not re-checked
+    with pytest.raises(rrarm.ScenarioError, match=rf"^{path}: simulation\.t_final: storing .* budget of 4 MB"):
         scenario.with_horizon(100.0)
     with pytest.raises(rrarm.ScenarioError, match=r"simulation\.t_final: .* RK4 steps"):
         rrarm.load_scenario(path).with_horizon(1.0e7)
@@ -78,7 +84,7 @@ def test_the_runner_passes_the_budget_to_simulate(tmp_path, monkeypatch):
 
 def test_shipped_scenarios_are_far_inside_the_limits(paths):
     for path in sorted(paths.scenarios.glob("*.yaml")):
-        scenario = rrarm.load_scenario(path, max_memory_mb=limits.MAX_MEMORY_MB / 20)
+        scenario = rrarm.load_scenario(path, max_memory_mb=limits.MAX_MEMORY_MB / 5)
         sim = scenario.simulation
         assert sim.t_final / sim.dt * len(scenario.controllers_spec()) < limits.MAX_RK4_STEPS / 100, path.name
 
@@ -197,3 +203,55 @@ def test_entries_up_to_the_limit_load():
 def test_aliases_and_merge_keys_still_work():
     data = load_yaml("base: &b {K_P: 100, K_D: 20}\npd:\n  <<: *b\n  K_D: 30\nsame: *b\n")
     assert data["pd"] == {"K_P": 100, "K_D": 30} and data["same"] is data["base"]
+
+
+# -- counts that grow the compiled graph or the number of runs ----------------------------------------
+def _counted(tmp_path, name, change):
+    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    change(data)
+    data.pop("expect", None)
+    path = tmp_path / f"{name}_many.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_too_many_compare_controllers(tmp_path):
+    def change(data):
+        data["compare"] = {f"c{i}": dict(data["compare"]["mrac"]) for i in range(limits.MAX_CONTROLLERS + 1)}
+    path = _counted(tmp_path, "compare", change)
+    with pytest.raises(rrarm.ScenarioError, match=rf"compare: {limits.MAX_CONTROLLERS + 1} controllers, over the limit"):
+        rrarm.load_scenario(path)
+
+
+def test_too_many_payload_events(tmp_path):
+    def change(data):
+        data["simulation"]["t_final"] = 400.0
+        data["events"] = [{"type": "payload", "time": 1.0 + 0.01 * i, "mass": 0.001}
+                          for i in range(limits.MAX_EVENTS + 1)]
+    path = _counted(tmp_path, "payload", change)
+    with pytest.raises(rrarm.ScenarioError, match=rf"events: {limits.MAX_EVENTS + 1} events, over the limit"):
+        rrarm.load_scenario(path)
+
+
+def test_too_many_force_segments(tmp_path):
+    def change(data):
+        data["reference"]["segments"] = [{"type": "step", "time": 0.01 * (i + 1), "value": float(i % 3)}
+                                         for i in range(limits.MAX_FORCE_SEGMENTS + 1)]
+    path = _counted(tmp_path, "force", change)
+    with pytest.raises(rrarm.ScenarioError, match=r"reference.segments: .* segments, over the limit"):
+        rrarm.load_scenario(path)
+
+
+def test_the_scenario_budget_counts_the_outputs_beside_the_samples(tmp_path):
+    """A run whose stored samples alone fit in the budget but whose outputs (x RUN_MEMORY_FACTOR)
+    do not is refused, naming the factor."""
+    path = write(tmp_path, BASE)
+    scenario = rrarm.load_scenario(path)
+    from rrarm.sim.limits import megabytes, stored_columns
+    rows = round(scenario.simulation.t_final / scenario.simulation.output_dt) + 1
+    cols = stored_columns(scenario.build_plant(), scenario.build_controllers()["controller"], scenario.reference.build())
+    stored = megabytes(rows, cols)
+    budget = stored * (limits.RUN_MEMORY_FACTOR / 2)
+    with pytest.raises(rrarm.ScenarioError, match="RUN_MEMORY_FACTOR"):
+        rrarm.load_scenario(path, max_memory_mb=budget)
+    rrarm.load_scenario(path, max_memory_mb=stored * limits.RUN_MEMORY_FACTOR * 1.01)
