@@ -56,8 +56,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from rrarm.cli.interrupts import Interrupted, raising_on_signals
+    from rrarm.cli.streams import one_line_warnings
     state = {}                                       # what the message on a signal needs to know
-    with raising_on_signals():
+    with raising_on_signals(), one_line_warnings():
         try:
             return _main(argv, state)
         except (Interrupted, KeyboardInterrupt) as exc:
@@ -72,8 +73,9 @@ def main(argv=None) -> int:
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
     if args.schema:
+        from rrarm.cli.streams import print_or_quiet
         from rrarm.scenario.schema import Scenario
-        print(json.dumps(Scenario.model_json_schema(), indent=2))
+        print_or_quiet(json.dumps(Scenario.model_json_schema(), indent=2))   # `--schema | head` is fine
         return EXIT_OK
     if args.scenario is None:
         _parser().print_usage(sys.stderr)
@@ -158,6 +160,8 @@ def _render(summary, scenario, report) -> tuple:
 
 def _print(text, failure, shown: str) -> None:
     try:
+        if sys.stdout is None:               # started with stdout closed (`>&-`)
+            raise OSError("stdout is closed")
         if text is not None:
             print(text)
         print(f"wrote {shown}/")

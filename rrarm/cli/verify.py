@@ -132,9 +132,13 @@ def _subject(rec: dict) -> str:
 
 def main(argv=None) -> int:
     from rrarm.cli.interrupts import Interrupted, raising_on_signals
-    with raising_on_signals():
+    from rrarm.cli.streams import one_line_warnings, print_or_quiet
+    with raising_on_signals(), one_line_warnings():
         try:
             return _main(argv)
+        except BrokenPipeError:              # `rrarm-verify | head`: the reader has what it wanted
+            print_or_quiet("")
+            return EXIT_OK
         except (Interrupted, KeyboardInterrupt) as exc:
             name, code = (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 130)
             print(f"rrarm-verify: interrupted ({name})", file=sys.stderr)

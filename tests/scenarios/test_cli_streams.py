@@ -1,0 +1,60 @@
+"""The command lines and their output streams: a closed stdout or a reader that goes away, a
+cache location that cannot be used (one warning line each, nothing from matplotlib or NumPy),
+and divergence with overflowing gains (one error line)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import yaml
+
+
+def _sim(argv, cwd, env=None, stdout=subprocess.PIPE, shell=None):
+    return subprocess.run([sys.executable, "-m", "rrarm.cli.sim", *map(str, argv)], cwd=cwd, env=env,
+                          stdout=stdout, stderr=subprocess.PIPE, text=True)
+
+
+def test_schema_into_a_closed_pipe_is_quiet(tmp_path):
+    proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.sim --schema | head -c 10", shell=True, cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert proc.stdout.startswith("{") and proc.stderr == "", proc.stderr
+
+
+def test_verify_into_a_closed_pipe_is_quiet(tmp_path):
+    proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.verify | head -n 2; exit ${{PIPESTATUS[0]}}",
+                          shell=True, executable="/bin/bash", cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_run_with_stdout_closed_writes_its_outputs_and_warns_once(tmp_path, paths):
+    out = tmp_path / "o"
+    proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.sim '{paths.scenarios / 'pd.yaml'}' --out '{out}' "
+                          "--t-final 0.1 --no-figures --no-progress >&-", shell=True, cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "metrics.json").is_file()
+    assert proc.stderr.strip().splitlines() == [f"warning: the summary could not be printed (stdout is closed); "
+                                                f"the outputs in {out} are complete"], proc.stderr
+
+
+def test_unusable_cache_is_one_warning_line(tmp_path, paths):
+    import os
+    env = dict(os.environ, XDG_CACHE_HOME="/dev/null")
+    proc = _sim([paths.scenarios / "pd.yaml", "--out", tmp_path / "o", "--t-final", "0.1", "--no-progress"], tmp_path,
+                env=env)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: rrarm: cache folder") and "XDG_CACHE_HOME" in lines[0], lines
+
+
+def test_overflowing_gains_diverge_in_one_error_line(tmp_path, paths):
+    data = {"name": "g", "plant": {"type": "rr_arm"}, "reference": {"type": "sinusoid"},
+            "controller": {"type": "adaptive", "Gamma": 1.0e308, "K_D": 1.0e308}, "simulation": {"t_final": 0.1}}
+    path = tmp_path / "g.yaml"
+    path.write_text(yaml.safe_dump(data))
+    proc = _sim([path, "--out", tmp_path / "o", "--no-figures", "--no-progress"], tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "diverged" in errors[0], proc.stderr
+    assert "RuntimeWarning" not in proc.stderr and "overflow encountered" not in proc.stderr, proc.stderr
+    assert all(line.startswith(("error:", "warning:")) for line in proc.stderr.splitlines()), proc.stderr
