@@ -13,19 +13,31 @@ class Check:
     name: str
     value: float
     bound: float
-    ok: bool
+    ok: bool | None           # None: not applicable, the run ends before the bound's window starts
 
     def __str__(self) -> str:
-        return f"{'ok  ' if self.ok else 'FAIL'} {self.name} = {self.value:.3g} (bound {self.bound:.3g})"
+        return f"{verdict(self.ok)} {self.name} = {self.value:.3g} (bound {self.bound:.3g})"
+
+
+def verdict(ok: bool | None) -> str:
+    return {True: "ok  ", False: "FAIL", None: "n/a "}[ok]
+
+
+def _window_check(name: str, t0: float, bound: float, t: np.ndarray, error) -> Check:
+    """max |error| over t >= t0 against bound; n/a when the run ends before t0 (a shorter
+    --t-final than the scenario's expect: windows), nan and a failure when it lacks the signal."""
+    if t[-1] < t0:
+        return Check(name, float("nan"), bound, None)
+    window = t >= t0
+    value = float(np.abs(error[window]).max()) if error is not None and window.any() else float("nan")
+    return Check(name, value, bound, bool(value <= bound))
 
 
 def check_expect(expect, result) -> list[Check]:
     out = []
     if expect.max_abs_e_after is not None:
         t0, bound = expect.max_abs_e_after
-        window = result.t >= t0
-        value = float(np.abs(result.e[window]).max()) if window.any() else float("nan")
-        out.append(Check(f"max |e| after {t0:g} s", value, bound, bool(value <= bound)))
+        out.append(_window_check(f"max |e| after {t0:g} s", t0, bound, result.t, result.e))
     if expect.base_rel_error_below is not None:
         value = base_parameter_relative_error(result)
         out.append(Check("final base-parameter relative error", value, expect.base_rel_error_below,
@@ -38,9 +50,7 @@ def check_expect(expect, result) -> list[Check]:
                                ("max_abs_force_e_after", "max |f_e - f_d|", result.force_error)):
         if getattr(expect, field, None) is not None:
             t0, bound = getattr(expect, field)
-            window = result.t >= t0
-            value = float(np.abs(error[window]).max()) if error is not None and window.any() else float("nan")
-            out.append(Check(f"{what} after {t0:g} s", value, bound, bool(value <= bound)))
+            out.append(_window_check(f"{what} after {t0:g} s", t0, bound, result.t, error))
     return out
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from rrarm.analysis.expect import check_expect
+from rrarm.analysis.expect import verdict as verdict_of
 from rrarm.analysis.metrics import plain_json
 
 
@@ -91,7 +92,8 @@ def summary(scenario, report: dict) -> str:
         joints = m.get("joints", [])
         joints = joints + [{}] * (n - len(joints))
         checks = report["expect"].get(label, [])
-        verdict = "-" if not checks else ("ok" if all(c["ok"] for c in checks) else "FAIL")
+        applicable = [c for c in checks if c["ok"] is not None]     # n/a: the run ends before the window
+        verdict = "-" if not applicable else ("ok" if all(c["ok"] for c in applicable) else "FAIL")
         shown = scenario.controller.type if label == "controller" else label
         table.add_row(Text(shown), *(_fmt(j.get("iae")) for j in joints),
                       _fmt(m.get("max_abs_e_settled")), _fmt(m.get("base_parameters", {}).get("relative_error")),
@@ -101,7 +103,7 @@ def summary(scenario, report: dict) -> str:
     lines = [console.export_text()]
     for label, checks in report["expect"].items():
         for c in checks:
-            lines.append(f"  [{label}] {'ok  ' if c['ok'] else 'FAIL'} {c['name']} = {_fmt(c['value'])} (bound {_fmt(c['bound'])})")
+            lines.append(f"  [{label}] {verdict_of(c['ok'])} {c['name']} = {_fmt(c['value'])} (bound {_fmt(c['bound'])})")
     for label, m in report["controllers"].items():      # operational-space and force runs
         if "task_space" in m:
             lines.append(f"  [{label}] task space: max |x - x_d| settled = {_fmt(m['task_space']['max_abs_x_e_settled'])} m")

@@ -203,3 +203,22 @@ def test_step_response_with_a_given_eps_and_window_slices_equals_the_default():
         a = step_response(t, y, y_d, e, ts, te)
         b = step_response(t, y, y_d, e, ts, te, eps=time_eps(t))
         assert a == b
+
+
+def test_an_expect_window_after_the_end_of_the_run_is_not_applicable():
+    """A run shorter than a bound's window (rrarm-sim --t-final 10 on a scenario expecting
+    'max |e| after 80 s') is 'n/a', not a failure -- while a window that exists is still judged."""
+    t = grid(2.0, 0.01)
+    e = np.full((len(t), 2), 0.5)
+    late = SimpleNamespace(max_abs_e_after=(5.0, 0.1), base_rel_error_below=None, max_abs_tau_below=None)
+    (check,) = check_expect(late, make_result(t, e, 0 * e))
+    assert check.ok is None and str(check).startswith("n/a")
+    inside = SimpleNamespace(max_abs_e_after=(1.0, 0.1), base_rel_error_below=None, max_abs_tau_below=None)
+    (check,) = check_expect(inside, make_result(t, e, 0 * e))
+    assert check.ok is False
+    r = make_result(t, e, 0 * e)
+    report = {"controllers": {"controller": M.metrics(r)},
+              "expect": {"controller": [dict(name="max |e| after 5 s", value=float("nan"), bound=0.1, ok=None)]}}
+    scenario = SimpleNamespace(name="s", description="d", controller=SimpleNamespace(type="pd"))
+    text = summary(scenario, report)
+    assert "n/a  max |e| after 5 s" in text and "FAIL" not in text
