@@ -130,7 +130,8 @@ def build_pinocchio_loop(mode: str) -> tuple[Path | None, str]:
         libs = [f"-L{prefix / 'lib'}", f"-Wl,-rpath,{prefix / 'lib'}", "-lpinocchio_default"]
     version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
     key = digest(src.read_bytes(), (BENCH_DIR / "c" / "loop_common.h").read_bytes(),
-                 (BENCH_DIR / "c" / "timing.h").read_bytes(), " ".join(flags + libs),
+                 (BENCH_DIR / "c" / "timing.h").read_bytes(), (BENCH_DIR / "c" / "states.h").read_bytes(),
+                 " ".join(flags + libs),
                  version, pinocchio.__version__, mode)
     folder = cache_dir(f"pinocchio-{mode}-{key}")
     exe = folder / "pinocchio_loop"

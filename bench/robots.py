@@ -94,7 +94,8 @@ def build_loops(robot, tmp: Path, mode: str) -> tuple[dict, list[str]]:
                  f"-I{BENCH_DIR / 'c'}", f"-I{prefix_pin / 'include'}", f"-I{eigen}"]
         libs = [f"-L{prefix_pin / 'lib'}", f"-Wl,-rpath,{prefix_pin / 'lib'}", "-lpinocchio_default"]
         key = digest(src.read_bytes(), (BENCH_DIR / "c" / "chain_loop_common.h").read_bytes(),
-                     (BENCH_DIR / "c" / "timing.h").read_bytes(), " ".join(flags + libs),
+                     (BENCH_DIR / "c" / "timing.h").read_bytes(), (BENCH_DIR / "c" / "states.h").read_bytes(),
+                     " ".join(flags + libs),
                      pinocchio.__version__)
         out = cache_dir(f"pinocchio-chain-{key}") / "pinocchio_chain_loop"
         if not out.is_file():

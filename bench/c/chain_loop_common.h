@@ -13,33 +13,9 @@
 #ifndef NDOF
 #error "compile with -DNDOF=n"
 #endif
-#define NSTATES (1L << 16)
-#define MAX_REPEATS 64
-#define NPAR (5 * NDOF + 1)
+#include "states.h"
 
-typedef struct { double q[NDOF], qd[NDOF], u[NDOF], a[NDOF]; } state_t;
-
-static state_t* states;
 static double P[NPAR];
-static volatile double warmup_sink;
-
-static double lcg_uniform(unsigned long long* s, double lo, double hi) {
-  *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
-  return lo + (hi - lo) * (double)(*s >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static void make_states(void) {
-  unsigned long long s = 12345;
-  states = (state_t*)malloc(sizeof(state_t) * NSTATES);
-  if (!states) { fprintf(stderr, "out of memory\n"); exit(1); }
-  for (long k = 0; k < NSTATES; ++k)
-    for (int i = 0; i < NDOF; ++i) {
-      states[k].q[i] = lcg_uniform(&s, -3.14159, 3.14159);
-      states[k].qd[i] = lcg_uniform(&s, -2.0, 2.0);
-      states[k].u[i] = lcg_uniform(&s, -20.0, 20.0);
-      states[k].a[i] = lcg_uniform(&s, -5.0, 5.0);
-    }
-}
 
 /* ./loop CALLS REPEATS p_1 ... p_NPAR */
 static void parse_args(int argc, char** argv, long* calls, int* repeats) {
