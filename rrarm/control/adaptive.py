@@ -17,8 +17,16 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from typing import Literal, Union
+
+from pydantic import Field, field_validator
+
 from rrarm.model.arm import as_robot
-from rrarm.control.base import check_shape, register, robot_functions, trajectory_desired
+from rrarm.model.spec_robot import belief, default_robot, robot_of
+from rrarm.model.spec_types import Flag, Gain, Number, Spec
+from rrarm.control.base import check_shape, gain_matrix, register, robot_functions, trajectory_desired
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 
 
 @register
@@ -83,3 +91,70 @@ class SlotineLi:
         return tau, theta_hat_dot
 
     desired = staticmethod(trajectory_desired)
+
+
+class AdaptiveLawSpec(Spec):
+    friction: Flag = Field(False, description="estimate d1..dn too (theta of len(theta) + n; rr: 11)")
+    K_D: Gain = 100.0
+    lam: Gain = 5.0
+    Gamma: Gain = Field(10.0, description="adaptation gain, len(theta) square (rr: 9x9, 11x11 with friction); "
+                        "scalar = x I")
+    theta_hat0: Union[Literal["zeros"], list[Number]] = "zeros"
+    model: dict[str, Number] = Field(default_factory=dict, description="the known geometry L_i, g a standard-theta "
+                                     "regressor uses; default the robot's nominal")
+
+    _joint_gains = field_validator("K_D", "lam")(classmethod(joint_gain))
+    _model = field_validator("model")(classmethod(model_params))
+
+    @field_validator("Gamma")
+    @classmethod
+    def _gamma(cls, v, info):
+        robot = robot_of(info)
+        return sized(v, n_theta(robot, info.data.get("friction", False)), info, robot)
+
+    @field_validator("theta_hat0")
+    @classmethod
+    def _theta0(cls, v, info):
+        robot = robot_of(info)
+        n = n_theta(robot, info.data.get("friction", False))
+        if v != "zeros" and len(v) != n:
+            raise ValueError(f"must have {n} entries for robot {robot.name}, got {len(v)}")
+        return v
+
+    def build(self, robot=None) -> SlotineLi:
+        robot = robot or default_robot()
+        n, p = robot.n, n_theta(robot, self.friction)
+        return SlotineLi(K_D=gain_matrix(self.K_D, n, "K_D"), lam=gain_matrix(self.lam, n, "lam"),
+                         Gamma=gain_matrix(self.Gamma, p, "Gamma"), theta_hat0=theta0(self.theta_hat0, p),
+                         friction=self.friction, model=belief(robot, self.model))
+
+
+class AdaptiveSpec(AdaptiveLawSpec):
+    type: Literal["adaptive"]
+
+    def build(self, plant_kind, robot=None):
+        return AdaptiveLawSpec.build(self, robot)
+
+
+EVENT_NOTE = ("theta changes at the payload events: the certificate applies on each interval between them "
+              "(theta piecewise constant)")
+
+
+def certificate(c: SlotineLi, plant_kind) -> Certificate:
+    return Certificate("adaptive_joint_space" if c.friction else "adaptive_joint_space_no_friction",
+                       event_notes=(EVENT_NOTE,))
+
+
+def certified_law(c: SlotineLi, t, q, qd, xc, sig):
+    """adaptive_joint_space(_no_friction), eqs. 6-7 corrected: tau = Y theta_hat - K_D s,
+    theta_hat_dot = -Gamma Y^T s, s = edot + lambda e, qrd = qd_d - lambda e, qrdd = qdd_d - lambda edot."""
+    e, edot = q - sig["q_d"], qd - sig["qd_d"]
+    qrd, qrdd = sig["qd_d"] - c.lam @ e, sig["qdd_d"] - c.lam @ edot
+    s = qd - qrd
+    Y = (c.robot.Y_friction if c.friction else c.robot.Y)(q, qd, qrd, qrdd)
+    return Y @ xc - c.K_D @ s, -c.Gamma @ (Y.T @ s)
+
+
+register_controller(ControllerEntry("adaptive", SlotineLi, AdaptiveSpec, plants=("arm",), certificate=certificate,
+                                    certified_law=certified_law,
+                                    examples=lambda n, plant: [{}, {"friction": True}]))

@@ -14,8 +14,17 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from typing import Literal
+
+from pydantic import Field, field_validator
+
 from rrarm.model.arm import ArmParameters, as_robot
-from rrarm.control.base import Stateless, check_shape, no_states, register, robot_functions, trajectory_desired
+from rrarm.model.spec_robot import belief, default_robot
+from rrarm.model.spec_types import Gain, Number, Spec
+from rrarm.control.base import (Stateless, check_shape, gain_matrix, no_states, register, robot_functions,
+                                trajectory_desired)
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.specs import joint_gain, model_params
 
 
 @register
@@ -46,3 +55,30 @@ class ComputedTorque(Stateless):
         return robot_functions(self.robot).inverse_dynamics(q, qd, v, self.robot.p), no_states()
 
     desired = staticmethod(trajectory_desired)
+
+
+class ComputedTorqueSpec(Spec):
+    type: Literal["computed_torque"]
+    K_P: Gain = 2000.0
+    K_D: Gain = 1000.0
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's belief; default nominal")
+
+    _v = field_validator("model")(classmethod(model_params))
+    _g = field_validator("K_P", "K_D")(classmethod(joint_gain))
+
+    def build(self, plant_kind, robot=None):
+        robot = robot or default_robot()
+        return ComputedTorque(gain_matrix(self.K_P, robot.n, "K_P"), gain_matrix(self.K_D, robot.n, "K_D"),
+                              belief(robot, self.model))
+
+
+def certified_law(c: ComputedTorque, t, q, qd, xc, sig):
+    """computed_torque: tau = H (qdd_d - K_D edot - K_P e) + C qd + D qd + G."""
+    r = c.robot
+    v = sig["qdd_d"] - c.K_D @ (qd - sig["qd_d"]) - c.K_P @ (q - sig["q_d"])
+    return r.H(q) @ v + r.C(q, qd) @ qd + r.D @ qd + r.G(q), np.zeros(0)
+
+
+register_controller(ControllerEntry("computed_torque", ComputedTorque, ComputedTorqueSpec, plants=("arm",),
+                                    certificate=lambda c, plant: Certificate("computed_torque"),
+                                    certified_law=certified_law, examples=lambda n, plant: [{}]))

@@ -48,9 +48,17 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from typing import Literal
+
+from pydantic import Field
+
 from rrarm.model.arm import ArmParameters
-from rrarm.control.base import register
-from rrarm.control.opspace import OperationalSpace, SingularityDamping
+from rrarm.model.spec_robot import rr_params
+from rrarm.model.spec_types import Gain, Number
+from rrarm.control.base import gain_matrix, register
+from rrarm.control.opspace import OperationalSpace, SingularityDamping, TaskLawSpec, check_task_path
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.specs import theta0
 
 
 @register
@@ -153,3 +161,49 @@ class ForceControl:
             return {}
         x_d, xd_d, xdd_d = self.task_reference(ref)
         return self.arm.logged(t, q, qd, xc, {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})
+
+
+class ForceSpec(TaskLawSpec):
+    """On mass_spring: K_D, lam, Gamma scalars, theta_hat0 = [m_hat(0)]; on rr_arm_wall: 2x2, 2x2, 9x9, 9."""
+
+    type: Literal["force"]
+    k_e: Number | None = Field(None, gt=0, description="environment stiffness the controller uses [N/m] "
+                              "(known, Table I); leave out on mass_spring for m and k_e both unknown")
+    wall_x: Number | None = Field(None, description="wall position the controller uses [m] (plant rr_arm_wall)")
+    K_D: Gain = Field(100.0, description="damping on s [N s/m]")
+    lam: Gain = Field(10.0, description="lambda [1/s]")
+    Gamma: Gain = Field(300.0, description="adaptation gain (1x1 for m_hat, 9x9 on the arm)")
+
+    def build(self, plant_kind, robot=None):
+        n, p = (1, 1) if plant_kind == "mass_spring" else (2, 9)
+        return ForceControl(self.k_e, gain_matrix(self.K_D, n, "K_D"), gain_matrix(self.lam, n, "lam"),
+                            gain_matrix(self.Gamma, p, "Gamma"), theta0(self.theta_hat0, p),
+                            None if plant_kind == "mass_spring" else self.wall_x, rr_params(self.model),
+                            self.singularity.build(), self.elbow)
+
+
+def check_force(spec, scenario, label: str) -> None:
+    """wall_x and the reference's y_d on the wall plant only; on the arm the task path check."""
+    plant = scenario.plant.kind
+    on_wall = plant == "rr_arm_wall"
+    if on_wall and spec.wall_x is None:
+        raise ValueError(f"{label}.wall_x: required on plant rr_arm_wall (the controller's wall position)")
+    if not on_wall and spec.wall_x is not None:
+        raise ValueError(f"{label}.wall_x: is for plant rr_arm_wall only")
+    if on_wall != (scenario.reference.y_d is not None):
+        raise ValueError("reference.y_d: " + ("required on plant rr_arm_wall (the tip height along the wall)"
+                                              if on_wall else f"is for plant rr_arm_wall only, not {plant}"))
+    if plant != "mass_spring":
+        check_task_path(spec, scenario, label)
+
+
+def certificate(c: ForceControl, plant_kind) -> Certificate:
+    return Certificate("adaptive_force_wall" if c.wall_x is not None else
+                       "adaptive_force" if c.k_e is not None else "adaptive_force_unknown_stiffness")
+
+
+register_controller(ControllerEntry("force", ForceControl, ForceSpec, plants=("mass_spring", "rr_arm_wall"),
+                                    references=("force_profile",), task=True, check=check_force,
+                                    certificate=certificate,
+                                    examples=lambda n, plant: [{"k_e": 5000.0, "wall_x": 1.1}] if plant == "rr_arm_wall"
+                                    else [{"k_e": 1000.0}, {}]))

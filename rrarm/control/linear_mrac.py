@@ -16,7 +16,11 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from rrarm.control.base import register, trajectory_desired
+from pydantic import Field, field_validator
+
+from rrarm.model.spec_types import Gain, Number, Spec
+from rrarm.control.base import gain_matrix, register, trajectory_desired
+from rrarm.control.specs import sized
 
 
 @register
@@ -62,3 +66,16 @@ class LinearMRAC:
         return ca.vertcat(*u), ca.vertcat(*k_dot)
 
     desired = staticmethod(trajectory_desired)
+
+
+class LinearLawSpec(Spec):
+    gamma: Number = Field(10.0, gt=0)
+    Q: Gain = 1.0
+    # Q of A_m^T P + P A_m = -Q: 2x2, the companion state (y, ydot) of one joint.
+    _q = field_validator("Q")(classmethod(lambda cls, v, info: sized(v, 2, info, None)))
+    k0: tuple[Number, Number, Number] = (0.0, 0.0, 0.0)
+
+    def build(self, ref, n: int = 2) -> LinearMRAC:
+        """ref: the ReferenceModelSpec (a_m1, a_m0) the law's P is solved for."""
+        Q = gain_matrix(self.Q, 2, "Q")
+        return LinearMRAC(self.gamma, tuple(map(tuple, Q)), ref.a_m1, ref.a_m0, tuple(self.k0), n=n)

@@ -15,6 +15,9 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from pydantic import Field
+
+from rrarm.model.spec_types import Number, Spec
 from rrarm.control.base import Controller
 
 
@@ -95,3 +98,22 @@ class Sum:
             tau, k = tau + tau_c, k + c.n_states
             dots.append(dot_c)
         return tau, ca.vertcat(*dots)
+
+
+# -- the scenario side: mrac, pid and hybrid share the reference model ---------------------------
+class ReferenceModelSpec(Spec):
+    a_m1: Number = Field(8.0, gt=0, description="W_m = b_m / (s^2 + a_m1 s + a_m0), eq. 24, one per joint")
+    a_m0: Number = Field(25.0, gt=0)
+    b_m: Number = 1.0
+
+    def build(self):
+        return ReferenceModel(self.a_m1, self.a_m0, self.b_m)
+
+
+class ModelReferenceSpec(Spec):
+    """Shared by mrac, pid and hybrid: a reference model W_m per joint driven by the pulse command r."""
+
+    reference_model: ReferenceModelSpec = Field(default_factory=ReferenceModelSpec)
+
+    def wrap(self, inner):
+        return ModelReference(inner, self.reference_model.build())

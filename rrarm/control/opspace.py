@@ -55,9 +55,19 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+import math
+from typing import Literal, Union
+
+from pydantic import Field, field_validator
+
 from rrarm.model.arm import ArmParameters
+from rrarm.model.spec_robot import rr_params
+from rrarm.model.spec_types import Elbow, Gain, Number, Spec
 from rrarm.model.symbolic import functions
-from rrarm.control.base import register
+from rrarm.model.workspace import check_path, sample_path
+from rrarm.control.base import gain_matrix, register
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.specs import sized, theta0
 
 
 @dataclass(frozen=True)
@@ -73,6 +83,8 @@ class SingularityDamping:
             raise ValueError(f"w0 must be in (0, 1], got {self.w0}")
         if not self.mu_max > 0:
             raise ValueError(f"mu_max must be positive, got {self.mu_max}")
+        if not math.isfinite(self.mu_max * self.mu_max):      # the law uses mu_max^2
+            raise ValueError(f"singularity.mu_max: {self.mu_max:g} is too large (mu_max^2 overflows a float64)")
 
     def mu2(self, w):
         return ca.if_else(w < self.w0, self.mu_max**2 * (1 - (w / self.w0) ** 2), 0)
@@ -184,3 +196,73 @@ class OperationalSpace:
         """Task-space signals of the run: x, xd (through the model's kinematics), det_J, mu2."""
         _, _, aux = self.task_law(q, qd, xc, *self.task_reference(ref))
         return {"x": aux["x"], "xd": aux["xd"], "det_J": aux["det_J"], "mu2": aux["mu2"]}
+
+
+# -- the scenario side (robot rr only: the 2-D tip position as task coordinates) -----------------------
+def _gain(value, n: int, info):
+    """Field validator body: the gain must give an n x n matrix (scalar, length-n list, n x n)."""
+    return sized(value, n, info, None)
+
+
+class SingularitySpec(Spec):
+    w0: Number = Field(0.2, gt=0, le=1, description="damped least squares (and adaptation held) inside "
+                                                   "|det J| < w0 L1 L2")
+    mu_max: Number = Field(0.03, gt=0, description="damping mu at the singularity [m]")
+    min_distance: Number = Field(0.05, ge=0, description="a desired path closer than this [m] to a singular "
+                                                        "configuration is rejected (rrarm.model.workspace)")
+
+    def build(self):
+        return SingularityDamping(self.w0, self.mu_max)
+
+
+class TaskLawSpec(Spec):
+    """What the operational-space law on the arm shares (opspace, and force on rr_arm_wall)."""
+
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's kinematics L1, L2; default nominal")
+    elbow: Elbow = Field(1, description="elbow branch (sign of sin q2) of the logged joint-space q_d")
+    singularity: SingularitySpec = Field(default_factory=SingularitySpec)
+    theta_hat0: Union[Literal["zeros"], list[Number]] = "zeros"
+
+    _v = field_validator("model")(classmethod(lambda cls, v: (rr_params(v), v)[1]))
+
+
+class OpSpaceSpec(TaskLawSpec):
+    type: Literal["opspace"]
+    K_D: Gain = Field(200.0, description="task-space damping [N s/m], 2x2")
+    lam: Gain = Field(10.0, description="lambda [1/s], 2x2")
+    Gamma: Gain = Field(300.0, description="adaptation gain, 9x9; scalar = x I")
+
+    _joint_gains = field_validator("K_D", "lam")(classmethod(lambda cls, v, info: _gain(v, 2, info)))
+    _gamma = field_validator("Gamma")(classmethod(lambda cls, v, info: _gain(v, 9, info)))
+
+    def build(self, plant_kind, robot=None):
+        return OperationalSpace(gain_matrix(self.K_D, 2, "K_D"), gain_matrix(self.lam, 2, "lam"),
+                                gain_matrix(self.Gamma, 9, "Gamma"), theta0(self.theta_hat0, 9),
+                                rr_params(self.model), self.singularity.build(), self.elbow)
+
+
+def check_task_path(spec, scenario, label: str) -> None:
+    """The elbow branch against plant.q0, and the desired end-effector path against the workspace
+    and its singular configurations, sampled densely over [0, t_final] (rrarm.model.workspace)."""
+    try:
+        controller = spec.build(scenario.plant.kind, scenario.robot_model)
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
+    s2 = math.sin(scenario.build_plant().q0[1])
+    if s2 * controller.elbow < 0:
+        raise ValueError(f"{label}.elbow: {controller.elbow}, but plant.q0 has sin q2 = {s2:.3g} "
+                         "(the other elbow branch)")
+    params, reference, sim = rr_params(scenario.plant.params), scenario.reference.build(), scenario.simulation
+    spacing = min(sim.output_dt, sim.t_final / 20000)
+    if scenario.reference.type == "circle":
+        spacing = min(spacing, abs(reference.period) / 2000)
+    t, x = sample_path(lambda ts: controller.task_reference(reference.signals(ts))[0], sim.t_final, spacing)
+    problem = check_path(t, x, params.L1, params.L2, spec.singularity.min_distance)
+    if problem:
+        raise ValueError(f"reference: {problem}")
+
+
+register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, plants=("arm", "rr_arm_wall"),
+                                    references=("circle",), task=True, check=check_task_path,
+                                    certificate=lambda c, plant: Certificate("adaptive_operational_space"),
+                                    examples=lambda n, plant: [{}]))

@@ -14,8 +14,17 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from typing import Literal
+
+from pydantic import Field, field_validator
+
 from rrarm.model.arm import ArmParameters, as_robot
-from rrarm.control.base import Stateless, check_shape, no_states, register, robot_functions, trajectory_desired
+from rrarm.model.spec_robot import belief, default_robot
+from rrarm.model.spec_types import Flag, Gain, Number, Spec
+from rrarm.control.base import (Stateless, check_shape, gain_matrix, no_states, register, robot_functions,
+                                trajectory_desired)
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.specs import joint_gain, model_params
 
 
 @register
@@ -48,3 +57,32 @@ class PD(Stateless):
         return tau, no_states()
 
     desired = staticmethod(trajectory_desired)
+
+
+class PDSpec(Spec):
+    type: Literal["pd"]
+    K_P: Gain
+    K_D: Gain
+    gravity_compensation: Flag = False
+    model: dict[str, Number] = Field(default_factory=dict, description="controller's belief; default nominal")
+
+    _v = field_validator("model")(classmethod(model_params))
+    _g = field_validator("K_P", "K_D")(classmethod(joint_gain))
+
+    def build(self, plant_kind, robot=None):
+        robot = robot or default_robot()
+        return PD(gain_matrix(self.K_P, robot.n, "K_P"), gain_matrix(self.K_D, robot.n, "K_D"),
+                  self.gravity_compensation, belief(robot, self.model))
+
+
+def certified_law(c: PD, t, q, qd, xc, sig):
+    """pd_gravity_compensated / pd_uncompensated: tau = -K_P e - K_D qd (+ G(q))."""
+    tau = -c.K_P @ (q - sig["q_d"]) - c.K_D @ qd
+    return (tau + c.robot.G(q) if c.gravity_compensation else tau), np.zeros(0)
+
+
+register_controller(ControllerEntry(
+    "pd", PD, PDSpec, plants=("arm",),
+    certificate=lambda c, plant: Certificate("pd_gravity_compensated" if c.gravity_compensation else "pd_uncompensated"),
+    certified_law=certified_law, examples=lambda n, plant: [{"K_P": 100.0, "K_D": 20.0},
+                                                            {"K_P": 100.0, "K_D": 20.0, "gravity_compensation": True}]))

@@ -16,7 +16,15 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from typing import Literal
+
+from pydantic import Field, ValidationInfo, model_validator
+
+from rrarm.model.spec_robot import default_robot, robot_of
+from rrarm.model.spec_types import Number, Spec
 from rrarm.control.base import register, trajectory_desired
+from rrarm.control.model_reference import ModelReference, ModelReferenceSpec
+from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
 
 
 @dataclass(frozen=True)
@@ -92,3 +100,64 @@ class PID:
         return ca.vertcat(*tau), ca.vertcat(*xc_dot)
 
     desired = staticmethod(trajectory_desired)
+
+
+# -- the scenario side --------------------------------------------------------------------------
+class PIDBlockSpec(Spec):
+    Kp: Number
+    Ki: Number
+    Kd: Number
+    N: Number = Field(gt=0)
+
+
+def pid_blocks(gains: dict, robot) -> dict:
+    """The 2n blocks q1..qn, qd1..qdn: Table II fills the missing ones for 2 joints; on another
+    robot all must be given (Table II is tuned for the paper's arm)."""
+    names = block_names(robot.n)
+    for key in gains:
+        if key not in names:
+            raise ValueError(f"gains.{key}: not a block of robot {robot.name} (blocks: {' '.join(names)})")
+    missing = [k for k in names if k not in gains]
+    if missing and robot.n != 2:
+        raise ValueError(f"gains.{missing[0]}: required for robot {robot.name} (Table II's defaults are for the "
+                         f"paper's 2 joints; give {' '.join(names)})")
+    return {k: PIDBlock(**gains[k].model_dump()) if k in gains else TABLE_II[k] for k in names}
+
+
+class PIDGains(Spec):
+    gains: dict[str, PIDBlockSpec] = Field(default_factory=dict, description="blocks q1..qn, qd1..qdn; default "
+                                           "Table II for 2 joints, required for other robots")
+
+    @model_validator(mode="after")
+    def _blocks(self, info: ValidationInfo):
+        pid_blocks(self.gains, robot_of(info))
+        return self
+
+    def pid(self, robot=None) -> PID:
+        return PID(pid_blocks(self.gains, robot or default_robot()))
+
+
+class PIDSpec(PIDGains, ModelReferenceSpec):
+    type: Literal["pid"]
+
+    def build(self, plant_kind, robot=None):
+        return self.wrap(self.pid(robot))
+
+
+def certificate(c, plant_kind) -> Certificate:
+    if plant_kind == "linear":
+        return Certificate(check="linear_pid_loop")
+    return Certificate(title="PID on the nonlinear arm",
+                       notes=("the paper gives no Lyapunov certificate for PID on the arm; "
+                              "local stability by linearization is not checked",))
+
+
+def examples(n: int, plant_kind: str) -> list[dict]:
+    """Table II on 2 joints; on n joints one block of Table II's joint 1 for every block."""
+    if n == 2:
+        return [{}]
+    return [{"gains": {b: dict(vars(TABLE_II[b[:-1] + "1"])) for b in block_names(n)}}]
+
+
+register_controller(ControllerEntry("pid", ModelReference, PIDSpec, plants=("arm", "linear"), references=PULSES,
+                                    certificate=certificate, examples=examples))

@@ -5,28 +5,26 @@ and simulation settings.  Around the models: rrarm.scenario.yaml_loader reads th
 keys, nesting, sizes, aliases), rrarm.model.spec_types has the strict number types and the error
 line, rrarm.scenario.robots the `robot:` key (every spec is checked against the scenario's robot),
 rrarm.sim.grid the time grid, rrarm.sim.limits what a run may cost (memory, RK4 steps, reference
-time scales).  The specs: plant_specs, reference_specs, controller_specs, task_specs."""
+time scales).  The specs are defined beside what they build and registered there: controllers in
+rrarm.control (rrarm.control.registry), plants and references in rrarm.sim (rrarm.sim.registry);
+this module's unions, compatibility checks and error-location tags are built from the registries,
+so a controller registered later (one module) is a scenario `type:` like the built-in ones."""
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Optional, Union
 
 import numpy as np
-from pydantic import Field, PrivateAttr, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import (Field, PrivateAttr, ValidationError, ValidationInfo, create_model, field_validator,
+                      model_validator)
 
+from rrarm.control.registry import controllers, refuse_on
 from rrarm.model.spec_types import Number, Pair, Spec, Vector, one_line
-from rrarm.model.workspace import check_path, sample_path
-from rrarm.scenario.controller_specs import (AdaptiveSpec, ComputedTorqueSpec, HybridSpec, MRACSpec, PDSpec,
-                                             PIDSpec)
-from rrarm.scenario.plant_specs import (ArmPlantSpec, ArmWallPlantSpec, LinearPlantSpec, MassSpringPlantSpec,
-                                        rr_params as _params)
-from rrarm.scenario.reference_specs import CircleSpec, ForceProfileSpec, PulsesSpec, SetpointSpec, SinusoidSpec
 from rrarm.scenario.robots import DEFAULT, load_robot, robot_of
-from rrarm.scenario.task_specs import ForceSpec, OpSpaceSpec, TASK_CONTROLLERS, TASK_PLANTS, TASK_REFERENCES, refuse_on
 from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
 from rrarm.sim import grid, limits
+from rrarm.sim.registry import plants, references
 
 
 _LABEL = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
@@ -36,14 +34,26 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message is one line: 'FILE: field: reason'."""
 
 
-ControllerSpec = Annotated[Union[PDSpec, ComputedTorqueSpec, AdaptiveSpec, MRACSpec, PIDSpec, HybridSpec,
-                                 OpSpaceSpec, ForceSpec],
-                           Field(discriminator="type")]
-PlantSpec = Annotated[Union[ArmPlantSpec, LinearPlantSpec, MassSpringPlantSpec, ArmWallPlantSpec],
-                      Field(discriminator="type")]
-ReferenceSpec = Annotated[Union[SinusoidSpec, SetpointSpec, PulsesSpec, CircleSpec, ForceProfileSpec],
-                          Field(discriminator="type")]
-MODEL_REFERENCE_TYPES = ("mrac", "pid", "hybrid")
+def _union(entries: dict):
+    """The discriminated union (on `type`) of the registered entries' specs, in registration order."""
+    specs = tuple(e.spec for e in entries.values())
+    return Annotated[Union[specs] if len(specs) > 1 else specs[0], Field(discriminator="type")]
+
+
+def _versions() -> tuple:
+    """What the unions are built from: the registered specs, in order."""
+    return tuple(tuple((k, id(e.spec)) for k, e in entries().items()) for entries in (controllers, plants, references))
+
+
+ControllerSpec = _union(controllers())
+PlantSpec = _union(plants())
+ReferenceSpec = _union(references())
+ArmPlantSpec = plants()["arm"].spec           # the default plant
+
+
+def _or(words) -> str:
+    words = list(words)
+    return ", ".join(words[:-1]) + " or " + words[-1] if len(words) > 1 else "".join(words)
 
 
 # -- simulation, events, expectations -------------------------------------------------------
@@ -134,20 +144,11 @@ class Scenario(Spec):
         limits.check_scenario(self)
         for key, c in self.controllers_spec().items():
             label = "controller" if key == "controller" else f"compare.{key}"
-            reason = refuse_on(self.robot_model, c.type) if c.type in TASK_CONTROLLERS else None
+            entry = controllers()[c.type]
+            reason = refuse_on(self.robot_model, c.type) if entry.task else None
             if reason:
                 raise ValueError(f"{label}.type: {reason}")
-            self._check_task(label, c)
-            needs_r = c.type in MODEL_REFERENCE_TYPES
-            if needs_r != (self.reference.type == "pulses"):
-                raise ValueError(f"{label}: type {c.type} needs a "
-                                 f"{'pulses' if needs_r else 'sinusoid or setpoint'} reference, got {self.reference.type}")
-            if self.plant.type == "linear" and c.type not in MODEL_REFERENCE_TYPES:
-                raise ValueError(f"{label}: type {c.type} runs on the rr_arm plant only")
-            if self.plant.type == "linear" and "adaptive" in c.model_fields_set:
-                raise ValueError(f"{label}.adaptive: is the law for plant rr_arm; use 'linear'")
-            if self.plant.kind == "arm" and "linear" in c.model_fields_set:
-                raise ValueError(f"{label}.linear: is the law for plant linear; use 'adaptive'")
+            self._check_kinds(label, c, entry)
             try:
                 c.build(self.plant.kind, self.robot_model)
             except ValueError as exc:
@@ -159,8 +160,9 @@ class Scenario(Spec):
         if self.expect.horizon is not None and self.expect.horizon > self.simulation.t_final:
             raise ValueError(f"expect.horizon: {self.expect.horizon} is longer than t_final {self.simulation.t_final}")
         for ev in self.events:
-            if self.plant.kind not in ("arm", "rr_arm_wall"):
-                raise ValueError("events: payload events need an arm plant (arm, rr_arm or rr_arm_wall)")
+            if not plants()[self.plant.kind].payload:
+                kinds = [t for e in plants().values() if e.payload for t in e.types]
+                raise ValueError(f"events: payload events need an arm plant ({_or(kinds)})")
             try:
                 grid.event_sample(ev.time, self.simulation.output_dt, self.simulation.t_final)
             except grid.GridError as exc:
@@ -172,51 +174,28 @@ class Scenario(Spec):
                              f"got {np.size(tau_max)}")
         return self
 
-    def _check_task(self, label: str, c) -> None:
-        """Operational-space and force control: reference and plant types, and the desired
-        end-effector path against the workspace and its singular configurations, sampled densely
-        over [0, t_final] (rrarm.model.workspace.check_path)."""
+    def _check_kinds(self, label: str, c, entry) -> None:
+        """The controller's entry against the plant's and the reference's (rrarm.control.registry,
+        rrarm.sim.registry): task-space references and plants need a task-space controller, the
+        controller names the reference and plant kinds it runs with; then the entry's own checks
+        (force: wall_x and y_d; opspace and force: the desired path against the workspace)."""
         ref, plant = self.reference.type, self.plant.kind
-        if c.type not in TASK_CONTROLLERS:
-            if ref in TASK_REFERENCES:
+        if not entry.task:
+            if references()[ref].task:
+                users = [k for k, e in controllers().items() if ref in e.references]
                 raise ValueError(f"{label}: type {c.type} tracks joint-space references; a {ref} reference needs "
-                                 f"controller type {'opspace' if ref == 'circle' else 'force'}")
-            if plant in TASK_PLANTS:
-                raise ValueError(f"{label}: type {c.type} does not run on plant {plant}; use "
-                                 f"{' or '.join(k for k, v in TASK_CONTROLLERS.items() if plant in v[1])}")
-            return
-        refs, plants = TASK_CONTROLLERS[c.type]
-        if ref not in refs:
-            raise ValueError(f"{label}: type {c.type} needs a {' or '.join(refs)} reference, got {ref}")
-        if plant not in plants:
-            raise ValueError(f"{label}: type {c.type} runs on plant {' or '.join(plants)}, got {plant}")
-        if c.type == "force":
-            on_wall = plant == "rr_arm_wall"
-            if on_wall and c.wall_x is None:
-                raise ValueError(f"{label}.wall_x: required on plant rr_arm_wall (the controller's wall position)")
-            if not on_wall and c.wall_x is not None:
-                raise ValueError(f"{label}.wall_x: is for plant rr_arm_wall only")
-            if on_wall != (self.reference.y_d is not None):
-                raise ValueError("reference.y_d: " + ("required on plant rr_arm_wall (the tip height along the wall)"
-                                                      if on_wall else f"is for plant rr_arm_wall only, not {plant}"))
-        if plant == "mass_spring":
-            return
-        try:
-            controller = c.build(plant, self.robot_model)
-        except ValueError as exc:
-            raise ValueError(f"{label}: {exc}") from None
-        s2 = math.sin(self.build_plant().q0[1])
-        if s2 * controller.elbow < 0:
-            raise ValueError(f"{label}.elbow: {controller.elbow}, but plant.q0 has sin q2 = {s2:.3g} "
-                             "(the other elbow branch)")
-        params, reference, sim = _params(self.plant.params), self.reference.build(), self.simulation
-        spacing = min(sim.output_dt, sim.t_final / 20000)
-        if ref == "circle":
-            spacing = min(spacing, abs(reference.period) / 2000)
-        t, x = sample_path(lambda ts: controller.task_reference(reference.signals(ts))[0], sim.t_final, spacing)
-        problem = check_path(t, x, params.L1, params.L2, c.singularity.min_distance)
-        if problem:
-            raise ValueError(f"reference: {problem}")
+                                 f"controller type {' or '.join(users)}")
+            if plants()[plant].task:
+                users = [k for k, e in controllers().items() if e.task and plant in e.plants]
+                raise ValueError(f"{label}: type {c.type} does not run on plant {plant}; use {' or '.join(users)}")
+        if ref not in entry.references:
+            raise ValueError(f"{label}: type {c.type} needs a {' or '.join(entry.references)} reference, got {ref}")
+        if plant not in entry.plants:
+            if not entry.task and tuple(entry.plants) == ("arm",):
+                raise ValueError(f"{label}: type {c.type} runs on the rr_arm plant only")
+            raise ValueError(f"{label}: type {c.type} runs on plant {' or '.join(entry.plants)}, got {plant}")
+        if entry.check is not None:
+            entry.check(c, self, label)
 
     def controllers_spec(self) -> dict:
         return {"controller": self.controller} if self.controller is not None else dict(self.compare)
@@ -265,9 +244,41 @@ class Scenario(Spec):
         return out
 
 
-_TAGS = {"rr_arm", "arm", "linear", "sinusoid", "setpoint", "pulses", "pd", "computed_torque", "adaptive",
-         "mrac", "pid", "hybrid", "payload", "mass_spring", "rr_arm_wall", "circle", "force_profile", "opspace",
-         "force", "step", "ramp", "sine"}
+_BUILT_AT = _versions()          # the registries' state the Scenario class was built with
+
+
+def tags() -> set:
+    """The `type:` tags pydantic puts into an error's location (dropped from the field path):
+    every registered controller, plant and reference, the nested ones, and the payload event."""
+    out = {"payload"}
+    out.update(controllers())
+    for e in plants().values():
+        out.update(e.types)
+    for e in references().values():
+        out.add(e.name)
+        out.update(e.tags)
+    return out
+
+
+_built = {}
+
+
+def scenario_class() -> type:
+    """Scenario, or (after a controller, plant or reference was registered since this module was
+    imported) a subclass of it whose unions include the new entries."""
+    key = _versions()
+    if key == _BUILT_AT:
+        return Scenario
+    if key not in _built:
+        fields = {}
+        for name, union in (("plant", _union(plants())), ("reference", _union(references()))):
+            fields[name] = (union, Scenario.model_fields[name])
+        c = _union(controllers())
+        fields["controller"] = (Optional[c], Scenario.model_fields["controller"])
+        fields["compare"] = (Optional[dict[str, c]], Scenario.model_fields["compare"])
+        _built.clear()
+        _built[key] = create_model("Scenario", __base__=Scenario, __module__=__name__, **fields)
+    return _built[key]
 
 
 def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None = None) -> Scenario:
@@ -283,9 +294,9 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
         except ValueError as exc:
             raise ScenarioError(f"{source}: robot: {exc}") from None
     try:
-        scenario = Scenario.model_validate(data, context={"max_memory_mb": budget, "robot": robot})
+        scenario = scenario_class().model_validate(data, context={"max_memory_mb": budget, "robot": robot})
     except ValidationError as exc:
-        where, msg = one_line(exc, _TAGS)
+        where, msg = one_line(exc, tags())
         raise ScenarioError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
     scenario._source, scenario._max_memory_mb = source, budget
     return scenario

@@ -169,13 +169,55 @@ def _fmt(x) -> str:
     return f"{x:.4g}"
 
 
-def _eigs_sym(M):
+class NotCheckable(ArithmeticError):
+    """A condition whose numbers overflow (an entry of 1e308): no finite eigenvalues to compare."""
+
+
+# What a scenario's extreme numbers (a gain of 1e308) raise in the linear algebra of a condition:
+# the condition is then one row "not checkable", not met.
+NUMERIC_ERRORS = (np.linalg.LinAlgError, NotCheckable, FloatingPointError, OverflowError, ZeroDivisionError)
+
+
+def _finite(M) -> np.ndarray:
     M = np.atleast_2d(np.asarray(M, float))
-    return np.linalg.eigvalsh((M + M.T) / 2)
+    if not np.all(np.isfinite(M)):
+        raise NotCheckable("the matrix has non-finite entries (an overflow of the scenario's numbers)")
+    return M
+
+
+def _eigs(M, symmetric: bool) -> np.ndarray:
+    """Eigenvalues of a finite matrix, computed on M / max|M| (so 1e308 I is 1e308, not an overflow);
+    NotCheckable when they are not finite or LAPACK does not converge."""
+    M = _finite(M)
+    scale = float(np.abs(M).max()) if M.size else 0.0
+    S = M / scale if scale > 0 else M
+    try:
+        lam = np.linalg.eigvalsh((S + S.T) / 2) if symmetric else np.linalg.eigvals(S)
+    except np.linalg.LinAlgError as exc:
+        raise NotCheckable(f"eigenvalues not computable ({exc})") from None
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = lam * scale if scale > 0 else lam
+    values = np.concatenate([np.real(lam), np.imag(lam)])
+    if not np.all(np.isfinite(values)):
+        raise NotCheckable(f"eigenvalues not finite (entries up to {_fmt(scale)})")
+    return lam
+
+
+def _eigs_sym(M):
+    return _eigs(M, symmetric=True)
 
 
 def requirement_met(requirement: str, M, bound=None) -> tuple[bool, str]:
-    """(met, what was found) for a numeric matrix or scalar."""
+    """(met, what was found) for a numeric matrix or scalar.  Numbers that overflow (non-finite
+    entries or eigenvalues, a LAPACK failure) are not a certificate: (False, "not checkable: ...")."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _requirement_met(requirement, M, bound)
+    except NotCheckable as exc:
+        return False, f"not checkable: {exc}"
+
+
+def _requirement_met(requirement: str, M, bound=None) -> tuple[bool, str]:
     M = np.atleast_2d(np.asarray(M, float))
     scale = max(1.0, float(np.abs(M).max())) if M.size else 1.0
     if requirement in ("positive definite", "symmetric positive definite", "positive semidefinite"):
@@ -189,17 +231,19 @@ def requirement_met(requirement: str, M, bound=None) -> tuple[bool, str]:
             return False, "not symmetric"
         return bool(met), f"min eig {_fmt(lam.min())}"
     if requirement == "> 0":
-        v = float(M.ravel()[0]) if M.size == 1 else None
+        v = float(_finite(M).ravel()[0]) if M.size == 1 else None
         if v is None:
             lam = _eigs_sym(M)
             return bool(lam.min() > 0), f"min eig {_fmt(lam.min())}"
         return v > 0, _fmt(v)
     if requirement == "Hurwitz":
-        ev = np.linalg.eigvals(M)
+        ev = _eigs(M, symmetric=False)
         return bool(np.all(ev.real < 0)), f"max Re eig {_fmt(ev.real.max())}"
     if requirement == "zero":
         return bool(np.all(M == 0)), "0" if np.all(M == 0) else f"max |.| {_fmt(np.abs(M).max())}"
     if requirement == "min eigenvalue >":
+        if bound is not None and not math.isfinite(bound):
+            raise NotCheckable(f"the bound is not finite ({bound})")
         lam = _eigs_sym(M)
         return bool(lam.min() > bound), f"min eig {_fmt(lam.min())} vs bound {_fmt(bound)}"
     raise ValueError(f"unknown requirement {requirement!r}")

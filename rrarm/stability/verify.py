@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrarm.stability.certificates import (CertificateCheck, ConditionCheck, _fmt, certificate, evaluate,
-                                         lemma_conditions, load_certificates, requirement_met)
+from rrarm.stability.certificates import (NUMERIC_ERRORS, CertificateCheck, ConditionCheck, NotCheckable, _fmt,
+                                         certificate, evaluate, lemma_conditions, load_certificates, requirement_met)
+from rrarm.stability.hyperstability import _is_table_ii, _linear_pid_loop, _pid_of, hyperstability_conditions
 
 
 # -- the scenario side --------------------------------------------------------------------------
@@ -88,6 +89,16 @@ def _names(setting: Setting, params=None) -> dict:
 
 
 def _evaluate_condition(rec: dict, setting: Setting, source="certificate") -> list[ConditionCheck]:
+    """The condition's rows; one row "not checkable" (not met) when its numbers overflow."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _evaluate_condition_rows(rec, setting, source)
+    except NUMERIC_ERRORS as exc:
+        kind = next(k for k in ("matrix", "gain", "model", "trajectory") if k in rec)
+        return [ConditionCheck(rec[kind], rec["requirement"], rec["why"], f"not checkable: {exc}", False, source)]
+
+
+def _evaluate_condition_rows(rec: dict, setting: Setting, source="certificate") -> list[ConditionCheck]:
     kind = next(k for k in ("matrix", "gain", "model", "trajectory") if k in rec)
     subject, req, why = rec[kind], rec["requirement"], rec["why"]
 
@@ -163,9 +174,13 @@ def _evaluate_condition(rec: dict, setting: Setting, source="certificate") -> li
         met, value = requirement_met(req, M, bound)
         if subject == "A_e" and met:
             from rrarm.stability.linear import lyapunov_P
-            P = lyapunov_P(M)
-            lam = np.linalg.eigvalsh(P)
-            value += f"; V = x^T P x, A_e^T P + P A_e = -I, eig P in [{_fmt(lam.min())}, {_fmt(lam.max())}]"
+            try:
+                lam = np.linalg.eigvalsh(lyapunov_P(M))
+                if not np.all(np.isfinite(lam)):
+                    raise NotCheckable("eigenvalues of P not finite")
+                value += f"; V = x^T P x, A_e^T P + P A_e = -I, eig P in [{_fmt(lam.min())}, {_fmt(lam.max())}]"
+            except (ValueError, *NUMERIC_ERRORS) as exc:
+                met, value = False, f"{value}; P of A_e^T P + P A_e = -I not checkable: {exc}"
         out.append(check(met, f"{text}: {value}" if text and len(phases) > 1 else value))
     return out
 
@@ -191,93 +206,6 @@ def _linear_condition(rec, setting, source) -> ConditionCheck:
     return ConditionCheck(subject, req, why, value + f" (P of A_m^T P + P A_m = -Q)", met, source)
 
 
-def _pid_of(controller):
-    from rrarm.control import PID, ModelReference, Sum
-    if isinstance(controller, ModelReference):
-        controller = controller.inner
-    if isinstance(controller, PID):
-        return controller
-    if isinstance(controller, Sum):
-        for part in controller.parts:
-            if isinstance(part, PID):
-                return part
-    return None
-
-
-# -- hyperstability (paper VII) ---------------------------------------------------------------------
-def _pr_text(r) -> str:
-    return f"PR {'yes' if r.is_pr else 'no'}, SPR {'yes' if r.is_spr else 'no'}: {r.reason}"
-
-
-def hyperstability_conditions(setting: Setting, Q=None, with_pid=True) -> list[ConditionCheck]:
-    """positive_real on the MRAC error block (SPR) and, with the PID, on the hybrid error model of
-    each joint: PR is the paper's eq. 26 (hyperstability), SPR what makes eps -> 0."""
-    import control
-
-    from rrarm.stability.linear import JointPID, hybrid_error_model, lyapunov_P
-    from rrarm.stability import positive_real
-    rm = setting.reference_model
-    a_m1, a_m0 = (rm.a_m1, rm.a_m0) if rm is not None else (8.0, 25.0)
-    Qm = np.eye(2) if Q is None else np.asarray(Q, float)
-    q_text = "Q = I" if Q is None or np.allclose(Qm, np.eye(2)) else f"Q = {Qm.tolist()}"
-    out = []
-    A_m = np.array([[0.0, 1.0], [-a_m0, -a_m1]])
-    b = np.array([[0.0], [1.0]])
-    try:
-        P = lyapunov_P(A_m, Qm)
-        r = positive_real(control.ss(A_m, b, b.T @ P, 0.0))
-        out.append(ConditionCheck(f"MRAC error block b^T P (sI - A_m)^-1 b ({q_text})", "strictly positive real",
-                                  "hyperstability of the adaptive loop with eps -> 0 (paper VII.A)",
-                                  _pr_text(r), r.is_spr, "hyperstability"))
-    except ValueError as exc:
-        out.append(ConditionCheck("MRAC error block", "strictly positive real", "", str(exc), False, "hyperstability"))
-    pid = _pid_of(setting.whole) if with_pid else None
-    if pid is None:
-        return out
-    why_pr = "eq. 26: Z(s) positive real <=> the hybrid loop's linear block is hyperstable"
-    why_spr = "strictly positive real: what the adaptive law needs for eps -> 0 (convergence)"
-    for j in (1, 2):
-        subject = f"hybrid error model, joint {j} (Table II{'' if _is_table_ii(pid) else ' replaced'}, {q_text})"
-        if not (math.isclose(a_m1, 8.0) and math.isclose(a_m0, 25.0)):
-            for req, why in (("positive real", why_pr), ("strictly positive real", why_spr)):
-                out.append(ConditionCheck(subject, req, why, "hybrid_error_model is built for W_m of eq. 24 "
-                                          f"(8, 25); the scenario has ({a_m1:g}, {a_m0:g}): not checked",
-                                          False, "hyperstability"))
-            continue
-        joint = JointPID(position=pid.blocks[f"q{j}"], velocity=pid.blocks[f"qd{j}"])
-        r = positive_real(hybrid_error_model(joint, Qm))
-        out.append(ConditionCheck(subject, "positive real", why_pr, _pr_text(r), r.is_pr, "hyperstability"))
-        out.append(ConditionCheck(subject, "strictly positive real", why_spr, _pr_text(r), r.is_spr,
-                                  "hyperstability"))
-    return out
-
-
-def _is_table_ii(pid) -> bool:
-    from rrarm.control import TABLE_II
-    return all(pid.blocks[k] == TABLE_II[k] for k in TABLE_II)
-
-
-def _linear_pid_loop(setting: Setting) -> CertificateCheck:
-    """PID alone on the linear plant: the closed loop 1 - K(s) G_p(s) = 0 per joint, Hurwitz."""
-    import control
-    pid, plant = _pid_of(setting.controller), setting.plant
-    conds = []
-    s = control.tf("s")
-    Gp = plant.b / (s**2 + plant.a1 * s + plant.a0)
-    for j in (1, 2):
-        # s * Ki/s of the velocity block is the constant Ki: cancel it (as rrarm.stability.linear does).
-        K = control.minreal(pid.blocks[f"q{j}"].tf() + s * pid.blocks[f"qd{j}"].tf(), verbose=False)
-        loop = control.minreal(control.feedback(Gp * K, 1, sign=1), verbose=False)
-        poles = loop.poles()
-        met = bool(np.all(poles.real < 0))
-        conds.append(ConditionCheck(f"joint {j}: 1 - K(s) G_p(s) = 0", "Hurwitz",
-                                    "the linear loop is exponentially stable (bounded error for bounded r)",
-                                    f"max Re pole {_fmt(poles.real.max())}", met, "runtime"))
-    return CertificateCheck(setting.label, setting.type, "", "PID on the linear plant: closed-loop poles",
-                            V="x^T P x (A^T P + P A = -I exists iff Hurwitz)", Vdot="-x^T x", holds=None,
-                            conditions=tuple(conds), notes=("numeric check of the linear loop (eq. 25 + eq. 27)",))
-
-
 # -- which certificate for which controller ------------------------------------------------------------
 def _from_certificate(name: str, setting: Setting, extra=()) -> CertificateCheck:
     rec = certificate(name)
@@ -296,51 +224,52 @@ def _from_certificate(name: str, setting: Setting, extra=()) -> CertificateCheck
                             residual=rec["residual"], conditions=tuple(conds), notes=tuple(notes))
 
 
+# Condition sets an entry's Certificate adds by name (rrarm.control.registry.Certificate.extra), and
+# the numeric checks that stand in for a certificate (Certificate.check).
+EXTRA = {
+    "hyperstability": lambda setting, law: hyperstability_conditions(setting, getattr(law, "Q", None)),
+    "hyperstability_mrac": lambda setting, law: hyperstability_conditions(setting, getattr(law, "Q", None),
+                                                                          with_pid=False),
+}
+CHECKS = {"linear_pid_loop": lambda setting: _linear_pid_loop(setting)}
+
+
+def _by_name(name: str) -> str | None:
+    """Controllers added later without a certificate function: the certificate whose `controller` is their type."""
+    doc = load_certificates()["certificates"]
+    match = [k for k in load_certificates()["order"] if doc[k]["controller"] == name and doc[k]["kind"] == "certificate"]
+    return match[0] if match else None
+
+
 def _checks_for(setting: Setting) -> list[CertificateCheck]:
-    from rrarm.control import PD, PID, ComputedTorque, LinearMRAC, ModelReference, SlotineLi, Sum
+    """The controller's registry entry (rrarm.control.registry) says which certificate applies."""
+    from rrarm.control import ModelReference
+    from rrarm.control.registry import Certificate, controller
     c = setting.controller
     if isinstance(c, ModelReference):
         setting.reference_model = c.model
         setting.controller = c = c.inner
-    if isinstance(c, PD):
-        return [_from_certificate("pd_gravity_compensated" if c.gravity_compensation else "pd_uncompensated",
-                                  setting)]
-    if isinstance(c, ComputedTorque):
-        return [_from_certificate("computed_torque", setting)]
-    if isinstance(c, SlotineLi):
-        if setting.scenario.events:
-            setting.notes.append("theta changes at the payload events: the certificate applies on each "
-                                 "interval between them (theta piecewise constant)")
-        return [_from_certificate("adaptive_joint_space" if c.friction else "adaptive_joint_space_no_friction",
-                                  setting)]
-    if isinstance(c, LinearMRAC):
-        return [_from_certificate("linear_mrac", setting, hyperstability_conditions(setting, c.Q, with_pid=False))]
-    if isinstance(c, Sum):
-        law = next((p for p in c.parts if not isinstance(p, PID)), None)
-        hyper = hyperstability_conditions(setting, getattr(law, "Q", None))
-        setting.controller = law
-        name = "hybrid_linear_mrac_pid" if isinstance(law, LinearMRAC) else "hybrid_adaptive_pid"
-        return [_from_certificate(name, setting, hyper)]
-    if isinstance(c, PID):
-        if getattr(setting.plant, "kind", None) == "linear":
-            return [_linear_pid_loop(setting)]
-        return [CertificateCheck(setting.label, setting.type, "", "PID on the nonlinear arm", available=False,
-                                 notes=("the paper gives no Lyapunov certificate for PID on the arm; "
-                                        "local stability by linearization is not checked",))]
-    kind = type(c).__name__
-    if kind == "OperationalSpace":
-        return [_from_certificate("adaptive_operational_space", setting)]
-    if kind == "ForceControl":
-        name = ("adaptive_force_wall" if c.wall_x is not None else
-                "adaptive_force" if c.k_e is not None else "adaptive_force_unknown_stiffness")
-        return [_from_certificate(name, setting)]
-    # Controllers added later: a certificate whose `controller` is their type.
-    name = getattr(c, "name", type(c).__name__)
-    doc = load_certificates()["certificates"]
-    match = [k for k in load_certificates()["order"] if doc[k]["controller"] == name and doc[k]["kind"] == "certificate"]
-    if match:
-        return [_from_certificate(match[0], setting)]
-    return [CertificateCheck(setting.label, setting.type or name, "", f"controller type {name!r}", available=False)]
+    name = setting.type or getattr(c, "name", type(c).__name__)
+    entry = controller(name)
+    plant_kind = getattr(setting.plant, "kind", None)
+    if plant_kind == "rr_arm":
+        plant_kind = "arm"
+    cert = entry.certificate(c, plant_kind) if entry is not None and entry.certificate is not None else None
+    if cert is None:
+        found = _by_name(name)
+        cert = Certificate(found) if found else Certificate(title=f"controller type {name!r}")
+    if not cert.available:
+        return [CertificateCheck(setting.label, name, "", cert.title or f"controller type {name!r}",
+                                 available=False, notes=tuple(cert.notes))]
+    if setting.scenario.events:
+        setting.notes.extend(cert.event_notes)
+    setting.notes.extend(cert.notes)
+    if cert.check:
+        return [CHECKS[cert.check](setting)]
+    law = cert.law if cert.law is not None else c
+    extra = [cond for key in cert.extra for cond in EXTRA[key](setting, law)]
+    setting.controller = law
+    return [_from_certificate(cert.name, setting, extra)]
 
 
 def verify_scenario(scenario) -> list[CertificateCheck]:

@@ -1,0 +1,51 @@
+"""MRAC (paper VI.C): the reference model W_m per joint (rrarm.control.model_reference) around the
+Slotine-Li law on an arm plant or the state-feedback law of eq. 25 on the linear plant; its
+scenario spec and registry entry."""
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from rrarm.model.spec_robot import default_robot
+from rrarm.control.adaptive import EVENT_NOTE, AdaptiveLawSpec, SlotineLi
+from rrarm.control.linear_mrac import LinearLawSpec, LinearMRAC
+from rrarm.control.model_reference import ModelReference, ModelReferenceSpec
+from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
+
+
+class MRACSpec(ModelReferenceSpec):
+    type: Literal["mrac"]
+    adaptive: AdaptiveLawSpec = Field(default_factory=AdaptiveLawSpec, description="law on an arm plant")
+    linear: LinearLawSpec = Field(default_factory=LinearLawSpec, description="law on plant linear")
+
+    def law(self, plant_kind, robot=None):
+        robot = robot or default_robot()
+        if plant_kind == "linear":
+            return self.linear.build(self.reference_model, robot.n)
+        return self.adaptive.build(robot)
+
+    def build(self, plant_kind, robot=None):
+        return self.wrap(self.law(plant_kind, robot))
+
+
+def check_law_for_plant(spec, scenario, label: str) -> None:
+    """`adaptive:` is the law on an arm plant, `linear:` the law on the linear plant."""
+    plant = scenario.plant.kind
+    if plant == "linear" and "adaptive" in spec.model_fields_set:
+        raise ValueError(f"{label}.adaptive: is the law for plant rr_arm; use 'linear'")
+    if plant == "arm" and "linear" in spec.model_fields_set:
+        raise ValueError(f"{label}.linear: is the law for plant linear; use 'adaptive'")
+
+
+def certificate(c, plant_kind) -> Certificate | None:
+    if isinstance(c, LinearMRAC):
+        return Certificate("linear_mrac", extra=("hyperstability_mrac",))
+    if isinstance(c, SlotineLi):
+        return Certificate("adaptive_joint_space" if c.friction else "adaptive_joint_space_no_friction",
+                           event_notes=(EVENT_NOTE,))
+    return None
+
+
+register_controller(ControllerEntry("mrac", ModelReference, MRACSpec, plants=("arm", "linear"), references=PULSES,
+                                    certificate=certificate, check=check_law_for_plant, examples=lambda n, plant: [{}]))
