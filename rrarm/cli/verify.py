@@ -41,8 +41,16 @@ def _console():
     import os
 
     from rich.console import Console
+
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            # rich exits with status 1 when the reader goes away (`rrarm-verify | head`), which is
+            # this command's "not certified": go quiet instead and let the verdict decide the status.
+            self.quiet = True
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
     width = None if sys.stdout.isatty() else int(os.environ.get("COLUMNS", 200))
-    return Console(width=width, highlight=False, markup=False)
+    return _Console(width=width, highlight=False, markup=False)
 
 
 def _row(table, *cells):

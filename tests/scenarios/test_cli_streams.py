@@ -20,10 +20,15 @@ def test_schema_into_a_closed_pipe_is_quiet(tmp_path):
     assert proc.stdout.startswith("{") and proc.stderr == "", proc.stderr
 
 
-def test_verify_into_a_closed_pipe_is_quiet(tmp_path):
-    proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.verify | head -n 2; exit ${{PIPESTATUS[0]}}",
-                          shell=True, executable="/bin/bash", cwd=tmp_path, capture_output=True, text=True)
-    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+def test_verify_into_a_closed_pipe_keeps_its_verdict(tmp_path, paths):
+    """rich exits 1 when the reader goes away, which would read as "not certified": the status is
+    the verdict (0 for every certificate, 1 for the hybrid scenario), however early head stops."""
+    for argv, expected in (("", 0), (f"'{paths.scenarios / 'hybrid.yaml'}'", 1)):
+        for _ in range(4):                   # the pipe breaks at a different moment each time
+            proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.verify {argv} | head -n 2 >/dev/null; "
+                                  "exit ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=tmp_path,
+                                  capture_output=True, text=True)
+            assert proc.returncode == expected and proc.stderr == "", (argv, proc.returncode, proc.stderr)
 
 
 def test_run_with_stdout_closed_writes_its_outputs_and_warns_once(tmp_path, paths):
