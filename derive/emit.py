@@ -54,14 +54,18 @@ def python_module_source(funcs: list[ca.Function], digest: str, robot: str, pref
     """The CPython extension over the generated functions: the fixed template with the module
     name, the function table, the per-function wrappers and the method table filled in."""
     specs, wrappers, table = [], [], []
-    for k, f in enumerate(funcs):
+    # A trig-free twin F_sc (derive/trigfree.py) is no method of its own: F's batch path calls it.
+    twins = {f.name()[: -len("_sc")] for f in funcs if f.name().endswith("_sc")}
+    public = [f for f in funcs if not f.name().endswith("_sc")]
+    for k, f in enumerate(public):
         if f.n_out() != 1:
             raise ValueError(f"{f.name()}: the binding supports one output, got {f.n_out()}")
         short = f.name().removeprefix(prefix)
         names = ", ".join(f'"{f.name_in(i)}"' for i in range(f.n_in()))
         nnz = ", ".join(str(f.nnz_in(i)) for i in range(f.n_in()))
         shared = ", ".join("1" if f.name_in(i) == "p" else "0" for i in range(f.n_in()))
-        specs.append(f'  {{"{short}", {f.name()}, {f.n_in()}, {{{names}}}, {{{nnz}}}, {{{shared}}}, '
+        twin = f"{f.name()}_sc" if f.name() in twins else "NULL"
+        specs.append(f'  {{"{short}", {f.name()}, {twin}, {f.n_in()}, {{{names}}}, {{{nnz}}}, {{{shared}}}, '
                      f"{f.size1_out(0)}, {f.size2_out(0)}}},")
         for suffix, batch in (("", 0), ("_batch", 1)):
             wrappers.append(f"static PyObject* py_{short}{suffix}(PyObject* self, PyObject* const* args, Py_ssize_t nargs) "
@@ -77,6 +81,7 @@ def python_module_source(funcs: list[ca.Function], digest: str, robot: str, pref
         f"#define RRARM_MAX_W {max(int(f.sz_w()) for f in funcs)}",
         f"#define RRARM_MAX_IW {max(int(f.sz_iw()) for f in funcs)}",
         f"#define RRARM_MAX_OUT {max(f.nnz_out(0) for f in funcs)}",
+        f"#define RRARM_NQ {funcs[0].nnz_in(0)}",
         "static const spec_t SPECS[] = {", *specs, "};",
     ])
     src = TEMPLATE.read_text()

@@ -10,6 +10,7 @@ from .lagrange import Dynamics
 from .opspace import derive_opspace
 from .regressor import Regressor
 from .to_casadi import check_free_symbols, to_sx
+from .trigfree import sin_cos_symbols, trig_free, wants_twins
 
 PREFIX = "rrarm_"
 
@@ -49,8 +50,19 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
     qdd = [sp.Symbol(f"qdd{i + 1}") for i in range(c.n)]
     state_r = {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd, "p": p}
 
+    s, cq = sin_cos_symbols(c.n)
+    twins = wants_twins(c)
+
     def _function(name, args, outputs):
-        return _one_function(name, args, outputs, prefix)
+        f = _one_function(name, args, outputs, prefix)
+        if twins and name in BATCH_TWINS:
+            sc = {k: sp.Matrix(M).applyfunc(lambda e: trig_free(e, q, s, cq)) for k, M in outputs.items()}
+            if all(None not in M for M in sc.values()):
+                sc_args = {"q": q, "s": s, "c": cq, **{k: v for k, v in args.items() if k != "q"}}
+                sc_funcs.append(_one_function(name + "_sc", sc_args, sc, prefix))
+        return f
+
+    sc_funcs: list[ca.Function] = []
 
     funcs = [
         _function("H", {"q": q, "p": p}, {"H": dyn.H}),
@@ -70,6 +82,9 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
                   {"tau": dyn.H * sp.Matrix(qdd) + (dyn.C + dyn.D) * c.qd + dyn.G}),
     ]
     funcs.append(_forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix))
+    by_name = {f.name().removeprefix(prefix): f for f in sc_funcs}
+    if {"H_sc", "C_sc", "G_sc"} <= set(by_name):
+        sc_funcs.append(_forward_dynamics_sc(by_name["H_sc"], by_name["C_sc"], by_name["G_sc"], funcs[3], prefix))
     # Operational space (eq. 13, derive/opspace.py) needs a square tip Jacobian with
     # det J = L1 L2 sin q2: two revolute joints without fixed angles.
     if c.n == 2 and all(c.revolute(i) and c.angles[i] == 0 for i in range(2)):
@@ -81,7 +96,23 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
             _function("Gx", {"q": q, "p": p}, {"Gx": op.Gx}),
             _function("Yx", {"q": q, "qd": qd, "xrd": xrd, "xrdd": xrdd, "p": p}, {"Yx": op.Yx}),
         ]
-    return funcs
+    return funcs + sc_funcs
+
+
+# Functions with a trig-free twin <name>_sc(q, s, c, ...) for the batched path (derive/trigfree.py).
+BATCH_TWINS = ("H", "C", "G", "Y", "Y_friction", "Y_b", "fk", "J", "Jdot", "inverse_dynamics")
+
+
+def _forward_dynamics_sc(H, C, G, D, prefix: str) -> ca.Function:
+    """forward_dynamics_sc(q, s, c, qd, tau, p): _forward_dynamics over the trig-free twins."""
+    n = H.size1_in(0)
+    q, s, c = ca.SX.sym("q", n), ca.SX.sym("s", n), ca.SX.sym("c", n)
+    qd, tau, p = ca.SX.sym("qd", n), ca.SX.sym("tau", n), ca.SX.sym("p", H.size1_in(3))
+    rhs = tau - ca.mtimes(C(q, s, c, qd, p) + D(p), qd) - G(q, s, c, p)
+    Dl, LT, perm = ca.ldl(H(q, s, c, p))
+    qdd = ca.ldl_solve(rhs, Dl, LT, perm)
+    return ca.Function(prefix + "forward_dynamics_sc", [q, s, c, qd, tau, p], [qdd],
+                       ["q", "s", "c", "qd", "tau", "p"], ["qdd"])
 
 
 def _forward_dynamics(H, C, G, D, prefix: str) -> ca.Function:

@@ -19,6 +19,7 @@ typedef int (*casadi_fn)(const casadi_real** arg, casadi_real** res, casadi_int*
 typedef struct {
   const char* name;
   casadi_fn fn;
+  casadi_fn sc;              /* trig-free twin fn_sc(q, sin q, cos q, rest...) for batches, or NULL */
   int n_in;
   const char* in_names[MAX_ARGS];
   int in_nnz[MAX_ARGS];
@@ -27,6 +28,20 @@ typedef struct {
 } spec_t;
 
 #include "rrarm_module_table.h"
+
+/* sin and cos of n angles at once.  With RRARM_USE_MVEC (glibc on x86-64, rrarm/model/native.py)
+ * the loop is vectorised through libmvec, in an AVX2 and a baseline clone chosen at load time;
+ * math errno is off for it alone (the angles are finite: checked before).  Otherwise a plain loop. */
+#if defined(RRARM_USE_MVEC) && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+double sin(double) __attribute__((simd("notinbranch")));
+double cos(double) __attribute__((simd("notinbranch")));
+__attribute__((optimize("no-math-errno"), target_clones("avx2", "default")))
+#endif
+static void sincos_block(const double* q, double* s, double* c, npy_intp n) {
+  for (npy_intp k = 0; k < n; ++k) { s[k] = sin(q[k]); c[k] = cos(q[k]); }
+}
+
+#define SC_BLOCK 64          /* states per sin/cos block: buffers on the stack, in L1 */
 
 static int check_finite(const double* x, npy_intp n) {
   for (npy_intp k = 0; k < n; ++k) if (!isfinite(x[k])) return 0;
@@ -92,10 +107,30 @@ static PyObject* call_spec(const spec_t* s, PyObject* const* args, Py_ssize_t na
     casadi_int iw[RRARM_MAX_IW + 1];
     const casadi_real* a[MAX_ARGS];
     casadi_real* r[1] = {tmp};
+    /* Batches with a trig-free twin: sin/cos of a block of states first, then the twin per state
+     * (q is the first argument of every such function: fn(q, ...) -> sc(q, s, c, ...)). */
+    const int use_sc = batch && s->sc != NULL && s->n_in + 2 <= MAX_ARGS && s->in_nnz[0] == RRARM_NQ;
+    double S[SC_BLOCK * RRARM_NQ], Cq[SC_BLOCK * RRARM_NQ];
     for (npy_intp j = 0; j < n_states; ++j) {
-      for (int i = 0; i < s->n_in; ++i)
-        a[i] = ptr[i] + ((batch && !s->in_shared[i]) ? j * s->in_nnz[i] : 0);
-      if (s->fn(a, r, iw, w, 0)) {
+      int err;
+      if (use_sc) {
+        npy_intp b = j % SC_BLOCK;
+        if (b == 0) {
+          npy_intp nb = n_states - j < SC_BLOCK ? n_states - j : SC_BLOCK;
+          sincos_block(ptr[0] + j * RRARM_NQ, S, Cq, nb * RRARM_NQ);
+        }
+        a[0] = ptr[0] + j * RRARM_NQ;
+        a[1] = S + b * RRARM_NQ;
+        a[2] = Cq + b * RRARM_NQ;
+        for (int i = 1; i < s->n_in; ++i)
+          a[i + 2] = ptr[i] + (!s->in_shared[i] ? j * s->in_nnz[i] : 0);
+        err = s->sc(a, r, iw, w, 0);
+      } else {
+        for (int i = 0; i < s->n_in; ++i)
+          a[i] = ptr[i] + ((batch && !s->in_shared[i]) ? j * s->in_nnz[i] : 0);
+        err = s->fn(a, r, iw, w, 0);
+      }
+      if (err) {
         PyErr_Format(PyExc_RuntimeError, "%s: evaluation failed", s->name);
         goto fail;
       }

@@ -100,7 +100,11 @@ def build_shared_library(sources: list[Path], target: Path, include_dirs=(), fla
 
 
 def _compile(cc: str, sources, output, include_dirs, flags, cwd=None) -> list[str]:
-    cmd = [cc, *flags, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(output), "-lm"]
+    # Libraries (-l...) after the sources: with --as-needed a library named before the objects
+    # that use it is dropped.
+    libs = [f for f in flags if f.startswith("-l")]
+    opts = [f for f in flags if not f.startswith("-l")]
+    cmd = [cc, *opts, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(output), *libs, "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         raise CompilerError(f"compiling generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")

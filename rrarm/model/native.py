@@ -14,13 +14,14 @@ import hashlib
 import importlib.machinery
 import importlib.util
 import os
+import platform
 import sysconfig
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from rrarm.model.ccompile import CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
+from rrarm.model.ccompile import CFLAGS, CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
 from rrarm.model.generated import DEFAULT_ROBOT, files_digest, load_function, manifest, robot_folder
 
 # RRARM_NO_COMPILE=1 forces the serialized-Function fallback (used by the tests of that path).
@@ -49,9 +50,28 @@ def compile_extension(target: Path | None = None, robot=DEFAULT_ROBOT) -> Path:
     if target is not None:
         return build_shared_library(sources, target, include_dirs=include_dirs)
     path = extension_path(robot)
-    return cached_library("native", path.parent.name, path.name,
-                          files_digest([*(s.name for s in sources), *headers], robot),
-                          sources=sources, include_dirs=include_dirs)
+    build = dict(sources=sources, include_dirs=include_dirs)
+    digest = files_digest([*(s.name for s in sources), *headers], robot)
+    if mvec_available():
+        try:
+            return cached_library("native", path.parent.name, path.name, digest, flags=MVEC_FLAGS, **build)
+        except CompilerError:
+            pass                      # an older or unusual toolchain: the plain build, same numbers
+    return cached_library("native", path.parent.name, path.name, digest, **build)
+
+
+# The batch path's vectorised sin/cos (derive/templates/rrarm_module.c::sincos_block) through
+# glibc's libmvec, which x86-64 glibc >= 2.22 ships; elsewhere a plain loop.
+MVEC_FLAGS = (*CFLAGS, "-DRRARM_USE_MVEC", "-lmvec")
+
+
+def mvec_available() -> bool:
+    libc, version = platform.libc_ver()
+    try:
+        new_enough = tuple(int(x) for x in version.split(".")[:2]) >= (2, 22)
+    except ValueError:
+        new_enough = False
+    return platform.machine() == "x86_64" and libc == "glibc" and new_enough
 
 
 def _import_extension(path: Path, module_name: str):

@@ -105,8 +105,8 @@ class Robot:
         prefix = self.manifest["prefix"]
         for full in self.manifest["functions"]:
             short = full.removeprefix(prefix)
-            if short in _METHODS or hasattr(type(self), short):
-                continue
+            if short in _METHODS or hasattr(type(self), short) or short.endswith("_sc"):
+                continue              # _sc: trig-free twins, used inside the batch calls only
             for suffix in ("", "_batch"):
                 fn = getattr(self._fn, short + suffix)
                 setattr(self, short + suffix, self._bind(fn))
