@@ -144,8 +144,11 @@ def test_per_call_equals_batch(arm_backend, method):
     batch = getattr(arm, f"{method}_batch")(*args)
     single = np.stack([getattr(arm, method)(*state) for state in zip(*args)])
     assert single.shape == batch.shape, f"{method}: per-call stacked {single.shape}, batch {batch.shape}"
-    if arm_backend == "compiled":
+    if arm_backend == "compiled" and f"{arm.manifest['prefix']}{method}_sc" not in arm.manifest["functions"]:
         np.testing.assert_array_equal(single, batch, err_msg=f"{method}: per-call != batch")   # same C code
+    elif arm_backend == "compiled":
+        # Batched through the trig-free twin (derive/trigfree.py): equal to rounding, not bit for bit.
+        np.testing.assert_allclose(single, batch, rtol=1e-13, atol=1e-14, err_msg=f"{method}: per-call != batch")
     else:
         np.testing.assert_allclose(single, batch, rtol=1e-14, atol=1e-14, err_msg=f"{method}: per-call != batch")
 

@@ -45,6 +45,7 @@ OUTPUT_SHAPES = {
 NAMES = [k.removeprefix(PREFIX) for k in EXPECTED_SIGNATURES]
 # The operational-space functions (eq. 13) are checked against SymPy in tests/numeric/test_opspace.py.
 OPSPACE_FUNCTIONS = {"rrarm_rr_Mx", "rrarm_rr_Vx", "rrarm_rr_Gx", "rrarm_rr_Yx"}
+TWINNED = {"H", "C", "G", "Y", "Y_friction", "Y_b", "fk", "J", "Jdot", "inverse_dynamics", "forward_dynamics"}
 DRAWS, STATES_PER_DRAW = 40, 30          # 1200 states
 RTOL = 1e-12
 STATE_SCALE = {"q": 3.0, "qd": 3.0, "qrd": 3.0, "qrdd": 5.0, "qdd": 5.0, "tau": 20.0}
@@ -52,7 +53,14 @@ STATE_SCALE = {"q": 3.0, "qd": 3.0, "qrd": 3.0, "qrdd": 5.0, "qdd": 5.0, "tau": 
 
 def test_generated_function_set_and_signatures():
     info = manifest(ROBOT)["functions"]
-    assert sorted(set(info) - OPSPACE_FUNCTIONS) == sorted(EXPECTED_SIGNATURES), f"generated functions: {sorted(info)}"
+    # Trig-free twins F_sc(q, s, c, ...) of the batched path (derive/trigfree.py): the same inputs
+    # with sin q and cos q after q (tests/numeric/test_batch_fast_path.py checks their values).
+    twins = {f"{k}_sc" for k in EXPECTED_SIGNATURES if k.removeprefix(PREFIX) in TWINNED}
+    assert sorted(set(info) - OPSPACE_FUNCTIONS - twins) == sorted(EXPECTED_SIGNATURES), f"generated functions: {sorted(info)}"
+    assert twins <= set(info)
+    for twin in twins:
+        got = [i["name"] for i in info[twin]["inputs"]]
+        assert got == ["q", "s", "c", *EXPECTED_SIGNATURES[twin.removesuffix("_sc")][1:]], (twin, got)
     for name, inputs in EXPECTED_SIGNATURES.items():
         got = [i["name"] for i in info[name]["inputs"]]
         assert got == inputs, f"{name} inputs {got}, expected {inputs}"
@@ -162,10 +170,27 @@ def test_parameter_functions_at_1000_draws(request, sympy_reference, helpers, na
 @pytest.mark.parametrize("name", [n for n in NAMES if EXPECTED_SIGNATURES[f"{PREFIX}{n}"] != ["p"]])
 def test_compiled_equals_casadi_evaluation(compiled, data, helpers, name):
     """CasADi's check_codegen pattern: the generated C agrees with CasADi's own evaluation of the
-    same Function to rounding (-O3 without -ffast-math)."""
+    same Function to rounding (-O3 without -ffast-math).  Functions with a trig-free twin are
+    batched through it: the same quantity written with expanded angle sums (cos(q1+q2) as
+    c1 c2 - s1 s2) and libmvec's sin/cos, equal to rounding of those terms, 1e-13 relative to the
+    state's largest entry (measured up to 1.6e-14)."""
     got = evaluate_runtime(compiled, name, data)
     err = helpers.relative_error(got, evaluate_casadi_file(name, data))
-    assert err <= 1e-14, f"compiled {PREFIX}{name} vs CasADi VM: relative error {err:.3g}"
+    tol = 1e-13 if name in TWINNED else 1e-14
+    assert err <= tol, f"compiled {PREFIX}{name} vs CasADi VM: relative error {err:.3g}"
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n in TWINNED])
+def test_compiled_per_call_equals_casadi_evaluation(compiled, data, helpers, name):
+    """The per-call path (no twin) stays within 1e-14 of CasADi's own evaluation."""
+    P, states = data
+    ins = EXPECTED_SIGNATURES[f"{PREFIX}{name}"]
+    single = getattr(compiled, name)
+    k = 0
+    rows = [single(*[(P[k] if i == "p" else states[i][k][j]) for i in ins]) for j in range(len(states["q"][k]))]
+    got = _as_matrix(np.stack(rows), name)
+    ref = evaluate_casadi_file(name, data)[: len(rows)]
+    assert helpers.relative_error(got, ref) <= 1e-14
 
 
 def test_comparison_detects_a_perturbed_parameter(compiled, data, reference, helpers):
