@@ -214,14 +214,12 @@ def chunk_loop(fns, loop, n_samples: int):
 
 def numpy_loop(case, steps: int):
     """Classical RK4 in Python on x = (q, qd, [y_m, yd_m], theta_hat), t = n dt, one sample kept
-    every k steps; the arm through rrarm.RRArm().forward_dynamics and .Y (per stage), the law as
-    rrarm/controllers/adaptive.py and model_reference.py state it.  (seconds, final x)."""
+    every k steps; the arm through the plant's rrarm.Robot .forward_dynamics and .Y (per stage), the law as
+    rrarm/control/adaptive.py and model_reference.py state it.  (seconds, final x)."""
     import numpy as np
 
-    from rrarm import RRArm
-
     law, mrac = _law(case)
-    arm = RRArm(case.loop.plant.params)
+    arm = case.loop.plant.robot        # the plant's true robot (rrarm.Robot)
     fd, regressor = arm.forward_dynamics, (arm.Y_friction if law.friction else arm.Y)
     K_D, lam, Gamma = (np.asarray(g, float) for g in (law.K_D, law.lam, law.Gamma))
     off, ref = (8 if mrac else 4), case.loop.reference
