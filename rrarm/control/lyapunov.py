@@ -3,7 +3,6 @@ the hyperstability checks (stability/) both need: kept in the lower of the two l
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 
 def lyapunov_P(A, Q=None) -> np.ndarray:
@@ -14,6 +13,7 @@ def lyapunov_P(A, Q=None) -> np.ndarray:
     Raises ValueError when the shapes disagree, Q is not symmetric positive definite, A is not
     Hurwitz, or the computed P is not positive definite (for Q > 0 the same thing, numerically).
     """
+    import scipy.linalg  # imported on use: scipy costs a second at start-up
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0]
     if A.shape != (n, n):

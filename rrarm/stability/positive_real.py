@@ -68,9 +68,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
-import scipy.linalg
 
 # The realization and the frequency-domain pieces live beside this module; positive_real() below
 # composes them into the two tests and the verdict.
@@ -153,6 +151,8 @@ def positive_real(sys, *, tol=1e-8, points_per_decade=100, lmi=False):
     -------
     PositiveRealResult
     """
+    import scipy.linalg  # imported on use: scipy costs a second at start-up
+    import control  # python-control: over a second to import, needed here only
     A, B, C, D = as_abcd(sys)
     n = A.shape[0]
     lmi_pr = _ispassive(A, B, C, D) if lmi else None
@@ -307,6 +307,7 @@ def _reason(*, is_pr, is_spr, agree, poles_ok, pole_reason, hurwitz, margin, w_m
 
 def _ispassive(A, B, C, D):
     """control.ispassive's verdict (cvxopt required: raise ImportError with the reason)."""
+    import control  # python-control: over a second to import, needed here only
     try:
         import cvxopt  # noqa: F401
     except ImportError as exc:

@@ -4,8 +4,6 @@ extended Hamiltonian pencil, the behaviour at infinity, and the margin of Phi.""
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 
 # Rank decisions on D + D^T, relative to max(1, ||D + D^T||).
 _RANK_TOL = 1e-10
@@ -34,6 +32,7 @@ def split_off_axis(A, B, C, axis_tol):
     equation T11 X - X T22 + T12 = 0 block-diagonalizes T, so
     Z = D + C1 (sI - T11)^-1 B1 + C2 (sI - T22)^-1 B2. Returns (A1, B1, C1), (A2, B2, C2).
     """
+    import scipy.linalg  # imported on use: scipy costs a second at start-up
     T, U, k = scipy.linalg.schur(A, output="real", sort=lambda re, im: abs(re) > axis_tol)
     T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
     if 0 < k < A.shape[0]:
@@ -56,6 +55,7 @@ def axis_residues(A2, B2, C2):
     its eigenvectors give the residue at each distinct pole jw0 as the sum of (C2 v_i)(u_i B2)
     over the eigenvalues in it.
     """
+    import scipy.linalg  # imported on use: scipy costs a second at start-up
     lam, V = scipy.linalg.eig(A2)
     if np.linalg.cond(V) > 1e8:
         return False, (
@@ -89,6 +89,7 @@ def pencil_eigs(A, B, C, R, wc):
     Returns None when the pencil is singular (det Phi(s) = 0 identically, e.g. a rank-one Z).
     wc : frequency scale of the system (largest pole modulus), where regularity is probed.
     """
+    import scipy.linalg  # imported on use: scipy costs a second at start-up
     n, m = B.shape
     if n == 0:
         return np.zeros(0, complex)
@@ -161,6 +162,7 @@ def phi_margin(f, grid_s, grid_k, feedthrough):
 
     f maps an array of w to lambda_min(Phi(w)). The value at w = oo is lambda_min(D + D^T).
     """
+    import scipy.optimize  # imported on use: scipy costs a second at start-up
     grid = np.unique(np.concatenate([grid_s, grid_k]))
     vals = f(grid)
     i = int(np.argmin(vals))

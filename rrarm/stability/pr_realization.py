@@ -2,7 +2,6 @@
 StateSpace or (A, B, C, D) tuple -> checked float arrays of Z(s) = D + C (sI - A)^-1 B."""
 from __future__ import annotations
 
-import control
 import numpy as np
 
 
@@ -45,6 +44,7 @@ def tf_to_abcd(G):
     of an entry are not cancelled: they become hidden modes, which count for stability (module
     docstring); call G.minreal() first when the cancelled Z is meant.
     """
+    import control  # python-control: over a second to import, needed here only
     p, m = G.noutputs, G.ninputs
     if p != m:
         raise ValueError(
@@ -89,6 +89,7 @@ def as_abcd(sys):
     Raises ValueError for an improper transfer function, a non-square system, a discrete-time
     system, inconsistent shapes or non-finite entries; TypeError for anything else.
     """
+    import control  # python-control: over a second to import, needed here only
     if isinstance(sys, control.TransferFunction):
         if not sys.isctime():
             raise ValueError("positive realness is tested here for continuous-time systems only")
