@@ -157,8 +157,10 @@ def run(args):
         if checks.get("c") and checks.get("pin"):
             same = [k for k in ("H", "forward_dynamics", "inverse_dynamics")
                     if abs(checks["c"][k] - checks["pin"][k]) <= 1e-9 * max(1.0, abs(checks["c"][k]))]
-            notes.append(f"{robot.name}: C and Pinocchio C++ checksums agree for {', '.join(same) or 'none'} "
-                         "of H, forward_dynamics, inverse_dynamics (same states, same parameters).")
+            compared = ("H", "forward_dynamics", "inverse_dynamics")
+            agree = ("all of " if len(same) == len(compared) else "") + (", ".join(same) or "none")
+            notes.append(f"{robot.name}: the C and Pinocchio C++ checksums (sums of every output) agree to 1e-9 for "
+                         f"{agree} of {', '.join(compared)}: same states, same parameters.")
     header = ["robot", "quantity", "rrarm C ns", "Pinocchio C++ ns", "C / pin C++", "rrarm Python ns",
               "Pinocchio Python ns", "rrarm / pin Py", f"rrarm batch ns/state (N={BATCH_N})"]
     notes = [f"Median of {args.repeats} repetitions; C loops {calls:,} calls over 65536 varying states, the two "
