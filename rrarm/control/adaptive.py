@@ -21,17 +21,16 @@ from typing import Literal, Union
 
 from pydantic import Field, field_validator
 
-from rrarm.model.arm import as_robot
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
-from rrarm.control.base import check_shape, gain_matrix, register, robot_functions, trajectory_desired
+from rrarm.control.base import ModelBelief, gain_matrix, register, robot_functions, trajectory_desired
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 
 
 @register
 @dataclass(frozen=True)
-class SlotineLi:
+class SlotineLi(ModelBelief):
     K_D: np.ndarray          # (n, n)
     lam: np.ndarray          # (n, n) lambda, usually lambda I
     Gamma: np.ndarray        # (p, p) adaptation gain
@@ -41,22 +40,13 @@ class SlotineLi:
     name: ClassVar[str] = "adaptive"
 
     def __post_init__(self):
-        robot, n = self.robot, self.robot.n
+        robot = self.robot
         p = self.n_theta
         if np.shape(self.theta_hat0) != (p,):
             raise ValueError(f"theta_hat0 must have {p} entries for robot {robot.name}, got {np.shape(self.theta_hat0)}")
         if np.shape(self.Gamma) != (p, p):
             raise ValueError(f"Gamma must be {p}x{p} for robot {robot.name}, got {np.shape(self.Gamma)}")
-        for key in ("K_D", "lam"):
-            check_shape(key, getattr(self, key), (n, n), robot)
-
-    @property
-    def robot(self):
-        return as_robot(self.model)
-
-    @property
-    def n(self) -> int:
-        return self.robot.n
+        self._check_joint_gains("K_D", "lam")
 
     @property
     def n_theta(self) -> int:

@@ -49,6 +49,26 @@ def gain_matrix(value, n: int, name: str, robot: str | None = None) -> np.ndarra
     return out
 
 
+class ModelBelief:
+    """Mixin of the laws with a ``model`` (the controller's belief: a Robot, or ArmParameters for
+    rr), kept apart from the plant's truth: the robot it stands for, its n, and the check that
+    joint gains are n x n."""
+
+    @property
+    def robot(self):
+        from rrarm.model.arm import as_robot
+        return as_robot(self.model)
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
+
+    def _check_joint_gains(self, *names: str) -> None:
+        n = self.robot.n
+        for key in names:
+            check_shape(key, getattr(self, key), (n, n), self.robot)
+
+
 def check_shape(name: str, value, shape: tuple, robot) -> None:
     """ValueError naming the field when a gain or initial state does not fit the robot."""
     if np.shape(value) != shape:

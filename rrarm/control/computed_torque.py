@@ -18,10 +18,10 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from rrarm.model.arm import ArmParameters, as_robot
+from rrarm.model.arm import ArmParameters
 from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Gain, Number, Spec
-from rrarm.control.base import (Stateless, check_shape, gain_matrix, no_states, register, robot_functions,
+from rrarm.control.base import (ModelBelief, Stateless, gain_matrix, no_states, register, robot_functions,
                                 trajectory_desired)
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
@@ -29,24 +29,14 @@ from rrarm.control.specs import joint_gain, model_params
 
 @register
 @dataclass(frozen=True)
-class ComputedTorque(Stateless):
+class ComputedTorque(ModelBelief, Stateless):
     K_P: np.ndarray
     K_D: np.ndarray
     model: object = field(default_factory=ArmParameters)   # Robot or ArmParameters (rr)
     name: ClassVar[str] = "computed_torque"
 
     def __post_init__(self):
-        n = self.robot.n
-        for key in ("K_P", "K_D"):
-            check_shape(key, getattr(self, key), (n, n), self.robot)
-
-    @property
-    def robot(self):
-        return as_robot(self.model)
-
-    @property
-    def n(self) -> int:
-        return self.robot.n
+        self._check_joint_gains("K_P", "K_D")
 
     def law(self, t, q, qd, xc, ref):
         e, edot = q - ref["q_d"], qd - ref["qd_d"]
