@@ -18,7 +18,7 @@ The rules that keep the user's files safe (rrarm/outdir.py):
   one to a run folder: name the folder itself).  All of this is checked before the simulation.
 - The run is written into a hidden folder `.DIR.XXXXXXXX` beside DIR, and swapped into place
   (atomically where the file system can) as the last step before the summary is printed, under
-  a lock `.DIR.lock` (removed again) so that concurrent runs onto DIR follow one another.  The
+  a lock `.DIR.rrarm-lock` (removed again) so that concurrent runs onto DIR follow one another.  The
   summary text is rendered before the swap, so nothing after it can fail but printing.
 - Every exit path removes the hidden folder; an earlier run in DIR stays as it was unless the
   swap happened.  SIGTERM and SIGHUP raise like SIGINT does, so that cleanup runs; a signal
