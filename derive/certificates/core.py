@@ -18,7 +18,7 @@ import sympy as sp
 from .algebra import CertificateError, PolyContext, Term, TrigRing, express
 from .models import MechanicalModel
 
-# The requirement vocabulary of a condition (rrarm/verify.py evaluates each with numbers).
+# The requirement vocabulary of a condition (rrarm/stability/certificates.py evaluates each with numbers).
 REQUIREMENTS = ("positive definite", "positive semidefinite", "symmetric positive definite", "> 0",
                 "Hurwitz", "zero", "min eigenvalue >", "equal", "bounded", "nonsingular along the motion",
                 "positive real", "strictly positive real")
@@ -28,7 +28,7 @@ REQUIREMENTS = ("positive definite", "positive semidefinite", "symmetric positiv
 class Condition:
     """One proof obligation, as a machine-checkable record.
 
-    subject: what it is about, in the names rrarm/verify.py knows (K_D, D, lam, Gamma, K_P, A_m, ...);
+    subject: what it is about, in the names rrarm/stability/certificates.py knows (K_D, D, lam, Gamma, K_P, A_m, ...);
     kind: "matrix" | "gain" | "model" | "trajectory"; status: the symbolic verdict from the
     symbols' assumptions alone -- "proved", "refuted", or "open" (to be checked with a scenario's
     numbers)."""

@@ -1,4 +1,4 @@
-"""generated/certificates.json: every certificate as data, for rrarm/verify.py (which cannot import
+"""generated/rr/certificates.json: every certificate as data, for rrarm/stability/certificates.py (which cannot import
 sympy).  Deterministic: sorted keys, no timestamps; the input hash covers the derive/ modules the
 certificates were computed from (recorded by path, so the runtime can recompute it)."""
 from __future__ import annotations
@@ -33,7 +33,7 @@ def input_files() -> list[str]:
 
 
 def input_hash(files: list[str]) -> str:
-    """sha256 over (path, contents) of each file, in order -- rrarm/verify.py::certificates_hash
+    """sha256 over (path, contents) of each file, in order -- rrarm/stability/certificates.py::certificates_hash
     recomputes it by the same rule."""
     h = hashlib.sha256()
     root = DERIVE.parent

@@ -10,7 +10,7 @@ as `nohup` does SIGHUP, stays ignored).  A summary table that cannot be printed 
 line and exit 0: the outputs are complete by then.  Any other exception is a bug and keeps its
 traceback, but the temporary folder is removed first.
 
-The rules that keep the user's files safe (rrarm/outdir.py):
+The rules that keep the user's files safe (rrarm/cli/outdir.py):
 - rrarm writes a marker `.rrarm-run` into every run folder, listing the files of the run.  An
   existing DIR is replaced only if it is empty or holds the marker and nothing it does not
   list; otherwise exit 2 and nothing is touched.  DIR may not be "", the current folder or a

@@ -8,7 +8,7 @@ defaults, theta, base parameters, which functions exist) comes from the manifest
     Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G                             (paper eq. 21)
 
 Every method takes and returns float numpy arrays and calls the compiled C directly (the robot's
-native binding, rrarm/native.py); each has a ``*_batch`` twin over N states stacked along a
+native binding, rrarm/model/native.py); each has a ``*_batch`` twin over N states stacked along a
 leading axis.  Bad input raises ValueError naming the argument.
 """
 from __future__ import annotations

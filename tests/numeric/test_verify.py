@@ -2,7 +2,7 @@
 each scenario's numbers, the hyperstability conditions of the hybrid loop, the exit codes, and a
 numeric check that the controllers rrarm runs are the laws that were certified.
 
-Exit codes (rrarm/verify.py): 0 certified, 1 not certified, 2 bad input.  The hybrid scenarios
+Exit codes (rrarm/cli/verify.py): 0 certified, 1 not certified, 2 bad input.  The hybrid scenarios
 exit 1: the hybrid error model of joint 2 (Table II, Q = I) is not positive real, so the paper's
 hyperstability condition (eq. 26) fails -- a failure, not a warning.
 """
