@@ -1,4 +1,4 @@
-"""rrarm.sim.limits, rrarm.scenario.yaml_loader and rrarm.scenario.spec_types through the Python API: the memory
+"""rrarm.sim.limits, rrarm.scenario.yaml_loader and rrarm.model.spec_types through the Python API: the memory
 budget of load_scenario(max_memory_mb=...) and simulate(), the step and time-scale limits of
 simulate(), with_horizon, the memory a run holds, the YAML shape limits at their boundaries, and
 the numbers that must stay accepted.  (The one-line messages of the CLI: test_bad_scenarios.py.)"""
