@@ -50,16 +50,6 @@ def _folder(robot):
     return "rr" if robot is None else robot.folder
 
 
-_ROBOTS: dict = {}
-
-
-def _robot(key: str):
-    from rrarm.model.robot import Robot
-    if key not in _ROBOTS:
-        _ROBOTS[key] = Robot.load(key)
-    return _ROBOTS[key]
-
-
 # -- the adaptive parts of a result ------------------------------------------------------------------
 def theta_hat_of(result) -> np.ndarray | None:
     """(N, 9) or (N, 11): the controller states named theta_hat1.. in index order; None if absent."""

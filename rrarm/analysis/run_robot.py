@@ -9,18 +9,12 @@ from the result's q.shape[1] is not the run's robot (None).
 """
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
+
+from rrarm.model.spec_robot import load_cached
 
 UNITS = {"revolute": {"q": "rad", "qd": "rad/s", "tau": "N m"},
          "prismatic": {"q": "m", "qd": "m/s", "tau": "N"}}
-
-
-@lru_cache(maxsize=32)
-def _load(robot: str):
-    from rrarm.model.robot import Robot
-    return Robot.load(robot)
 
 
 def robot_of(result):
@@ -36,7 +30,7 @@ def robot_of(result):
         found = robot
     else:
         try:
-            found = _load(robot)
+            found = load_cached(robot)
         except Exception:                   # noqa: BLE001 -- a folder that moved: no robot, not a crash
             return None
     return found if found.n == np.shape(result.q)[1] else None

@@ -31,6 +31,11 @@ class Interrupted(BaseException):
         return 128 + self.signum           # the shell's convention: 130 SIGINT, 143 SIGTERM, 129 SIGHUP
 
 
+def interruption(exc: BaseException) -> tuple[str, int]:
+    """(signal name, exit code) of an Interrupted or of Python's own KeyboardInterrupt."""
+    return (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 128 + signal.SIGINT)
+
+
 # One run per process: the state of the handlers installed by raising_on_signals.
 _state = {"deferred": 0, "pending": None, "raised": False}
 

@@ -55,14 +55,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, raising_on_signals
+    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings
     state = {}                                       # what the message on a signal needs to know
     with raising_on_signals(), one_line_warnings():
         try:
             return _main(argv, state)
         except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 130)
+            name, code = interruption(exc)
             # A signal during the swap is held back until it is complete: then say so.
             stage = state.get("stage")
             done = f"; {state['shown']} was written" if stage is not None and stage.installed else ""
@@ -167,11 +167,9 @@ def _print(text, failure, shown: str) -> None:
         print(f"wrote {shown}/")
         sys.stdout.flush()
     except OSError as exc:                   # stdout closed (`| head`): the outputs are in place
+        from rrarm.cli.streams import silence_stdout
         failure = failure or exc.strerror or str(exc)
-        try:                                 # and no second error when Python flushes at exit
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        except (OSError, ValueError, AttributeError):
-            pass
+        silence_stdout()
     if failure is not None:
         print(f"warning: the summary could not be printed ({failure}); the outputs in {shown} are complete",
               file=sys.stderr)

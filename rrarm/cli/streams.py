@@ -35,6 +35,15 @@ def one_line_warnings():
             mpl.setLevel(mpl_level)
 
 
+def silence_stdout() -> None:
+    """Point stdout at /dev/null after its reader went away, so that Python's flush at exit (or
+    rich's next write) raises no second error."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def print_or_quiet(text: str) -> None:
     """print(text); a reader that went away (closed pipe, closed stdout) is not an error."""
     try:
@@ -42,8 +51,5 @@ def print_or_quiet(text: str) -> None:
             return
         print(text)
         sys.stdout.flush()
-    except (BrokenPipeError, OSError):
-        try:                                 # no second error when Python flushes at exit
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        except (OSError, ValueError, AttributeError):
-            pass
+    except OSError:                          # BrokenPipeError among them
+        silence_stdout()

@@ -46,8 +46,9 @@ def _console():
         def on_broken_pipe(self) -> None:
             # rich exits with status 1 when the reader goes away (`rrarm-verify | head`), which is
             # this command's "not certified": go quiet instead and let the verdict decide the status.
+            from rrarm.cli.streams import silence_stdout
             self.quiet = True
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            silence_stdout()
 
     width = None if sys.stdout.isatty() else int(os.environ.get("COLUMNS", 200))
     return _Console(width=width, highlight=False, markup=False)
@@ -139,16 +140,16 @@ def _subject(rec: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, raising_on_signals
-    from rrarm.cli.streams import one_line_warnings, print_or_quiet
+    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.streams import one_line_warnings, silence_stdout
     with raising_on_signals(), one_line_warnings():
         try:
             return _main(argv)
         except BrokenPipeError:              # `rrarm-verify | head`: the reader has what it wanted
-            print_or_quiet("")
+            silence_stdout()
             return EXIT_OK
         except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = (exc.name, exc.exit_code) if isinstance(exc, Interrupted) else ("SIGINT", 130)
+            name, code = interruption(exc)
             print(f"rrarm-verify: interrupted ({name})", file=sys.stderr)
             return code
 

@@ -23,12 +23,11 @@ from pydantic import Field, field_validator
 
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
-from rrarm.control.base import ModelBelief, gain_matrix, register, robot_functions, trajectory_desired
+from rrarm.control.base import ModelBelief, gain_matrix, robot_functions, trajectory_desired
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 
 
-@register
 @dataclass(frozen=True)
 class SlotineLi(ModelBelief):
     K_D: np.ndarray          # (n, n)

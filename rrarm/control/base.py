@@ -1,4 +1,4 @@
-"""The controller protocol (docs/design.md §5) and the registry that maps a scenario's `type:` to a class.
+"""The controller protocol (docs/design.md §5) and what the laws share (the registry of entries is rrarm.control.registry).
 
 A controller is pure: ``law(t, q, qd, xc, ref) -> (tau, xc_dot)`` written once with CasADi
 operations, so the same body builds the compiled closed loop (SX) and gives a quick numeric
@@ -23,12 +23,6 @@ class Controller(Protocol):
     def desired(self, t, xc, ref) -> dict: ...
 
 
-REGISTRY: dict[str, type] = {}
-
-
-def register(cls):
-    REGISTRY[cls.name] = cls
-    return cls
 
 
 def gain_matrix(value, n: int, name: str, robot: str | None = None) -> np.ndarray:

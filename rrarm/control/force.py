@@ -55,13 +55,12 @@ from pydantic import Field
 from rrarm.model.arm import ArmParameters
 from rrarm.model.spec_robot import rr_params
 from rrarm.model.spec_types import Gain, Number
-from rrarm.control.base import gain_matrix, register
+from rrarm.control.base import gain_matrix
 from rrarm.control.opspace import OperationalSpace, SingularityDamping, TaskLawSpec, check_task_path
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import theta0
 
 
-@register
 @dataclass(frozen=True)
 class ForceControl:
     k_e: float | None                # the environment stiffness the controller uses [N/m]; None: unknown

@@ -19,11 +19,10 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from rrarm.model.spec_types import Gain, Number, Spec
-from rrarm.control.base import gain_matrix, register, trajectory_desired
+from rrarm.control.base import gain_matrix, trajectory_desired
 from rrarm.control.specs import sized
 
 
-@register
 @dataclass(frozen=True)
 class LinearMRAC:
     gamma: float = 10.0

@@ -65,7 +65,7 @@ from rrarm.model.spec_robot import rr_params
 from rrarm.model.spec_types import Elbow, Gain, Number, Spec
 from rrarm.model.symbolic import functions
 from rrarm.model.workspace import check_path, sample_path
-from rrarm.control.base import gain_matrix, register
+from rrarm.control.base import gain_matrix
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import sized, theta0
 
@@ -119,7 +119,6 @@ def inverse_kinematics(x_d, xd_d, xdd_d, params: ArmParameters, elbow: int, damp
     return q_d, qd_d, qdd_d
 
 
-@register
 @dataclass(frozen=True)
 class OperationalSpace:
     K_D: np.ndarray          # (2, 2) task-space damping [N s/m]

@@ -21,13 +21,12 @@ from pydantic import Field, field_validator
 from rrarm.model.arm import ArmParameters
 from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
-from rrarm.control.base import (ModelBelief, Stateless, gain_matrix, no_states, register, robot_functions,
+from rrarm.control.base import (ModelBelief, Stateless, gain_matrix, no_states, robot_functions,
                                 trajectory_desired)
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
 
 
-@register
 @dataclass(frozen=True)
 class PD(ModelBelief, Stateless):
     K_P: np.ndarray

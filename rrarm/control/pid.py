@@ -22,7 +22,7 @@ from pydantic import Field, ValidationInfo, model_validator
 
 from rrarm.model.spec_robot import default_robot, robot_of
 from rrarm.model.spec_types import Number, Spec
-from rrarm.control.base import register, trajectory_desired
+from rrarm.control.base import trajectory_desired
 from rrarm.control.model_reference import ModelReference, ModelReferenceSpec
 from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
 
@@ -63,7 +63,6 @@ def block_names(n: int) -> tuple:
     return tuple(f"q{i + 1}" for i in range(n)) + tuple(f"qd{i + 1}" for i in range(n))
 
 
-@register
 @dataclass(frozen=True)
 class PID:
     blocks: dict            # q1..qn, qd1..qdn -> PIDBlock (n = 2: BLOCKS, Table II)

@@ -3,7 +3,7 @@
     H(q) qdd + C(q, qd) qd + D qd + G(q) = tau                                 (paper eq. 5)
     Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G,  theta of eq. 22
 
-RRArm is the Robot 'rr' (rrarm/robot.py) with the paper's keywords and the operational-space
+RRArm is the Robot 'rr' (rrarm/model/robot.py) with the paper's keywords and the operational-space
 functions of eq. 13, which exist for this arm (a square tip Jacobian).
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from rrarm.model.robot import Robot
+from rrarm.model.robot import Robot, with_payload
 
 # Paper VI.B: L1 = 1, L2 = 0.5 m, m1 = 10, m2 = 2.5 kg.  The paper gives no centres of mass or
 # inertias: the default is uniform rods, lc = L/2 and I = m L^2 / 12.  No friction.
@@ -67,15 +67,8 @@ class ArmParameters:
 
     def with_payload(self, mass: float) -> "ArmParameters":
         """A point mass grasped at the tip: link 2's mass, centre of mass and inertia change
-        (parallel-axis theorem about the new centre of mass)."""
-        if isinstance(mass, bool) or not isinstance(mass, (int, float, np.floating, np.integer)):
-            raise ValueError(f"payload mass must be a number, got {mass!r}")
-        if not math.isfinite(mass) or mass < 0:
-            raise ValueError(f"payload mass must be non-negative and finite, got {mass}")
-        m = self.m2 + mass
-        lc = (self.m2 * self.lc2 + mass * self.L2) / m
-        inertia = self.I2 + self.m2 * (lc - self.lc2) ** 2 + mass * (self.L2 - lc) ** 2
-        return replace(self, m2=m, lc2=lc, I2=inertia)
+        (rrarm.model.robot.with_payload)."""
+        return ArmParameters(**with_payload({k: getattr(self, k) for k in self.names()}, 2, mass))
 
 
 class RRArm(Robot):

@@ -1,4 +1,4 @@
-"""Locate and verify a robot's generated folder (docs/design.md §1, docs/architecture.md).
+"""Locate and verify a robot's generated folder (docs/design.md §1, docs/robots.md).
 
 A robot is named by:
 - a shipped name ('rr', 'planar3', ...): the folder generated/<name>/, shipped as package data of
@@ -42,10 +42,10 @@ def shipped_robots() -> list[str]:
 
 
 def user_cache_folder(description: Path) -> Path:
-    """Where rrarm-derive puts a description's robot by default (derive/cli.py::cache_folder)."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    digest = hashlib.sha256(description.read_bytes()).hexdigest()
-    return Path(base) / "rrarm" / "robots" / digest[:16]
+    """Where rrarm-derive puts a description's robot by default (derive/cli.py::cache_folder, which
+    cannot import rrarm: the same rule, under rrarm.model.ccompile.cache_root)."""
+    from rrarm.model.ccompile import cache_root
+    return cache_root() / "robots" / hashlib.sha256(description.read_bytes()).hexdigest()[:16]
 
 
 def robot_folder(robot=DEFAULT_ROBOT) -> Path:
@@ -73,7 +73,9 @@ def robot_folder(robot=DEFAULT_ROBOT) -> Path:
     if not (folder / "manifest.json").is_file():
         raise GeneratedCodeError(f"no shipped robot {robot!r} (shipped: {', '.join(shipped_robots())}); "
                                  "a description file needs `rrarm-derive FILE` first")
-    return folder
+    # Resolved, as a folder given by path is: one robot, one key of the per-folder caches
+    # (manifest, native binding, symbolic functions), however it was named.
+    return folder.resolve()
 
 
 @lru_cache(maxsize=None)
@@ -103,7 +105,7 @@ def _check_fresh(folder: Path, data: dict) -> None:
     """In a source checkout, a shipped folder must come from the current derive/ and robots/."""
     root = folder.parent.parent
     derive, description = root / "derive", root / "robots" / f"{data['robot']}.yaml"
-    if folder.parent != generated_dir().resolve() and folder.parent != generated_dir():
+    if folder.parent != generated_dir().resolve():
         return
     if (derive / "emit.py").is_file():
         current = derivation_input_hash(derive)

@@ -33,6 +33,17 @@ def _number(name: str, value, constraint: str) -> float:
     return float(value)
 
 
+def with_payload(params: dict, n: int, mass: float) -> dict[str, float]:
+    """The physical parameters (by name) after a point mass is grasped at the tip of link n: its
+    mass, centre of mass and inertia change (parallel-axis theorem about the new centre of mass)."""
+    mass = _number("payload mass", mass, "nonnegative")
+    m0, lc0, I0, L = (float(params[f"{key}{n}"]) for key in ("m", "lc", "I", "L"))
+    m = m0 + mass
+    lc = (m0 * lc0 + mass * L) / m
+    inertia = I0 + m0 * (lc - lc0) ** 2 + mass * (L - lc) ** 2
+    return {**params, f"m{n}": m, f"lc{n}": lc, f"I{n}": inertia}
+
+
 class Robot:
     """A serial robot with its physical parameters.  ``Robot.load(robot, **params)``."""
 
@@ -80,16 +91,8 @@ class Robot:
         return Robot(self.folder, **{**self.parameters, **params})
 
     def payload_parameters(self, mass: float) -> dict[str, float]:
-        """The parameters after a point mass is grasped at the tip of the last link: its mass,
-        centre of mass and inertia change (parallel-axis theorem about the new centre of mass)."""
-        mass = _number("payload mass", mass, "nonnegative")
-        k = self.n
-        pr = self.parameters
-        m0, lc0, I0, L = pr[f"m{k}"], pr[f"lc{k}"], pr[f"I{k}"], pr[f"L{k}"]
-        m = m0 + mass
-        lc = (m0 * lc0 + mass * L) / m
-        inertia = I0 + m0 * (lc - lc0) ** 2 + mass * (L - lc) ** 2
-        return {**pr, f"m{k}": m, f"lc{k}": lc, f"I{k}": inertia}
+        """The parameters after a point mass is grasped at the tip of the last link (payload)."""
+        return with_payload(self.parameters, self.n, mass)
 
     def with_payload(self, mass: float) -> "Robot":
         return Robot(self.folder, **self.payload_parameters(mass))

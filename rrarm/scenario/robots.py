@@ -9,8 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rrarm.model.spec_robot import (DEFAULT, belief, check_params, default_robot, load_cached as _load,  # noqa: F401
-                                    robot_of, vector)
+from rrarm.model.spec_robot import DEFAULT, load_cached, robot_of  # noqa: F401 -- schema's names
 
 
 def load_robot(value: str, source: str | None = None):
@@ -23,6 +22,6 @@ def load_robot(value: str, source: str | None = None):
         if beside.exists():
             key = str(beside)
     try:
-        return _load(key)
+        return load_cached(key)
     except Exception as exc:       # GeneratedCodeError, a broken manifest, ...: one line
         raise ValueError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None

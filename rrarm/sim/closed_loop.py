@@ -134,6 +134,12 @@ class ClosedLoop:
         f = self.signals
         return tuple((f.name_out(i), f.numel_out(i)) for i in range(f.n_out()))
 
+    @property
+    def stored_columns(self) -> int:
+        """float64 values simulate() stores per sample: z (states, step counter, plant parameters)
+        and the logged signals (building their expressions, compiling nothing)."""
+        return self.nz + sum(size for _, size in self.signal_layout)
+
     @cached_property
     def signal_vector(self) -> ca.Function:
         """z -> all logged signals stacked in one column (t = n dt from z, like the step)."""

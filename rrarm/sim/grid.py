@@ -47,12 +47,12 @@ def check_grid(t_final, dt, output_dt) -> tuple[int, int]:
 
 
 def check_horizon(t_final, output_dt) -> int:
-    """A new horizon for a grid of sample spacing output_dt (the CLI's --t-final): its sample count."""
-    if isinstance(t_final, bool) or not isinstance(t_final, numbers.Real) or not math.isfinite(t_final) \
-            or not math.isfinite(t_final / output_dt) or t_final < output_dt \
-            or not math.isclose(round(t_final / output_dt) * output_dt, t_final, rel_tol=REL_TOL):
-        raise GridError("t_final", f"must be a positive multiple of output_dt ({output_dt}), got {t_final}")
-    return round(t_final / output_dt)
+    """A new horizon for a grid of sample spacing output_dt (the CLI's --t-final): its sample count,
+    by check_grid's own rules (a grid of one step per sample)."""
+    try:
+        return check_grid(t_final, output_dt, output_dt)[1]
+    except GridError:
+        raise GridError("t_final", f"must be a positive multiple of output_dt ({output_dt}), got {t_final}") from None
 
 
 def event_sample(time, output_dt, t_final) -> int:

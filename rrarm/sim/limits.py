@@ -69,12 +69,9 @@ class LimitExceeded(ValueError):
 
 
 def stored_columns(plant, controller, reference) -> int:
-    """float64 values stored per sample by simulate(): the closed loop's z (states, step
-    counter, plant parameters) and its logged signals.  Builds the CasADi expressions of the
-    logged signals (milliseconds), compiles nothing."""
+    """float64 values stored per sample by simulate() (ClosedLoop.stored_columns; milliseconds)."""
     from rrarm.sim.closed_loop import ClosedLoop
-    loop = ClosedLoop(plant, controller, reference)
-    return loop.nz + sum(size for _, size in loop.signal_layout)
+    return ClosedLoop(plant, controller, reference).stored_columns
 
 
 def megabytes(rows: int, columns: int) -> float:

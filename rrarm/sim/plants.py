@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from rrarm.model.arm import ArmParameters, as_robot
+from rrarm.model.robot import with_payload
 from rrarm.model.spec_robot import belief, check_params, default_robot, robot_of, rr_params, vector
 from rrarm.model.spec_types import Number, Pair, Spec, Vector
 from rrarm.model.symbolic import functions
@@ -83,9 +84,9 @@ class ArmPlant(JointStates):
 
     def payload_vector(self, p, mass: float) -> np.ndarray:
         """The parameter vector after a point mass is grasped at the last link's tip, from p."""
-        robot = self.robot
-        after = robot.with_parameters(**dict(zip(robot.parameter_names, map(float, p)))).payload_parameters(mass)
-        return np.array([after[k] for k in robot.parameter_names])
+        names = self.robot.parameter_names
+        after = with_payload(dict(zip(names, map(float, p))), self.robot.n, mass)
+        return np.array([after[k] for k in names])
 
     def dynamics(self, x, tau, p):
         n = self.n
@@ -196,8 +197,7 @@ class ArmOnWallPlant(JointStates):
     def parameter_vector(self) -> np.ndarray:
         return self.params.vector()
 
-    def payload_vector(self, p, mass: float) -> np.ndarray:
-        return ArmPlant(self.params).payload_vector(p, mass)
+    payload_vector = ArmPlant.payload_vector      # the same arm (rr), the same point mass at the tip
 
     def contact_force(self, q, p):
         """f_e = k_e (x - wall_x)^+ at the tip position of q (lengths from p)."""

@@ -7,7 +7,7 @@ import numpy as np
 
 
 # metrics() and plot() are computed by the analysis layer above this one, which registers its
-# functions here when it is imported (rrarm/__init__.py imports it): the simulation layer never
+# functions here when it is imported (any public name of rrarm imports it): the simulation layer never
 # imports upward (docs/design.md §1).
 _ANALYSIS: dict = {}
 
@@ -62,7 +62,7 @@ class SimResult:
 
     @property
     def e(self) -> np.ndarray:
-        """(N, 2) tracking error q - q_d."""
+        """(N, n) tracking error q - q_d."""
         return self.q - self.desired["q_d"]
 
     @property

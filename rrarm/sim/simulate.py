@@ -51,8 +51,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
                       samples_per_chunk=min(samples_per_chunk, n_samples),
                       tau_max=None if tau_max is None else _per_joint(tau_max, plant.n))
-    limits.check_memory(n_samples + 1, loop.nz + sum(size for _, size in loop.signal_layout), budget,
-                        "t_final", "raise max_memory_mb")
+    limits.check_memory(n_samples + 1, loop.stored_columns, budget, "t_final", "raise max_memory_mb")
     stops = {}
     for ev in events:
         stops[grid.event_sample(ev.time, output_dt, t_final)] = ev
