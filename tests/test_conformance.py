@@ -50,7 +50,7 @@ def test_every_entry_has_examples():
         assert entry.examples is not None, name
         assert entry.spec.model_fields["type"].annotation.__args__ == (name,), name
     for kind, entry in plants().items():
-        assert entry.example is not None and kind in entry.types or kind == entry.name, kind
+        assert entry.example is not None and kind in entry.types, kind
     assert all(e.example is not None for e in references().values())
     assert set(controllers()) >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid", "opspace", "force"}
 

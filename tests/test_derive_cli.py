@@ -155,11 +155,16 @@ def test_out_that_is_not_a_robot_folder_is_refused_and_kept(tmp_path, capsys):
 
 
 def test_rederiving_replaces_an_earlier_robot_folder(tmp_path, capsys):
+    from rrarm.model.robot import Robot
     out = tmp_path / "myarm"
     assert run(capsys, write(tmp_path, GOOD), "--out", out)[0] == 0
     changed = {**GOOD, "links": [GOOD["links"][0], {**GOOD["links"][1], "mass": 4.0}]}
     assert run(capsys, write(tmp_path, changed), "--out", out)[0] == 0
     assert yaml.safe_load((out / "description.yaml").read_text())["links"][1]["mass"] == 4.0
+    robot = Robot(out)                                     # the re-derived folder, its new defaults
+    assert robot.parameters["m2"] == 4.0
+    np.testing.assert_allclose(robot.H([0.3, 0.4]), Robot.load("rr_standard", m2=4.0, lc2=0.25,
+                                                               I2=4.0 * 0.25 / 12).H([0.3, 0.4]), rtol=1e-13)
 
 
 def test_rrarm_derive_works_from_an_installed_wheel(tmp_path):

@@ -129,7 +129,8 @@ def test_rr_base_parameters_and_friction_through_the_manifest():
     theta = rrarm.RRArm().theta_friction                  # 9 + d1, d2
     hat = theta.copy()
     hat[0] += 0.5                                         # theta1 enters theta1 + theta2 + theta5
-    base_true = M.base_of(theta)
+    t = theta                                             # docs/design.md §2's combinations, by hand
+    base_true = [t[0] + t[1] + t[4], t[2] + t[5], t[3], t[6] + t[7], t[8], t[9], t[10]]
     expected = 0.5 / np.linalg.norm(base_true)
     m = M.metrics(adaptive_result("rr", hat))
     assert m["base_parameters"]["relative_error"] == pytest.approx(expected, rel=1e-12)
@@ -199,10 +200,22 @@ def test_step_response_with_a_given_eps_and_window_slices_equals_the_default():
     y_d = np.where(t >= 4.0, 1.0, 0.0)
     y = y_d + 0.1 * np.exp(-t) * rng.standard_normal(t.size)
     e = y - y_d
+    eps = time_eps(t)
     for ts, te in ((4.0, 7.0), (4.005, 9.99), (0.0, np.inf), (9.99, np.inf)):
         a = step_response(t, y, y_d, e, ts, te)
-        b = step_response(t, y, y_d, e, ts, te, eps=time_eps(t))
-        assert a == b
+        assert a == step_response(t, y, y_d, e, ts, te, eps=eps)
+        # The window by an independent mask over the whole run (what bisection replaced).
+        w = (t >= ts - eps) & (t < te - eps)
+        before = np.flatnonzero(t < ts - eps)
+        assert a["window_end"] == t[w][-1] and a["final"] == y_d[w][-1]
+        assert a["peak_abs_e"] == np.abs(e[w]).max()
+        assert a["before"] == (y_d[before[-1]] if before.size else y[0])
+    # metrics() over several switches: each step's window ends at the next switch of any joint.
+    r = make_result(t, y[:, None], y_d[:, None])
+    steps = M.metrics(r, switch_times={0: [4.0, 6.0, 8.0]})["steps"]
+    for k, (ts, te) in enumerate(((4.0, 6.0), (6.0, 8.0), (8.0, np.inf))):
+        assert steps[k]["window_end"] == step_response(t, y, y_d, e, ts, te)["window_end"]
+        assert steps[k]["peak_abs_e"] == step_response(t, y, y_d, e, ts, te)["peak_abs_e"]
 
 
 def test_an_expect_window_after_the_end_of_the_run_is_not_applicable():

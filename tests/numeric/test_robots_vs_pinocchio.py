@@ -185,3 +185,9 @@ def test_two_robots_in_one_process():
     a, b = rrarm.RRArm(), Robot.load("planar3")
     assert a.H([0.1, 0.2]).shape == (2, 2) and b.H([0.1, 0.2, 0.3]).shape == (3, 3)
     assert np.allclose(Robot.load("rr").H([0.3, -0.2]), a.H([0.3, -0.2]), rtol=0, atol=0)
+    # and rr's H is still the textbook one after planar3's binding loaded beside it
+    pr, c2 = a.parameters, np.cos(-0.2)
+    m1, m2, L1, lc1, lc2, I1, I2 = (pr[k] for k in ("m1", "m2", "L1", "lc1", "lc2", "I1", "I2"))
+    h12 = m2 * (lc2**2 + L1 * lc2 * c2) + I2
+    H = [[m1 * lc1**2 + I1 + I2 + m2 * (L1**2 + lc2**2 + 2 * L1 * lc2 * c2), h12], [h12, m2 * lc2**2 + I2]]
+    np.testing.assert_allclose(a.H([0.3, -0.2]), H, rtol=1e-14)

@@ -22,6 +22,7 @@ def test_huge_finite_gains_are_checked(field):
     s = parse_scenario({**BASE, "controller": {"type": "adaptive", field: 1.0e308}})
     checks = verify_scenario(s)
     assert checks and all("not checkable" not in c.value for c in _rows(checks))
+    assert all(c.met is not False for c in _rows(checks)), [c.value for c in _rows(checks)]   # 1e308 I > 0
 
 
 def test_overflowing_condition_is_one_row_not_met():
@@ -38,6 +39,9 @@ def test_requirement_met_never_raises(requirement):
     for M in (np.full((2, 2), np.inf), np.array([[1e308, 1e308], [-1e308, 1e308]]), np.diag([1e308, -1e308])):
         met, value = requirement_met(requirement, M)
         assert isinstance(met, bool) and isinstance(value, str)
+    met, value = requirement_met(requirement, np.full((2, 2), np.inf))
+    assert met is False and value.startswith("not checkable"), (met, value)
+    assert requirement_met(requirement, np.diag([1e308, -1e308]))[0] is False
 
 
 @pytest.mark.parametrize("controller", [

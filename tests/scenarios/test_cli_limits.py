@@ -13,23 +13,39 @@ def run(capsys, *argv):
     return code, capsys.readouterr()
 
 
+def _threshold(path) -> float:
+    """The horizon [s] at which a scenario's run reaches the default budget: stored columns
+    (rrarm.sim.limits.stored_columns) x RUN_MEMORY_FACTOR x 8 bytes per stored sample."""
+    import rrarm
+    s = rrarm.load_scenario(path)
+    cols = limits.stored_columns(s.build_plant(), s.build_controllers()["controller"], s.reference.build())
+    return limits.MAX_MEMORY_MB * 2**20 / (8 * cols * limits.RUN_MEMORY_FACTOR) * s.simulation.output_dt
+
+
 def test_memory_budget_refusal_names_the_flag_and_the_flag_raises_it(capsys, paths, tmp_path):
-    """pd.yaml for 1e5 s at 10 ms stores 1e7 samples: over a 100 MB budget, under 10 GB."""
+    """A horizon just past the default budget is refused in one line naming --max-memory; the same
+    horizon loads with the flag at twice the default."""
+    import rrarm
+    path = paths.scenarios / "pd.yaml"
+    t_final = round(_threshold(path) * 1.05)
     out = tmp_path / "out"
-    code, io = run(capsys, paths.scenarios / "pd.yaml", "--out", out, "--t-final", 1e5, "--max-memory", 100)
+    code, io = run(capsys, path, "--out", out, "--t-final", t_final)
     assert code == 2, io.err
     lines = io.err.strip().splitlines()
     assert len(lines) == 1 and "--max-memory" in lines[0] and "Traceback" not in io.err, io.err
     assert not out.exists()
+    rrarm.load_scenario(path, max_memory_mb=2 * limits.MAX_MEMORY_MB).with_horizon(t_final)   # no refusal
 
 
-def test_default_budget_is_the_documented_constant(capsys, paths, tmp_path):
-    """Without the flag the budget is limits.MAX_MEMORY_MB: the same run passes the load check
-    with it raised and is refused at its default when the horizon asks for more."""
-    per_sample_bytes = 8 * 10 * limits.RUN_MEMORY_FACTOR   # >= 10 arm columns per sample, with the outputs
-    t_final = (limits.MAX_MEMORY_MB * 2**20 / per_sample_bytes) * 0.01 * 2
-    code, io = run(capsys, paths.scenarios / "pd.yaml", "--out", tmp_path / "o", "--t-final", round(t_final))
-    assert code == 2 and "--max-memory" in io.err, io.err
+def test_default_budget_is_the_documented_constant(paths):
+    """Without the flag the budget is limits.MAX_MEMORY_MB: 2 % under the threshold it computes
+    loads, 2 % over it is refused."""
+    import rrarm
+    path = paths.scenarios / "pd.yaml"
+    t_star, out_dt = _threshold(path), rrarm.load_scenario(path).simulation.output_dt
+    rrarm.load_scenario(path).with_horizon(round(0.98 * t_star / out_dt) * out_dt)
+    with pytest.raises(rrarm.ScenarioError, match="--max-memory"):
+        rrarm.load_scenario(path).with_horizon(round(1.02 * t_star / out_dt) * out_dt)
 
 
 @pytest.mark.parametrize("value", ["1e308", "inf", "nan", "-1", "0"])
@@ -46,10 +62,13 @@ def test_progress_bar_shows_markup_as_text():
     from rich.console import Console
 
     from rrarm.sim.simulate import _progress
+    import io
     bar = _progress(True, 10, "run:[/x][s]")
     advance = bar.__enter__()
     try:
         advance(5)
-        Console(file=open("/dev/null", "w")).print(bar.bar)     # render: markup errors surface here
+        buf = io.StringIO()
+        Console(file=buf, width=200).print(bar.bar)             # render: markup errors surface here
     finally:
         bar.__exit__(None, None, None)
+    assert "run:[/x][s]" in buf.getvalue()                       # the name as written, nothing eaten

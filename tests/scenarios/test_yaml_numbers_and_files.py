@@ -19,9 +19,11 @@ def test_numbers_read_as_yaml_1_2(text, value):
     assert load_yaml(f"a: {text}")["a"] == value
 
 
-@pytest.mark.parametrize("text", ["1:30", "1_0", "'1e-3'", "yes"])
-def test_not_numbers(text):
-    assert not isinstance(load_yaml(f"a: {text}")["a"], (int, float)) or isinstance(load_yaml(f"a: {text}")["a"], bool)
+@pytest.mark.parametrize("text, value", [("1:30", "1:30"), ("1_0", "1_0"), ("'1e-3'", "1e-3"),
+                                         ("yes", True)])          # booleans stay YAML 1.1's (only numbers change)
+def test_not_numbers(text, value):
+    got = load_yaml(f"a: {text}")["a"]
+    assert got == value and type(got) is type(value)
 
 
 def test_unquoted_exponent_is_a_number_in_a_scenario(tmp_path, paths):
