@@ -39,7 +39,7 @@ def _one_function(name: str, args: dict[str, list], outputs: dict[str, sp.Matrix
 
 
 def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base: BaseParameters,
-                    prefix: str = PREFIX) -> list[ca.Function]:
+                    prefix: str = PREFIX, task=None) -> list[ca.Function]:
     """Every function of a robot.  The regressors take p too: a standard-parameter Y depends on
     the known geometry L_i and g (eq. 22's Y does not, and ignores it)."""
     c = dyn.chain
@@ -95,6 +95,13 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
             _function("Vx", {"q": q, "qd": qd, "p": p}, {"Vx": op.Vx}),
             _function("Gx", {"q": q, "p": p}, {"Gx": op.Gx}),
             _function("Yx", {"q": q, "qd": qd, "xrd": xrd, "xrdd": xrdd, "p": p}, {"Yx": op.Yx}),
+        ]
+    # Square task coordinates (derive/task.py): the operational-space laws of any robot use these.
+    if task is not None:
+        funcs += [
+            _function("task_x", {"q": q, "p": p}, {"x": task.x}),
+            _function("task_J", {"q": q, "p": p}, {"J": task.J}),
+            _function("task_Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": task.Jdot}),
         ]
     return funcs + sc_funcs
 

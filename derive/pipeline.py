@@ -4,6 +4,7 @@ n-link revolute chain with theta of eq. 22 (the paper's parametrisation)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from .base_params import BaseParameters, derive_base_parameters
 from .chain import PlanarChain, chain_of, planar_chain
@@ -11,6 +12,7 @@ from .functions import PREFIX, build_functions, robot_prefix
 from .lagrange import Dynamics, derive_dynamics
 from .lemmas import robot_lemmas
 from .regressor import Regressor, derive_regressor, derive_standard_regressor, with_friction
+from .task import TaskSpace, refusal, task_space
 
 
 @dataclass(frozen=True)
@@ -32,8 +34,14 @@ class Derivation:
     def prefix(self) -> str:
         return robot_prefix(self.description.name) if self.description is not None else PREFIX
 
+    @cached_property
+    def task(self) -> TaskSpace | None:
+        """The square task coordinates of operational-space control (derive/task.py), or None."""
+        return task_space(self.dynamics)
+
     def functions(self):
-        return build_functions(self.dynamics, self.regressor, self.regressor_friction, self.base, self.prefix)
+        return build_functions(self.dynamics, self.regressor, self.regressor_friction, self.base, self.prefix,
+                               self.task)
 
     def manifest_extra(self) -> dict:
         c, reg, reg_f = self.chain, self.regressor, self.regressor_friction
@@ -53,6 +61,7 @@ class Derivation:
             "theta_b": [str(e) for e in self.base.theta_b],
             "base_columns": list(self.base.independent),
             "lemmas": robot_lemmas(self),
+            "task": self.task.manifest() if self.task is not None else {"refused": refusal(c)},
         }
         if self.description is not None:
             d = self.description
