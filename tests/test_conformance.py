@@ -2,9 +2,13 @@
 rrarm.sim.registry) on rr and planar3 where compatible: a scenario built from the entry's example
 specs loads; the law's output shapes, initial_state size and state_names length agree; the law
 compiled into a CasADi Function equals the same law evaluated numerically (DM) at random states,
-and equals the certificate's formulation (the entry's certified_law, in NumPy from the robot's
-numeric H, C, G, Y) where the entry gives one; plants' dynamics and outputs follow their declared
-layout; references give one entry per joint.  A toy controller registered by this module (one
+and equals the certificate's formulation in NumPy from the robot's numeric H, C, G, Y: the entry's
+certified_law where it gives one, and the independent formulations of tests/certified_laws.py for
+every built-in kind but opspace and force (PD, computed torque, Slotine-Li with and without friction
+in theta, MRAC on the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference
+model's states), also at non-default gains; broken variants of those laws are caught; the PID
+blocks realise eq. 27 (Table II on rr) and the reference model eq. 24 in the frequency domain;
+plants' dynamics and outputs follow their declared layout; references give one entry per joint.  A toy controller registered by this module (one
 entry, no other file) is a scenario type and an rrarm-verify row ("no certificate")."""
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import certified_laws
 from rrarm.control.base import Stateless, trajectory_desired
 from rrarm.control.registry import ControllerEntry, controllers, register_controller, unregister_controller
 from rrarm.model.spec_types import Number, Spec
@@ -55,6 +60,10 @@ def test_every_entry_has_examples():
     assert set(controllers()) >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid", "opspace", "force"}
 
 
+# task-space laws: their certified laws come with the laws being rewritten (opspace, force)
+UNTIED = ("opspace", "force")
+
+
 def _numeric(sig: dict) -> dict:
     return {k: np.array(ca.DM(v)).ravel() for k, v in sig.items()}
 
@@ -77,17 +86,20 @@ def test_controller_conforms(robot, ctype, spec, plant):
     des = c.desired(t, xc, sig)
     assert all(v.shape[0] >= 1 for v in des.values())
     f = ca.Function("law", [t, q, qd, xc, *extra.values()], [tau, xc_dot])
+    laws = [law for law in (entry.certified_law, certified_laws.KINDS.get(ctype)) if law is not None]
+    assert laws or ctype in UNTIED, f"{ctype}: no certified law"
     rng = np.random.default_rng(7)
     for _ in range(3):
-        tv, qv, qdv, xv = rng.uniform(0, 5), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
+        # t over two periods of the pulse examples (both levels of r)
+        tv, qv, qdv, xv = rng.uniform(0, 20), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
         ev = {k: rng.normal() for k in extra}
         compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv, *ev.values())]
         sig_v = {**ref.signals(ca.DM(tv)), **{k: ca.DM(v) for k, v in ev.items()}}
         direct = c.law(ca.DM(tv), ca.DM(qv), ca.DM(qdv), ca.DM(xv), sig_v)
         for a, b in zip(compiled, direct):
             np.testing.assert_allclose(a, np.array(ca.DM(b)).ravel(), rtol=1e-12, atol=1e-9)
-        if entry.certified_law is not None:
-            certified = entry.certified_law(c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
+        for law in laws:
+            certified = law(c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
             for a, b in zip(compiled, certified):
                 np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
 
@@ -168,6 +180,202 @@ def test_reference_conforms(robot, kind, ctype):
             assert value.shape == (n, 1), key
     if not references()[kind].task:
         assert {"q_d", "qd_d", "qdd_d"} <= set(sig) or "r" in sig
+
+
+# -- every built-in law tied to its certified law (tests/certified_laws.py) ------------------------------
+def _builtin(entry) -> bool:
+    return entry.spec.__module__.startswith("rrarm.")
+
+
+def test_every_builtin_controller_is_tied_to_a_certified_law():
+    builtin = {name for name, e in controllers().items() if _builtin(e)}
+    assert builtin >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid"}
+    untied = sorted(name for name in builtin - set(UNTIED)
+                    if name not in certified_laws.KINDS and controllers()[name].certified_law is None)
+    assert untied == [], f"built-in controllers without a certified law: {untied}"
+    # the built laws (every example on every robot and plant) have one: no class slips through
+    for name in sorted(builtin - set(UNTIED)):
+        for robot in ROBOTS:
+            for plant in controllers()[name].plants:
+                for spec in controllers()[name].examples(ROBOTS[robot], plant):
+                    (c,) = scenario(robot, name, spec, plant).build_controllers().values()
+                    inner = [c.inner] if hasattr(c, "inner") else [c]
+                    for part in [*inner, *getattr(inner[0], "parts", ())]:
+                        certified_laws.law_of(part)
+
+
+def _theta_size(robot: str, friction: bool) -> int:
+    from rrarm.model.robot import Robot
+    r = Robot.load(robot)
+    return len(r.theta_names) + (r.n if friction else 0)
+
+
+def variant_cases():
+    """Non-default gains for every tied kind (full matrices, a reference model other than eq. 24's,
+    friction in theta, gains other than Table II), so that every field the laws read is exercised."""
+    out = []
+    for robot, n in ROBOTS.items():
+        full = (4.0 * np.eye(n) + 0.5).tolist()                       # symmetric, not diagonal
+        diag = [3.0 + i for i in range(n)]
+        W = {"a_m1": 6.0, "a_m0": 13.0, "b_m": 2.0}
+        gains = {**{f"q{i + 1}": {"Kp": -20.0 - i, "Ki": -40.0, "Kd": -2.0 - 0.5 * i, "N": 300.0 + 50 * i}
+                    for i in range(n)},
+                 **{f"qd{i + 1}": {"Kp": -1.5, "Ki": -60.0 - i, "Kd": -0.2, "N": 80.0} for i in range(n)}}
+        linear = {"gamma": 3.0, "Q": [[2.0, 0.5], [0.5, 1.0]], "k0": [0.1, -0.2, 0.3]}
+
+        def adaptive(friction):
+            p = _theta_size(robot, friction)
+            return {"friction": friction, "K_D": full, "lam": diag, "Gamma": [1.0 + 0.5 * k for k in range(p)]}
+        cases = [("pd", {"K_P": full, "K_D": diag, "gravity_compensation": True, "model": {"m1": 12.0}}, "arm"),
+                 ("computed_torque", {"K_P": diag, "K_D": full, "model": {"m2": 3.0, "d1": 0.4}}, "arm"),
+                 ("adaptive", adaptive(True), "arm"), ("adaptive", adaptive(False), "arm"),
+                 ("mrac", {"adaptive": adaptive(True), "reference_model": W}, "arm"),
+                 ("mrac", {"adaptive": adaptive(False), "reference_model": W}, "arm"),
+                 ("mrac", {"linear": linear, "reference_model": W}, "linear"),
+                 ("pid", {"gains": gains, "reference_model": W}, "arm"),
+                 ("pid", {"gains": gains, "reference_model": W}, "linear"),
+                 ("hybrid", {"adaptive": adaptive(True), "gains": gains, "reference_model": W}, "arm"),
+                 ("hybrid", {"linear": linear, "gains": gains, "reference_model": W}, "linear")]
+        for k, (ctype, spec, plant) in enumerate(cases):
+            out.append(pytest.param(robot, ctype, spec, plant, id=f"{robot}-{ctype}-v{k}-{plant}"))
+    return out
+
+
+def assert_compiled_is_certified(c, law, n: int, model_reference: bool, seed: int = 11, draws: int = 4):
+    """The law compiled into a CasADi Function, at random t, q, qd, internal states and reference
+    signals (r for a model-reference law, else q_d, qd_d, qdd_d), equals law(c, ...) to rtol 1e-9."""
+    t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", c.n_states)
+    sig = {k: ca.SX.sym(k, n) for k in (("r",) if model_reference else ("q_d", "qd_d", "qdd_d"))}
+    f = ca.Function("law", [t, q, qd, xc, *sig.values()], list(c.law(t, q, qd, xc, sig)))
+    rng = np.random.default_rng(seed)
+    for _ in range(draws):
+        tv, qv, qdv, xv = rng.uniform(0, 20), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
+        sv = {k: rng.normal(size=n) for k in sig}
+        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv, *sv.values())]
+        for a, b in zip(compiled, law(c, tv, qv, qdv, xv, sv), strict=True):
+            np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("robot, ctype, spec, plant", variant_cases())
+def test_compiled_law_is_the_certified_law_at_other_gains(robot, ctype, spec, plant):
+    (c,) = scenario(robot, ctype, spec, plant).build_controllers().values()
+    entry = controllers()[ctype]
+    for law in (certified_laws.KINDS[ctype], entry.certified_law):
+        if law is not None:
+            assert_compiled_is_certified(c, law, ROBOTS[robot], entry.model_reference)
+
+
+def test_state_layout_is_the_certified_laws():
+    """The certified laws read xc in the order the state names give: W_m's y_m, yd_m, then the
+    inner law's (theta_hat; k_x1, k_x2, k_r per joint; integrator and filter per PID block)."""
+    for robot, n in ROBOTS.items():
+        p = _theta_size(robot, False)
+        (c,) = scenario(robot, "hybrid", controllers()["hybrid"].examples(n, "arm")[0], "arm").build_controllers().values()
+        blocks = [f"q{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
+        assert c.state_names() == ([f"y_m{i + 1}" for i in range(n)] + [f"yd_m{i + 1}" for i in range(n)]
+                                   + [f"theta_hat{k + 1}" for k in range(p)]
+                                   + [f"pid_{b}_{z}" for b in blocks for z in ("int", "filt")])
+        (c,) = scenario(robot, "mrac", {}, "linear").build_controllers().values()
+        assert c.state_names()[2 * n:] == [f"k_{z}_{j + 1}" for j in range(n) for z in ("x1", "x2", "r")]
+
+
+# broken variants: one slip in a piece of the certified laws; the comparison must catch it
+def _printed_s(lam, q, qd, sig):           # the paper's printed s = edot - lambda e (docs/design.md §3)
+    e, edot = q - sig["q_d"], qd - sig["qd_d"]
+    return edot - lam @ e, sig["qd_d"] + lam @ e, sig["qdd_d"] + lam @ edot
+
+
+def _filter_sign(Kp, Ki, Kd, N, x, z_int, z_filt):
+    return Kp * x + Ki * z_int + Kd * N * (x - z_filt), x, N * (z_filt - x)
+
+
+def _derivative_unfiltered(Kp, Ki, Kd, N, x, z_int, z_filt):
+    return Kp * x + Ki * z_int + Kd * N * x, x, N * (x - z_filt)
+
+
+BROKEN = {
+    "printed_s": ("sliding", _printed_s),
+    "adaptation_sign": ("adaptation", lambda Gamma, Y, s: Gamma @ (Y.T @ s)),
+    "edot_sign": ("errors", lambda q, qd, sig: (q - sig["q_d"], qd + sig["qd_d"])),
+    "filter_sign": ("pid_block", _filter_sign),
+    "derivative_unfiltered": ("pid_block", _derivative_unfiltered),
+    "W_m_damping_sign": ("reference_model_ydd", lambda a1, a0, b, y, yd, r: a1 * yd - a0 * y + b * r),
+    "W_m_gain_dropped": ("reference_model_ydd", lambda a1, a0, b, y, yd, r: -a1 * yd - a0 * y + r),
+    "lyapunov_transposed": ("lyapunov_P", lambda A, Q, solve=certified_laws.lyapunov_P: solve(A.T, Q)),
+    "P_times_wrong_b": ("B_COMPANION", np.array([1.0, 0.0])),
+}
+BROKEN_CASES = [("printed_s", "adaptive", {}, "arm"), ("printed_s", "mrac", {}, "arm"),
+                ("printed_s", "hybrid", {}, "arm"), ("adaptation_sign", "adaptive", {"friction": True}, "arm"),
+                ("adaptation_sign", "mrac", {}, "arm"), ("edot_sign", "computed_torque", {}, "arm"),
+                ("filter_sign", "pid", {}, "arm"), ("filter_sign", "hybrid", {}, "linear"),
+                ("derivative_unfiltered", "pid", {}, "linear"), ("W_m_damping_sign", "mrac", {}, "linear"),
+                ("W_m_damping_sign", "pid", {}, "arm"), ("W_m_gain_dropped", "hybrid", {"reference_model": {"b_m": 2.0}}, "arm"),
+                ("lyapunov_transposed", "mrac", {}, "linear"), ("lyapunov_transposed", "hybrid", {}, "linear"),
+                ("P_times_wrong_b", "mrac", {}, "linear")]
+
+
+@pytest.mark.parametrize("slip, ctype, spec, plant", BROKEN_CASES, ids=[f"{b[0]}-{b[1]}-{b[3]}" for b in BROKEN_CASES])
+def test_a_broken_certified_law_is_caught(slip, ctype, spec, plant, monkeypatch):
+    entry = controllers()[ctype]
+    (c,) = scenario("rr", ctype, spec, plant).build_controllers().values()
+    assert_compiled_is_certified(c, certified_laws.KINDS[ctype], 2, entry.model_reference)      # sound as written
+    monkeypatch.setattr(certified_laws, *BROKEN[slip])
+    with pytest.raises(AssertionError, match="Not equal to tolerance"):
+        assert_compiled_is_certified(c, certified_laws.KINDS[ctype], 2, entry.model_reference)
+
+
+# -- the frequency domain: eq. 27 and eq. 24 from the compiled laws' linear parts -----------------------
+def _transfer(A, B, C, D, s):
+    return C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D
+
+
+def _jacobians(outputs, inputs):
+    """Numeric Jacobians of SX expressions linear in their inputs (evaluated at zero)."""
+    f = ca.Function("j", inputs, [ca.jacobian(o, i) for o in outputs for i in inputs])
+    return [np.array(m) for m in f.call([np.zeros(i.shape) for i in inputs])]
+
+
+FREQUENCIES = (0.05j, 1.3j, 7.0j, 900.0j, 2.0 + 3.0j)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_pid_blocks_realise_eq27(robot):
+    """u = C(s) x per block, C(s) = Kp + Ki / s + Kd N / (1 + N / s) (eq. 27 as printed), from the
+    compiled PID's state-space matrices (any realisation); on rr the default blocks are Table II."""
+    n = ROBOTS[robot]
+    (c,) = scenario(robot, "pid", controllers()["pid"].examples(n, "arm")[0], "arm").build_controllers().values()
+    pid = c.inner
+    if robot == "rr":
+        assert {b: (k.Kp, k.Ki, k.Kd, k.N) for b, k in pid.blocks.items()} == certified_laws.TABLE_II_PAPER
+    q, qd, xc = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", pid.n_states)
+    zero = ca.DM.zeros(n, 1)
+    tau, xc_dot = pid.law(ca.SX.sym("t"), q, qd, xc, {"q_d": zero, "qd_d": zero, "qdd_d": zero})
+    x = ca.vertcat(q, qd)                                          # (e, edot) with q_d = qd_d = 0
+    A, B, C, D = _jacobians([xc_dot, tau], [xc, x])
+    blocks = [f"q{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
+    for s in FREQUENCIES:
+        expected = np.zeros((n, 2 * n), complex)
+        for k, name in enumerate(blocks):
+            b = pid.blocks[name]
+            expected[k % n, k] = b.Kp + b.Ki / s + b.Kd * b.N / (1 + b.N / s)
+        np.testing.assert_allclose(_transfer(A, B, C, D, s), expected, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("W", [{}, {"a_m1": 6.0, "a_m0": 13.0, "b_m": 2.0}])
+def test_reference_model_realises_eq24(W):
+    """q_d = W_m(s) r per joint, W_m = b_m / (s^2 + a_m1 s + a_m0); by default eq. 24's 1/(s^2 + 8 s + 25)."""
+    n = 2
+    (c,) = scenario("rr", "mrac", {"reference_model": W}, "arm").build_controllers().values()
+    xc, r = ca.SX.sym("xc", c.n_states), ca.SX.sym("r", n)
+    _, xc_dot = c.law(ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), xc, {"r": r})
+    x_m = xc[:2 * n]
+    A, B = _jacobians([xc_dot[:2 * n]], [x_m, r])
+    assert not np.any(_jacobians([xc_dot[:2 * n]], [xc[2 * n:]])[0])       # W_m does not see the inner law
+    C = np.hstack([np.eye(n), np.zeros((n, n))])                            # q_d = y_m
+    a_m1, a_m0, b_m = (W.get(k, d) for k, d in zip(("a_m1", "a_m0", "b_m"), certified_laws.EQ24))
+    for s in FREQUENCIES:
+        np.testing.assert_allclose(_transfer(A, B, C, np.zeros((n, n)), s),
+                                   b_m / (s ** 2 + a_m1 * s + a_m0) * np.eye(n), rtol=1e-9, atol=1e-15)
 
 
 # -- a new controller is one module: a zero-torque law, its spec, no certificate --------------------------

@@ -1,0 +1,187 @@
+"""The controllers' laws as their certificates and equations state them, in plain NumPy, for the
+conformance test (tests/test_conformance.py): written from docs/design.md §3 (corrected
+equations), the certificates of generated/rr/certificates.json (derive/certificates/) and the
+paper's eqs. 1, 6-7, 24-25, 27 and Table II -- never by calling a law under test or its CasADi
+helpers.  They read only the controllers' public fields (K_P, K_D, lam, Gamma, friction, the
+belief `model` as a Robot, gamma, Q, the PID blocks' Kp Ki Kd N, the reference model's a_m1
+a_m0 b_m, the wrapped `inner` and the `parts` of a sum) and the robot's numeric H, C, G, D, Y.
+
+Each law: (controller, t, q, qd, xc, sig) -> (tau (n,), xc_dot (n_states,)); sig holds the
+reference's signals as flat arrays (q_d, qd_d, qdd_d, or the pulse command r).  The small
+pieces (sliding, pid_block, reference_model_ydd, lyapunov_P, ...) are module functions so that a
+test can replace one by a broken variant and see the comparison fail.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rrarm.control import PD, PID, ComputedTorque, LinearMRAC, ModelReference, SlotineLi, Sum
+from rrarm.model.arm import as_robot
+
+# Table II of the paper: error -> (K_p, K_I, K_D, N) of eq. 27, typed from the paper.
+TABLE_II_PAPER = {"q1": (-37.81, -78.28, -4.541, 974.0), "q2": (-32.93, -67.78, -3.955, 921.0),
+                  "qd1": (-2.00, -315.0, 0.0, 100.0), "qd2": (-1.882, -98.42, 0.0, 100.0)}
+# eq. 24: W_m = 1 / (s^2 + 8 s + 25) as (a_m1, a_m0, b_m) of b_m / (s^2 + a_m1 s + a_m0).
+EQ24 = (8.0, 25.0, 1.0)
+B_COMPANION = np.array([0.0, 1.0])      # b of the companion forms of eqs. 24-25 (input on ydd)
+
+
+def _m(x) -> np.ndarray:
+    return np.asarray(x, dtype=float)
+
+
+def _robot(c):
+    return as_robot(c.model)
+
+
+# -- pieces ------------------------------------------------------------------------------------
+def errors(q, qd, sig):
+    # e = q - q_d, edot = qd - qd_d  (docs/design.md §2)
+    return q - sig["q_d"], qd - sig["qd_d"]
+
+
+def sliding(lam, q, qd, sig):
+    # docs/design.md §3: s = edot + lambda e, qrd = qd_d - lambda e, qrdd = qdd_d - lambda edot
+    e, edot = errors(q, qd, sig)
+    return edot + lam @ e, sig["qd_d"] - lam @ e, sig["qdd_d"] - lam @ edot
+
+
+def adaptation(Gamma, Y, s):
+    # eq. 7 corrected: theta_hat_dot = -Gamma Y^T s
+    return -Gamma @ (Y.T @ s)
+
+
+def pid_block(Kp, Ki, Kd, N, x, z_int, z_filt):
+    # eq. 27: C(s) = Kp + Ki / s + Kd N / (1 + N / s) = Kp + Ki / s + Kd N s / (s + N) on the error x.
+    # States: z_int = x / s, z_filt = N / (s + N) x (x low-passed); then N s / (s + N) x = N (x - z_filt):
+    #   u = Kp x + Ki z_int + Kd N (x - z_filt),   z_int' = x,   z_filt' = N (x - z_filt)
+    return Kp * x + Ki * z_int + Kd * N * (x - z_filt), x, N * (x - z_filt)
+
+
+def reference_model_ydd(a_m1, a_m0, b_m, y, yd, r):
+    # eq. 24 per joint, W_m = b_m / (s^2 + a_m1 s + a_m0):  ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r
+    return -a_m1 * yd - a_m0 * y + b_m * r
+
+
+def lyapunov_P(A, Q):
+    # A^T P + P A = -Q by vectorisation (column-major vec): (I (x) A^T + A^T (x) I) vec P = -vec Q
+    k = A.shape[0]
+    M = np.kron(np.eye(k), A.T) + np.kron(A.T, np.eye(k))
+    P = np.linalg.solve(M, -Q.flatten(order="F")).reshape((k, k), order="F")
+    return (P + P.T) / 2
+
+
+# -- the laws ----------------------------------------------------------------------------------
+def pd(c, t, q, qd, xc, sig):
+    # eq. 1 (sign of docs/design.md §3), certificates pd_uncompensated / pd_gravity_compensated:
+    #   tau = -K_P e - K_D qd (+ G(q) with gravity compensation)
+    tau = -_m(c.K_P) @ (q - sig["q_d"]) - _m(c.K_D) @ qd
+    return (tau + _robot(c).G(q) if c.gravity_compensation else tau), np.zeros(0)
+
+
+def computed_torque(c, t, q, qd, xc, sig):
+    # VI.B, certificate computed_torque: tau = H (qdd_d - K_D edot - K_P e) + C qd + D qd + G
+    r = _robot(c)
+    e, edot = errors(q, qd, sig)
+    v = sig["qdd_d"] - _m(c.K_D) @ edot - _m(c.K_P) @ e
+    return r.H(q) @ v + r.C(q, qd) @ qd + r.D @ qd + r.G(q), np.zeros(0)
+
+
+def slotine_li(c, t, q, qd, xc, sig):
+    # eqs. 6-7 corrected, certificates adaptive_joint_space (theta of eq. 22 + d1..dn, Y theta =
+    # H qrdd + C qrd + G + D qrd) and adaptive_joint_space_no_friction (Y theta = H qrdd + C qrd + G):
+    #   tau = Y(q, qd, qrd, qrdd) theta_hat - K_D s,   theta_hat_dot = -Gamma Y^T s
+    s, qrd, qrdd = sliding(_m(c.lam), q, qd, sig)
+    r = _robot(c)
+    Y = (r.Y_friction if c.friction else r.Y)(q, qd, qrd, qrdd)
+    return Y @ xc - _m(c.K_D) @ s, adaptation(_m(c.Gamma), Y, s)
+
+
+def linear_mrac(c, t, q, qd, xc, sig, W_m=None):
+    # VI.C, certificate linear_mrac, per joint j (one copy of eq. 25 each):
+    #   x = (q_j, qd_j), x_m = (q_dj, qd_dj) the reference model's state, e = x - x_m, phi = (x, r_j)
+    #   u_j = k_j^T phi, k_j = (k_x1, k_x2, k_r),   k_j_dot = -gamma phi e^T P b,   b = (0, 1)
+    #   A_m = [[0, 1], [-a_m0, -a_m1]] (W_m of eq. 24, companion form),  A_m^T P + P A_m = -Q
+    # W_m: (a_m1, a_m0) of the reference model the law runs in (default the law's own fields).
+    a_m1, a_m0 = W_m if W_m is not None else (c.a_m1, c.a_m0)
+    P = lyapunov_P(np.array([[0.0, 1.0], [-a_m0, -a_m1]]), _m(c.Q))
+    n = len(q)
+    tau, k_dot = np.zeros(n), []
+    for j in range(n):
+        k = xc[3 * j:3 * j + 3]
+        x, x_m = np.array([q[j], qd[j]]), np.array([sig["q_d"][j], sig["qd_d"][j]])
+        phi = np.array([q[j], qd[j], sig["r"][j]])
+        tau[j] = k @ phi
+        k_dot.append(-float(c.gamma) * phi * ((x - x_m) @ P @ B_COMPANION))
+    return tau, np.concatenate(k_dot)
+
+
+def pid(c, t, q, qd, xc, sig):
+    # eq. 27 with Table II's blocks: block q<i> on e_i = q_i - q_di, block qd<i> on edot_i = qd_i - qd_di,
+    # joint i's torque the sum of its two blocks; states per block (integrator, filter) in the order
+    # q1..qn, qd1..qdn (the state names pid_<block>_int, pid_<block>_filt)
+    n = len(q)
+    e, edot = errors(q, qd, sig)
+    tau, xc_dot = np.zeros(n), []
+    for k, (name, x) in enumerate([(f"q{i + 1}", e[i]) for i in range(n)] +
+                                  [(f"qd{i + 1}", edot[i]) for i in range(n)]):
+        b = c.blocks[name]
+        u, z_int_dot, z_filt_dot = pid_block(float(b.Kp), float(b.Ki), float(b.Kd), float(b.N),
+                                             x, xc[2 * k], xc[2 * k + 1])
+        tau[k % n] += u
+        xc_dot += [z_int_dot, z_filt_dot]
+    return tau, np.array(xc_dot)
+
+
+def parallel(c, t, q, qd, xc, sig, W_m=None):
+    # hybrid (VII.B, Fig. 8), certificates hybrid_adaptive_pid / hybrid_linear_mrac_pid:
+    #   tau = tau_law + u_pid, the parts' states stacked in order; the same references for all
+    tau, dots, k = np.zeros(len(q)), [], 0
+    for part in c.parts:
+        tau_p, dot_p = law_of(part)(part, t, q, qd, xc[k:k + part.n_states], sig, **_wm(part, W_m))
+        tau, k = tau + tau_p, k + part.n_states
+        dots.append(np.asarray(dot_p, float).ravel())
+    assert k == len(xc), (k, len(xc))
+    return tau, np.concatenate(dots)
+
+
+def model_reference(c, t, q, qd, xc, sig):
+    # Fig. 3 / eq. 24: one W_m = b_m / (s^2 + a_m1 s + a_m0) per joint, driven by the command r:
+    #   xc = (y_m (n), yd_m (n), inner states),  ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r
+    #   the inner law tracks q_d = y_m, qd_d = yd_m, qdd_d = ydd_m (and still sees r);
+    #   xc_dot = (yd_m, ydd_m, inner's)
+    n, W = len(q), c.model
+    y, yd = xc[:n], xc[n:2 * n]
+    ydd = reference_model_ydd(float(W.a_m1), float(W.a_m0), float(W.b_m), y, yd, sig["r"])
+    inner_sig = {**sig, "q_d": y, "qd_d": yd, "qdd_d": ydd}
+    tau, inner_dot = law_of(c.inner)(c.inner, t, q, qd, xc[2 * n:], inner_sig,
+                                     **_wm(c.inner, (float(W.a_m1), float(W.a_m0))))
+    return tau, np.concatenate([yd, ydd, np.asarray(inner_dot, float).ravel()])
+
+
+def _wm(part, W_m) -> dict:
+    """The reference model's (a_m1, a_m0) for the laws whose equations use A_m."""
+    return {"W_m": W_m} if isinstance(part, (LinearMRAC, Sum)) and W_m is not None else {}
+
+
+LAWS = [(PD, pd), (ComputedTorque, computed_torque), (SlotineLi, slotine_li), (LinearMRAC, linear_mrac),
+        (PID, pid), (Sum, parallel), (ModelReference, model_reference)]
+
+# the registered controller kinds (the scenario's `type:`) and their certified laws; mrac, pid and
+# hybrid are built as a ModelReference around SlotineLi / LinearMRAC / PID / a Sum of them.
+KINDS = {"pd": pd, "computed_torque": computed_torque, "adaptive": slotine_li, "mrac": model_reference,
+         "pid": model_reference, "hybrid": model_reference}
+
+
+def law_of(c):
+    """The certified law of a built controller, by its class; LookupError when there is none."""
+    for cls, law in LAWS:
+        if type(c) is cls:
+            return law
+    raise LookupError(f"no certified law for {type(c).__name__}")
+
+
+def certified(c, t, q, qd, xc, sig):
+    """(tau, xc_dot) of the certified law of controller c, flat arrays."""
+    tau, xc_dot = law_of(c)(c, t, np.asarray(q, float), np.asarray(qd, float), np.asarray(xc, float), sig)
+    return np.asarray(tau, float).ravel(), np.asarray(xc_dot, float).ravel()
