@@ -202,16 +202,16 @@ def _render(tuning, lin) -> None:
     t = tuning.target
     table = Table(title=f"rrarm-tune: w_c = {t.bandwidth:g} rad/s, PM = {t.phase_margin:g} deg, N = {t.N:g}, "
                         f"Ti/Td = {t.ti_td:g}\nplant {tuning.plant}", show_lines=True)
-    for col in ("joint", "plant", "controller", "Kp", "Ki", "Kd", "N", "crossover [rad/s]", "PM [deg]",
+    for col in ("joint", "plant", "PID", "Kp", "Ki", "Kd", "N", "crossover [rad/s]", "PM [deg]",
                 "GM [dB]", "closed-loop poles", "stable"):
         table.add_column(col, overflow="fold")
     for j in tuning.joints:
-        rows = [("tuned, on r - y", j.pid, j.loop),
-                ("  in the scenario (q - q_d): q%d" % j.joint, _negated(j.pid), None)]
+        rows = [("tuned (r - y)", j.pid, j.loop),
+                (f"  scenario q{j.joint} (q - q_d)", _negated(j.pid), None)]
         if j.table_ii is not None:
             from rrarm.control.pid import TABLE_II
-            rows += [(f"Table II q{j.joint} + qd{j.joint} (on q - q_d, as printed)", TABLE_II[f"q{j.joint}"], j.table_ii),
-                     (f"  Table II qd{j.joint}", TABLE_II[f"qd{j.joint}"], None)]
+            rows += [(f"Table II q{j.joint} (q - q_d)", TABLE_II[f"q{j.joint}"], j.table_ii),
+                     (f"  + qd{j.joint} (qd - qd_d)", TABLE_II[f"qd{j.joint}"], None)]
         for label, pid, measured in rows:
             cells = [str(j.joint), j.plant.text(), label, _f(pid.Kp), _f(pid.Ki), _f(pid.Kd), _f(pid.N)]
             if measured is None:
@@ -223,8 +223,9 @@ def _render(tuning, lin) -> None:
             table.add_row(*(Text(c) for c in cells))
     try:
         console.print(table)
-        console.print("Table II's rows: the loop of both blocks, C_eq = -(C_q + s C_qd) on r - y "
-                      "(the printed gains are on q - q_d, hence negative).")
+        if any(j.table_ii is not None for j in tuning.joints):
+            console.print("Table II's loop is that of both blocks of the joint, C_eq = -(C_q + s C_qd) on r - y: "
+                          "the printed gains are on q - q_d, hence negative.")
         if lin is not None:
             console.print(f"coupled linearised arm with the tuned PIDs: "
                           f"{'stable' if tuning.coupled_stable else 'UNSTABLE'} (poles {_poles(tuning.coupled_poles)})")

@@ -47,7 +47,18 @@ class JointPlant:
         return 1.0 / (self.m * s**2 + self.d * s + self.k)
 
     def text(self) -> str:
-        return f"1/({self.m:.4g} s^2 + {self.d:.4g} s + {self.k:.4g})"
+        """'1/(7.139 s^2 - 26.14)': the terms that are not zero, with their signs."""
+        terms = [f"{self.m:.4g} s^2"]
+        for c, power in ((self.d, " s"), (self.k, "")):
+            if c:
+                terms.append(f"{'-' if c < 0 else '+'} {abs(c):.4g}{power}")
+        return f"1/({' '.join(terms)})"
+
+    @property
+    def unstable_poles(self) -> np.ndarray:
+        """Poles with a positive real part (k < 0: one, at s = sqrt(-k/m) when d = 0)."""
+        poles = np.roots([self.m, self.d, self.k])
+        return poles[poles.real > 0]
 
 
 def linear_plant_joints(n: int = 2, a1: float = 3.0, a0: float = 25.0, b: float = 1.0) -> tuple[JointPlant, ...]:

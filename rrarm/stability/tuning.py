@@ -232,14 +232,18 @@ class Tuning:
                     "poles": [[float(p.real), float(p.imag)] for p in self.coupled_poles]}}
 
 
-def _check(measured: Loop, target: Target, joint: int) -> None:
+def _check(measured: Loop, target: Target, joint: int, plant: JointPlant) -> None:
     """Refuse a loop that does not do what was asked (another crossover, an unstable closed loop)."""
     w = target.bandwidth
     where = f"{target.phase_margin:g} deg at --bandwidth {w:g} rad/s is unreachable for joint {joint}"
     others = [x for x in measured.wgc if abs(x - w) > _RTOL_WC * w]
     if others:
+        hint = ""
+        if plant.unstable_poles.size:
+            hint = (f" (the plant has an unstable pole at {max(plant.unstable_poles.real):.4g} rad/s: "
+                    f"a crossover well above it is needed)")
         raise TuningError("phase-margin", f"{where}: the tuned loop also crosses |L| = 1 at "
-                          f"{', '.join(f'{x:.4g}' for x in others)} rad/s")
+                          f"{', '.join(f'{x:.4g}' for x in others)} rad/s{hint}")
     if not measured.wgc or abs(measured.pm[0] - target.phase_margin) > _ATOL_PM:
         raise TuningError("phase-margin", f"{where}: the tuned loop has phase margin "
                           f"{measured.pm[0] if measured.pm else math.nan:.4g} deg")
@@ -262,7 +266,7 @@ def tune(plants, target: Target, description: str = "", linearisation: ArmLinear
     for i, plant in enumerate(plants, start=1):
         pid, Td = tune_joint(plant, target, i)
         measured = loop(pid.tf() * plant.tf())
-        _check(measured, target, i)
+        _check(measured, target, i, plant)
         joints.append(JointTuning(joint=i, plant=plant, pid=pid, Ti=target.ti_td * Td, Td=Td, loop=measured,
                                   table_ii=table_ii_loop(plant, i) if len(plants) == 2 else None))
     poles = None if linearisation is None else _coupled_poles(linearisation, [j.pid for j in joints])
