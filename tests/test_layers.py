@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 RRARM = Path(__file__).resolve().parent.parent / "rrarm"
-LAYERS = ["model", "control", "sim", "analysis", "scenario", "stability", "cli"]
+LAYERS = ["model", "control", "sim", "analysis", "scenario", "stability", "sweep", "cli"]
 MAX_LINES = 400
 
 

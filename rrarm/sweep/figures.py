@@ -1,0 +1,117 @@
+"""Summary figures of a sweep (matplotlib, Agg): the metrics' distributions per controller (box
+plots), a heat map of the first metric over a 2-D grid, and the trajectories of the worst run --
+re-simulated here in the parent, since the workers send back metrics only."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from rrarm.sweep.folder import atomic_write
+from rrarm.sweep.table import worst
+
+
+def _heat(plan) -> bool:
+    return plan.kind == "grid" and len(plan.axes) == 2 and len(plan.input_columns) == 2
+
+
+def figure_names(plan) -> list:
+    return ["distributions.png", *(["heatmap.png"] if _heat(plan) else []), "worst_run.png"]
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def distributions(plan, table):
+    plt = _pyplot()
+    n = len(plan.metrics)
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.6 * rows), squeeze=False)
+    ok = table[table["status"] == "ok"]
+    for ax, metric in zip(axes.flat, plan.metrics):
+        data = [ok.loc[ok["controller"] == c, metric].dropna().to_numpy() for c in plan.controllers]
+        shown = [d if len(d) else np.array([np.nan]) for d in data]
+        ax.boxplot(shown, tick_labels=list(plan.controllers), showfliers=True)
+        ax.set_title(metric, fontsize=9)
+        ax.grid(True, alpha=0.3)
+        if all(len(d) and np.nanmin(d) > 0 for d in data) and max(np.nanmax(d) for d in data) > 20 * min(
+                np.nanmin(d) for d in data):
+            ax.set_yscale("log")
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{plan.name}: {len(ok)} of {len(table)} runs ok", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def heatmap(plan, table):
+    plt = _pyplot()
+    (xa, xs), (ya, ys) = plan.axes[1], plan.axes[0]
+    metric = plan.metrics[0]
+    fig, axes = plt.subplots(1, len(plan.controllers), figsize=(5 * len(plan.controllers), 4), squeeze=False)
+    for ax, label in zip(axes.flat, plan.controllers):
+        part = table[table["controller"] == label]
+        values = part[metric].where(part["status"] == "ok")
+        grid = values.to_numpy().reshape(len(ys), len(xs))     # plan order: the last axis fastest
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs], fontsize=8)
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=8)
+        ax.set_xlabel(xa)
+        ax.set_ylabel(ya)
+        ax.set_title(f"{label}: {metric} (blank: not ok)", fontsize=9)
+        fig.colorbar(im, ax=ax)
+    fig.tight_layout()
+    return fig
+
+
+def worst_run(plan, table):
+    """q vs q_d and tau of the run with the largest first metric (None when no run is ok)."""
+    row, metric = worst(plan, table)
+    if row is None:
+        return None
+    import rrarm.analysis  # noqa: F401 -- SimResult.metrics()
+    from rrarm.scenario.runner import simulate
+    from rrarm.scenario.schema import parse_scenario
+    run = plan.runs[int(row["run"])]
+    result = simulate(parse_scenario(run.scenario, str(plan.base_path)))
+    plt = _pyplot()
+    n = result.q.shape[1]
+    fig, axes = plt.subplots(2, n, figsize=(5 * n, 6), squeeze=False, sharex=True)
+    for i in range(n):
+        axes[0, i].plot(result.t, result.q[:, i], label=f"q{i + 1}")
+        axes[0, i].plot(result.t, result.desired["q_d"][:, i], "--", label=f"q_d{i + 1}")
+        axes[0, i].set_ylabel("rad")
+        axes[0, i].legend(fontsize=8)
+        axes[1, i].plot(result.t, result.tau[:, i], color="C2", label=f"tau{i + 1}")
+        axes[1, i].set_ylabel("N m")
+        axes[1, i].set_xlabel("t [s]")
+        axes[1, i].legend(fontsize=8)
+        for ax in axes[:, i]:
+            ax.grid(True, alpha=0.3)
+    inputs = ", ".join(f"{k} = {v:.4g}" for k, v in run.inputs.items())
+    fig.suptitle(f"worst run {run.run} ({run.controller}; {inputs}): {metric} = {row[metric]:.4g}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_figures(plan, table, folder: Path) -> list:
+    """The figures into folder/figures/ (each written atomically); their names."""
+    plt = _pyplot()
+    out = folder / "figures"
+    out.mkdir(exist_ok=True)
+    made = {"distributions.png": distributions(plan, table)}
+    if _heat(plan):
+        made["heatmap.png"] = heatmap(plan, table)
+    fig = worst_run(plan, table)
+    if fig is not None:
+        made["worst_run.png"] = fig
+    for name, fig in made.items():
+        atomic_write(out / name, lambda p: fig.savefig(p, dpi=110, format="png"))
+        plt.close(fig)
+    return list(made)

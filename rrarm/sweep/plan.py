@@ -1,0 +1,269 @@
+"""The plan of a sweep: every run spelled out before any starts.
+
+A run is the base scenario (with the file's overrides) with each varied field replaced at its
+dotted path, one controller of a `compare` block in place of the block.  Grid runs are the
+Cartesian product of the axes in file order (the last axis varies fastest); Monte-Carlo draws are
+made here, in the parent, from one numpy.random.default_rng(seed), field by field in file order,
+all draws of a field at once -- so the same seed gives the same inputs wherever the runs execute.
+Runs are ordered controller by controller (runs of one controller share a compiled loop
+structure), point by point inside; ``point`` numbers the grid point / draw, the same for every
+controller.  Chunks are consecutive runs; a chunk's id is its position and a hash of its runs.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rrarm.scenario.schema import ScenarioError, parse_scenario
+from rrarm.sweep import paths
+from rrarm.sweep.spec import DEFAULT_MAX_RUNS, Axis, Draw, SweepError, load_sweep
+
+TARGET_CHUNK_STEPS = 2.0e6     # RK4 steps per chunk: a few seconds of compiled work on one core
+MAX_CHUNK_RUNS = 50
+
+
+@dataclass(frozen=True)
+class Run:
+    run: int                   # position in the plan (the table's row)
+    point: int                 # grid point or draw, shared by the controllers
+    controller: str            # label in the base's compare block, or the controller's type
+    inputs: dict               # table column -> number, one per varied field (and entry of a vector)
+    scenario: dict             # the run's scenario data (plain JSON types)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    id: str
+    runs: tuple                # run ids, consecutive
+
+
+@dataclass(frozen=True)
+class Plan:
+    name: str
+    sweep_path: Path
+    base_path: Path
+    kind: str                  # "grid" or "monte_carlo"
+    metrics: tuple
+    input_columns: tuple
+    axes: tuple                # grid: (column, values) of each scalar axis, for the heat map
+    controllers: tuple
+    runs: tuple
+    chunks: tuple
+    cluster: str | None
+    digest: str
+
+    def chunk_runs(self, chunk: Chunk) -> list:
+        return [self.runs[i] for i in chunk.runs]
+
+
+def _digest(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, allow_nan=False).encode()).hexdigest()
+
+
+def _plain(value):
+    """numpy values -> floats and (nested) lists of floats."""
+    return np.asarray(value, float).tolist() if not isinstance(value, (int, float)) else float(value)
+
+
+def _columns(path: str, value) -> dict:
+    """The table columns of one varied value: a number is one column, a vector or matrix one per entry."""
+    a = np.asarray(value, float)
+    if a.ndim == 0:
+        return {path: float(a)}
+    return {path + "".join(f"[{i}]" for i in idx): float(a[idx]) for idx in np.ndindex(a.shape)}
+
+
+class _Base:
+    """The base scenario after the overrides: its data, the validated scenario, the defaults."""
+
+    def __init__(self, sweep_path: Path, base_path: Path, data: dict, overrides: dict):
+        self.sweep, self.path = sweep_path, base_path
+        data = copy.deepcopy(data)
+        data.pop("expect", None)           # a sweep checks no regression bounds
+        for key, value in overrides.items():
+            parts = paths.parse(key)
+            found, got = paths.lookup(data, parts[:-1])
+            parent, missing = (got, ()) if found else (paths.lookup(data, got)[1], parts[len(got):-1])
+            if (any(isinstance(p, int) for p in missing) or not isinstance(parent, (dict, list))
+                    or (isinstance(parts[-1], int) and not paths.lookup(data, parts)[0])):
+                raise SweepError(f"{sweep_path}: overrides.{key}: no such field in the base scenario {base_path} "
+                                 f"(only mapping keys are added, never list items)")
+            paths.assign(data, parts, copy.deepcopy(value))
+        try:
+            self.scenario = parse_scenario(data, str(base_path))
+        except ScenarioError as exc:
+            what = " (with the sweep's overrides)" if overrides else ""
+            raise SweepError(f"{sweep_path}: base{what}: {exc}") from None
+        self.data = data
+        self.defaults = self.scenario.model_dump(mode="json")
+        self.robot = self.scenario.robot_model
+
+    def value(self, where: str, parts: tuple):
+        """The base's value at a dotted path (given in the file, a default of the schema, or the
+        robot's parameter); SweepError naming the field when the base has no such field."""
+        for source in (self.data, self.defaults):
+            found, value = paths.lookup(source, parts)
+            if found:
+                return value
+        if parts[:2] == ("plant", "params") and len(parts) == 3 and "params" in self.defaults.get("plant", {}):
+            if parts[2] in self.robot.parameters:
+                return self.robot.parameters[parts[2]]
+            raise SweepError(f"{self.sweep}: {where}: robot {self.robot.name} has no parameter {parts[2]!r} "
+                             f"(known: {' '.join(self.robot.parameter_names)})")
+        _, prefix = paths.lookup(self.defaults, parts)
+        _, raw_prefix = paths.lookup(self.data, parts)
+        prefix = max(prefix, raw_prefix, key=len)
+        at = paths.text(prefix) or "the top level"
+        raise SweepError(f"{self.sweep}: {where}: no such field in the base scenario {self.path} "
+                         f"({paths.text(parts[:len(prefix) + 1])} is not in {at})")
+
+    def constraint(self, parts: tuple) -> str | None:
+        """'positive' / 'nonnegative' for a physical parameter, None for anything else."""
+        if parts[:2] == ("plant", "params") and len(parts) == 3:
+            return self.robot.manifest["parameter_constraints"].get(parts[2])
+        if len(parts) == 3 and parts[0] == "events" and parts[2] == "mass":
+            return "positive"             # a payload's mass (PayloadSpec)
+        if len(parts) == 2 and parts[0] == "plant" and parts[1] in ("m", "k_e", "b"):
+            return "positive"             # the mass-spring plant's m, k_e; the linear plant's b
+        return None
+
+
+def _check_support(base: _Base, where: str, parts: tuple, lo: float, hi: float) -> None:
+    rule = base.constraint(parts)
+    if rule == "positive" and not lo > 0 or rule == "nonnegative" and not lo >= 0:
+        need = "positive" if rule == "positive" else "non-negative"
+        low = "unbounded below" if lo == -math.inf else f"down to {lo:g}"
+        raise SweepError(f"{base.sweep}: {where}: {paths.text(parts)} must be {need}, but the values reach {low}")
+
+
+def _grid_points(spec, base: _Base):
+    """[(path, parts, values, columns_of(value))] of each axis; values already resolved."""
+    axes = []
+    for key, axis in spec.grid.items():
+        where, parts = f"grid.{key}", paths.parse(key)
+        value = base.value(where, parts)
+        if isinstance(axis, Axis) and axis.scale is not None:
+            b = _numeric(base, where, value)
+            values = [(_plain(b * f), {f"{key}:scale": float(f)}) for f in axis.scale]
+        else:
+            raw = axis.values() if isinstance(axis, Axis) else axis
+            values = [(_plain(v), _columns(key, v)) for v in raw]
+        flat = np.concatenate([np.ravel(np.asarray(v, float)) for v, _ in values])
+        _check_support(base, where, parts, float(flat.min()), float(flat.max()))
+        axes.append((key, parts, values))
+    return axes
+
+
+def _numeric(base: _Base, where: str, value) -> np.ndarray:
+    try:
+        a = np.asarray(value, float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or not np.all(np.isfinite(a)):
+        raise SweepError(f"{base.sweep}: {where}: the base scenario's value {value!r} is not numeric; "
+                         "give the values instead of a relative rule")
+    return a
+
+
+def _draws(spec, base: _Base, rng) -> list:
+    """[(key, parts, [(value, columns)] * draws)], drawn field by field in file order."""
+    mc, out = spec.monte_carlo, []
+    for key, d in mc.vary.items():
+        where, parts = f"monte_carlo.vary.{key}", paths.parse(key)
+        value = base.value(where, parts)
+        b = _numeric(base, where, value) if d.within_pct is not None else None
+        _check_support(base, where, parts, *d.support(b))
+        shape = (mc.draws,) + ((d.size,) if d.size else ())
+        if d.uniform is not None:
+            samples = list(rng.uniform(*d.uniform, size=shape))
+        elif d.normal is not None:
+            samples = list(rng.normal(*d.normal, size=shape))
+        elif d.choice is not None:
+            samples = [d.choice[i] for i in rng.integers(len(d.choice), size=mc.draws)]
+        else:
+            u = rng.uniform(-d.within_pct, d.within_pct, size=(mc.draws, *b.shape))
+            samples = list(b * (1 + u / 100))
+        out.append((key, parts, [(_plain(v), _columns(key, v)) for v in samples]))
+    return out
+
+
+def _controllers(spec, base: _Base) -> tuple:
+    compare = base.data.get("compare")
+    if compare is None:
+        if spec.controllers is not None:
+            raise SweepError(f"{base.sweep}: controllers: the base scenario {base.path} has no compare block")
+        return (base.scenario.controller.type,)
+    labels = spec.controllers or list(compare)
+    for label in labels:
+        if label not in compare:
+            raise SweepError(f"{base.sweep}: controllers: no controller {label!r} in the compare block of "
+                             f"{base.path} (has: {', '.join(compare)})")
+    return tuple(labels)
+
+
+def _chunk_size(spec, base: _Base) -> int:
+    if spec.chunk_runs is not None:
+        return spec.chunk_runs
+    sim = base.scenario.simulation
+    return int(min(MAX_CHUNK_RUNS, max(1, round(TARGET_CHUNK_STEPS / (sim.t_final / sim.dt)))))
+
+
+def make_plan(sweep_path, yes: bool = False) -> Plan:
+    """The plan of a sweep file; SweepError (one line naming the file and the field) for bad input.
+    More runs than the file's max_runs, or than DEFAULT_MAX_RUNS without yes=True, are refused."""
+    sweep_path = Path(sweep_path)
+    spec, base_path, base_data = load_sweep(sweep_path)
+    base = _Base(sweep_path, base_path, base_data, spec.overrides)
+    labels = _controllers(spec, base)
+    if spec.grid is not None:
+        counts = [len(a.values()) if isinstance(a, Axis) else len(a) for a in spec.grid.values()]
+        n_points, where = math.prod(counts), "grid"
+    else:
+        n_points, where = spec.monte_carlo.draws, "monte_carlo.draws"
+    n_runs = n_points * len(labels)
+    limit = spec.max_runs if spec.max_runs is not None else (math.inf if yes else DEFAULT_MAX_RUNS)
+    if n_runs > limit:
+        why = "max_runs" if spec.max_runs is not None else f"the default limit of {DEFAULT_MAX_RUNS} (--yes to run them)"
+        raise SweepError(f"{sweep_path}: {where}: {n_runs} runs ({n_points} x {len(labels)} controllers) is over {why}")
+
+    if spec.grid is not None:
+        fields = _grid_points(spec, base)
+        points = itertools.product(*[values for _, _, values in fields])
+        scalar = [(key, [v for v, _ in values]) for key, _, values in fields
+                  if all(isinstance(v, float) for v, _ in values)]
+        axes = tuple((key, tuple(v)) for key, v in scalar)
+    else:
+        fields = _draws(spec, base, np.random.default_rng(spec.monte_carlo.seed))
+        points = zip(*[values for _, _, values in fields])
+        axes = ()
+    points = list(points)
+    columns = tuple(c for _, _, values in fields for c in values[0][1])
+
+    runs = []
+    for label in labels:
+        for k, point in enumerate(points):
+            data = copy.deepcopy(base.data)
+            inputs = {}
+            for (key, parts, _), (value, cols) in zip(fields, point):
+                paths.assign(data, parts, copy.deepcopy(value))
+                inputs.update(cols)
+            if "compare" in data:
+                data["controller"] = data.pop("compare")[label]
+            runs.append(Run(len(runs), k, label, inputs, data))
+
+    size = _chunk_size(spec, base)
+    chunks = []
+    for k, start in enumerate(range(0, len(runs), size)):
+        part = runs[start:start + size]
+        h = _digest([spec.metrics, [(r.run, r.controller, r.scenario) for r in part]])
+        chunks.append(Chunk(f"{k:05d}-{h[:12]}", tuple(r.run for r in part)))
+    digest = _digest([spec.metrics, [c.id for c in chunks], list(columns)])
+    return Plan(spec.name, sweep_path, base_path, spec.grid and "grid" or "monte_carlo", tuple(spec.metrics), columns,
+                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest)
