@@ -82,32 +82,45 @@ def _q0(text: str | None, robot) -> "list[float]":
     return values
 
 
-def _plants(args):
-    """(plants, description, linearisation or None, n); ValueError naming the option."""
+def _plants(args, scenario):
+    """(plants, description, linearisation or None); ValueError naming the option.  With a
+    scenario: the linear plant takes its a1, a0, b when the scenario's plant is linear, and its
+    number of joints."""
     from rrarm.stability.plant_models import linear_plant_joints, linearise_arm
     arm = args.plant == "arm" or args.robot is not None
     if args.plant == "linear" and args.robot is not None:
         raise ValueError("--robot: only with --plant arm (the linear plant is eq. 25 per joint)")
+    kind = None if scenario is None else scenario.plant.kind
+    if kind is not None and kind != ("arm" if arm else "linear"):
+        print(f"warning: --scenario: its plant is {kind!r}, the gains are tuned on the "
+              f"{'linearised arm' if arm else 'linear plant'}", file=sys.stderr)
     if not arm:
         if args.q0 is not None:
             raise ValueError("--q0: only with --plant arm or --robot")
-        n = _scenario_n(args.scenario) if args.scenario is not None else 2
-        return linear_plant_joints(n), "linear: eq. 25, 1/(s^2 + 3 s + 25) per joint", None
+        n = 2 if scenario is None else scenario.robot_model.n
+        a1, a0, b = (scenario.plant.a1, scenario.plant.a0, scenario.plant.b) if kind == "linear" else (3.0, 25.0, 1.0)
+        return (linear_plant_joints(n, a1, a0, b),
+                f"linear: eq. 25, {b:g}/(s^2 + {a1:g} s + {a0:g}) per joint", None)
     from rrarm.scenario.robots import load_robot
     try:
         robot = load_robot(args.robot or "rr")
     except ValueError as exc:
         raise ValueError(f"--robot: {exc}") from None
+    if scenario is not None and scenario.robot_model.name != robot.name:
+        print(f"warning: --scenario: its robot is {scenario.robot_model.name}, the gains are tuned on {robot.name}",
+              file=sys.stderr)
     q0 = _q0(args.q0, robot)
     lin = linearise_arm(robot, q0)
     text = ", ".join(f"{v:g}" for v in q0)
     return lin.joints(), f"arm: robot {robot.name} linearised at q0 = ({text}), 1/(H_ii s^2 + d_i s + dG_i/dq_i)", lin
 
 
-def _scenario_n(path: Path) -> int:
+def _scenario(path: Path | None):
     from rrarm.scenario.schema import ScenarioError, load_scenario
+    if path is None:
+        return None
     try:
-        return load_scenario(path).robot_model().n
+        return load_scenario(path)
     except ScenarioError as exc:
         raise ValueError(f"--scenario: {exc}") from None
 
@@ -122,7 +135,7 @@ def _main(argv) -> int:
         return EXIT_BAD_INPUT
     try:
         target = Target(args.bandwidth, args.phase_margin, args.N, args.ti_td)
-        plants, description, lin = _plants(args)
+        plants, description, lin = _plants(args, _scenario(args.scenario))
         tuning = tune(plants, target, description, lin)
         outputs = _prepare_outputs(args, tuning)
     except (TuningError, TunedScenarioError, ValueError) as exc:

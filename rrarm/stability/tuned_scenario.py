@@ -58,9 +58,9 @@ def tuned_scenario(source: Path, target: Path, gains: dict, header: str) -> tupl
         data = load_mapping(source)
     except (ScenarioError, YAMLRefused) as exc:
         raise TunedScenarioError("scenario", str(exc)) from None
-    n = original.robot_model().n
+    n = original.robot_model.n
     if len(gains) != 2 * n:
-        raise TunedScenarioError("scenario", f"{source}: robot {original.robot_model().name} has {n} joints, "
+        raise TunedScenarioError("scenario", f"{source}: robot {original.robot_model.name} has {n} joints, "
                                  f"the tuned gains are for {len(gains) // 2}")
     controllers = [data["controller"]] if data.get("controller") is not None else list((data.get("compare") or {}).values())
     with_pid = [c for c in controllers if isinstance(c, dict) and c.get("type") in PID_TYPES]
