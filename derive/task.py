@@ -48,7 +48,7 @@ def refusal(chain) -> str | None:
     """Why the chain has no square task here (None when it has one)."""
     if chain.n not in COORDINATES:
         return (f"the task coordinates are the tip position (2 joints) or the tip position and orientation "
-                f"(3 joints); this robot has {chain.n} joints")
+                f"(3 joints); this robot has {chain.n} joint{'' if chain.n == 1 else 's'}")
     if chain.n == 3 and not any(chain.revolute(i) for i in range(3)):
         return "the last link's orientation is constant: no revolute joint (the task Jacobian is singular)"
     return None
