@@ -3,7 +3,7 @@ SimResult.meta (docs/design.md §4).
 
 The simulator records meta['robot'] (a shipped name) and meta['robot_folder'] (its generated
 folder) for arm plants.  Results without them -- written before robots were data, or built by hand
--- are of the RR arm when their plant is an arm (kind 'rr_arm', 'rr_arm_wall') or unknown, since
+-- are of the RR arm when their plant is an arm (kind 'rr_arm', 'rr_arm_wall' or 'arm_wall') or unknown, since
 that was the only robot then; linear and mass-spring plants have no robot.  A robot whose n differs
 from the result's q.shape[1] is not the run's robot (None).
 """

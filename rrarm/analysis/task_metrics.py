@@ -10,8 +10,9 @@ settled = samples with t_k >= t_0 + settle_window (default 10 % of the horizon).
   and max_norm_x_e_settled = max_k |x_e(t_k)|_2.
 - ``force`` (signals f_e and desired f_d): max_abs_force_error, max_abs_force_error_settled,
   rms_force_error, final_force_error [N], f_e - f_d; final_force and final_desired_force.
-- ``singularity`` (signals det_J and mu2 of the controller): min_abs_det_J [m^2] and the time
-  of that minimum; min_singularity_margin = min |det J| / (L1 L2) = min |sin q2|; damped_time
+- ``singularity`` (signals det_J and mu2 of the controller): min_abs_det_J and the time
+  of that minimum; min_singularity_margin = min |det J| / scale (docs/design.md §6: rr and planar3
+  min |sin q2|; the scale from the run's robot's manifest and the plant's lengths); damped_time
   [s] = the time with mu2 > 0 (the damped least-squares band), damped_fraction = damped_time / T,
   first_damped_time (None if never), max_mu = sqrt(max mu2) [m].
 - ``mass_estimate`` (state m_hat, 1-DOF force control on mass_spring, p = (m, k_e)): final
@@ -20,6 +21,8 @@ settled = samples with t_k >= t_0 + settle_window (default 10 % of the horizon).
 from __future__ import annotations
 
 import numpy as np
+
+from rrarm.analysis.run_robot import plant_parameters, robot_of
 
 
 def _integral(t, y):
@@ -64,10 +67,10 @@ def task_metrics(result, settle_window: float | None = None) -> dict:
         damped = mu2 > 0
         # time in the band: the samples' share of the horizon (each sample stands for its interval)
         dt = np.diff(t, append=t[-1])
-        L1L2 = _lengths_product(result)
+        scale = _det_scale(result)
         out["singularity"] = {
             "min_abs_det_J": float(det[k]), "min_abs_det_J_time": float(t[k]),
-            "min_singularity_margin": float(det[k] / L1L2) if L1L2 else None,
+            "min_singularity_margin": float(det[k] / scale) if scale else None,
             "damped_time": float(dt[damped].sum()), "damped_fraction": float(dt[damped].sum() / T) if T > 0 else 0.0,
             "first_damped_time": float(t[np.argmax(damped)]) if damped.any() else None,
             "max_mu": float(np.sqrt(mu2.max()))}
@@ -80,9 +83,13 @@ def task_metrics(result, settle_window: float | None = None) -> dict:
     return out
 
 
-def _lengths_product(result) -> float | None:
-    """L1 L2 of the arm plant (p = m1 m2 L1 L2 ...), None for other plants."""
-    p = np.asarray(result.p)
-    if p.ndim == 2 and p.shape[1] == 11:
-        return float(p[-1, 2] * p[-1, 3])
-    return None
+def _det_scale(result) -> float | None:
+    """The product of the manifest's det_scale lengths (rr: L1 L2) at the plant's final parameters,
+    None when the run's robot or its task coordinates are unknown."""
+    robot = robot_of(result)
+    task = robot.manifest.get("task", {}) if robot is not None else {}
+    p = plant_parameters(result, robot) if robot is not None else None
+    if "det_scale" not in task or p is None:
+        return None
+    names = robot.parameter_names
+    return float(np.prod([p[-1, names.index(k)] for k in task["det_scale"]]))

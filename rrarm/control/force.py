@@ -16,11 +16,12 @@ f_d(t) is tracking x_d = f_d / k_e, xd_d = fd_d / k_e, xdd_d = fdd_d / k_e.
 so (Barbalat) s -> 0, hence x -> x_d and f_e -> f_d.  m_hat converges to m only if xrdd keeps
 moving (a force ramp alone gives xrdd -> 0: the estimate may stop short of m).
 
-The RR arm pushing on a wall at x = x_w (plant rr_arm_wall, F_env = (-k_e (x - x_w)^+, 0) on the
-tip): force along the x axis, motion along y, held at the reference's y_d.
+An arm pushing on a wall at x = x_w (plant arm_wall, F_env = (-k_e (x - x_w)^+, 0) on the tip; any
+robot with square task coordinates, rrarm.control.task_space): force along the x axis, motion along
+y, held at the reference's y_d, and on planar3 the last link's angle held at the controller's phi_d.
 
-    x_d = (x_w + f_d / k_e, y_d),  then the operational-space adaptive law (controllers/opspace.py)
-    F = Y_x theta_hat - K_D s_x + (k_e (x - x_w)^+, 0),   tau = J^T F,   theta_hat_dot = -Gamma Y_x^T s_x
+    x_d = (x_w + f_d / k_e, y_d[, phi_d]),  then the operational-space adaptive law (rrarm.control.opspace)
+    F = Y_x theta_hat - K_D s_x + (k_e (x - x_w)^+, 0[, 0]),   tau = J^T F,   theta_hat_dot = -Gamma Y_x^T s_x
     error dynamics  M_x s_x_dot + (V_x + K_D) s_x = Y_x theta_tilde, and with
     V = 1/2 (s_x^T M_x s_x + theta_tilde^T Gamma^-1 theta_tilde):  Vdot = -s_x^T K_D s_x
     (eq. 18 with m -> M_x(q); V_x cancels by the skew-symmetry of Mdot_x - 2 V_x).
@@ -52,11 +53,11 @@ from typing import Literal
 
 from pydantic import Field
 
-from rrarm.model.arm import ArmParameters
-from rrarm.model.spec_robot import rr_params
+from rrarm.model.spec_robot import default_robot
 from rrarm.model.spec_types import Gain, Number
 from rrarm.control.base import gain_matrix
-from rrarm.control.opspace import OperationalSpace, SingularityDamping, TaskLawSpec, check_task_path
+from rrarm.control.opspace import OperationalSpace, TaskLawSpec, check_task_path
+from rrarm.control.task_space import SingularityDamping
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import theta0
 
@@ -64,14 +65,15 @@ from rrarm.control.specs import theta0
 @dataclass(frozen=True)
 class ForceControl:
     k_e: float | None                # the environment stiffness the controller uses [N/m]; None: unknown
-    K_D: np.ndarray                  # (1, 1) for mass_spring, (2, 2) for the arm
+    K_D: np.ndarray                  # (1, 1) for mass_spring, (n, n) for the arm
     lam: np.ndarray                  # same shapes as K_D
-    Gamma: np.ndarray                # (1, 1) or (9, 9)
-    theta_hat0: np.ndarray           # (1,) = m_hat(0), or (9,) of eq. 22
+    Gamma: np.ndarray                # (1, 1), or (p, p) with p = len(theta) (rr: 9)
+    theta_hat0: np.ndarray           # (1,) = m_hat(0), or (p,) (rr: eq. 22)
     wall_x: float | None = None      # None: 1-DOF model of eq. 16; else the arm on a wall at x = wall_x
-    model: ArmParameters = field(default_factory=ArmParameters)
+    model: object = None             # the arm's kinematics (Robot, or ArmParameters for rr; None: rr)
     damping: SingularityDamping = field(default_factory=SingularityDamping)
     elbow: int = 1
+    phi_d: float | None = None       # the last link's angle held (robots whose task has it)
     name: ClassVar[str] = "force"
 
     def __post_init__(self):
@@ -80,23 +82,25 @@ class ForceControl:
                 raise ValueError("k_e must be given for the arm on a wall (unknown k_e: the 1-DOF model only)")
         elif not self.k_e > 0:
             raise ValueError(f"k_e must be positive, got {self.k_e}")
-        n, p = (1, 1) if self.wall_x is None else (2, 9)
-        for key, shape in (("K_D", (n, n)), ("lam", (n, n)), ("Gamma", (p, p)), ("theta_hat0", (p,))):
-            if np.shape(getattr(self, key)) != shape:
-                raise ValueError(f"{key} must have shape {shape} for "
-                                 f"{'the 1-DOF model' if self.wall_x is None else 'the arm on a wall'}, "
-                                 f"got {np.shape(getattr(self, key))}")
+        if self.wall_x is None:
+            for key, shape in (("K_D", (1, 1)), ("lam", (1, 1)), ("Gamma", (1, 1)), ("theta_hat0", (1,))):
+                if np.shape(getattr(self, key)) != shape:
+                    raise ValueError(f"{key} must have shape {shape} for the 1-DOF model, "
+                                     f"got {np.shape(getattr(self, key))}")
+        else:
+            self.arm                         # the operational-space law checks its shapes and the robot
 
     @property
     def arm(self) -> OperationalSpace | None:
         """The operational-space law used on the arm (None for the 1-DOF model)."""
         if self.wall_x is None:
             return None
-        return OperationalSpace(self.K_D, self.lam, self.Gamma, self.theta_hat0, self.model, self.damping, self.elbow)
+        return OperationalSpace(self.K_D, self.lam, self.Gamma, self.theta_hat0, self.model, self.damping,
+                                self.elbow, self.phi_d)
 
     @property
     def n_states(self) -> int:
-        return 1 if self.wall_x is None else 9
+        return len(self.theta_hat0)
 
     def initial_state(self):
         return np.asarray(self.theta_hat0, float)
@@ -104,7 +108,7 @@ class ForceControl:
     def state_names(self):
         if self.wall_x is None:
             return ["m_hat"] if self.k_e is not None else ["a_hat"]   # a = m / k_e
-        return [f"theta_hat{i + 1}" for i in range(9)]
+        return [f"theta_hat{i + 1}" for i in range(self.n_states)]
 
     def task_reference(self, ref) -> tuple:
         """(x_d, xd_d, xdd_d): the position that gives f_d on the known spring."""
@@ -112,8 +116,9 @@ class ForceControl:
         if self.wall_x is None:
             return ref["f_d"] / k, ref["fd_d"] / k, ref["fdd_d"] / k
         zero = 0 * ref["f_d"]
-        return (ca.vertcat(self.wall_x + ref["f_d"] / k, ref["y_d"]), ca.vertcat(ref["fd_d"] / k, zero),
-                ca.vertcat(ref["fdd_d"] / k, zero))
+        x_d = ca.vertcat(self.wall_x + ref["f_d"] / k, ref["y_d"])
+        xd_d, xdd_d = ca.vertcat(ref["fd_d"] / k, zero), ca.vertcat(ref["fdd_d"] / k, zero)
+        return self.arm.task_reference({"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})
 
     def law(self, t, q, qd, xc, ref):
         if self.k_e is None:
@@ -129,7 +134,9 @@ class ForceControl:
             return ca.vertcat(f, 0 * f), -gamma * xrdd * s
         arm = self.arm
         F, theta_hat_dot, aux = arm.task_law(q, qd, xc, x_d, xd_d, xdd_d)
-        F = F + ca.vertcat(self.k_e * ca.fmax(0, aux["x"][0] - self.wall_x), 0)
+        push = ca.DM.zeros(F.shape[0], 1)
+        push[0] = 1
+        F = F + push * (self.k_e * ca.fmax(0, aux["x"][0] - self.wall_x))
         return ca.mtimes(aux["J"].T, F), theta_hat_dot
 
     def _force_coordinates_law(self, xc, ref):
@@ -152,46 +159,45 @@ class ForceControl:
             zero = 0 * x_d
             return {"q_d": ca.vertcat(x_d, zero), "qd_d": ca.vertcat(xd_d, zero),
                     "qdd_d": ca.vertcat(xdd_d, zero), "f_d": ref["f_d"]}
-        out = self.arm.desired(t, xc, {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})
+        out = self.arm.desired_of_task(x_d, xd_d, xdd_d)
         return {**out, "f_d": ref["f_d"]}
 
     def logged(self, t, q, qd, xc, ref) -> dict:
         if self.wall_x is None:
             return {}
-        x_d, xd_d, xdd_d = self.task_reference(ref)
-        return self.arm.logged(t, q, qd, xc, {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d})
+        return self.arm.logged_of_task(q, qd, xc, *self.task_reference(ref))
 
 
 class ForceSpec(TaskLawSpec):
-    """On mass_spring: K_D, lam, Gamma scalars, theta_hat0 = [m_hat(0)]; on rr_arm_wall: 2x2, 2x2, 9x9, 9."""
+    """On mass_spring: K_D, lam, Gamma scalars, theta_hat0 = [m_hat(0)]; on arm_wall: n x n, n x n,
+    p x p, p (p = len(theta); rr: 2x2, 2x2, 9x9, 9)."""
 
     type: Literal["force"]
     k_e: Number | None = Field(None, gt=0, description="environment stiffness the controller uses [N/m] "
                               "(known, Table I); leave out on mass_spring for m and k_e both unknown")
-    wall_x: Number | None = Field(None, description="wall position the controller uses [m] (plant rr_arm_wall)")
+    wall_x: Number | None = Field(None, description="wall position the controller uses [m] (plant arm_wall)")
     K_D: Gain = Field(100.0, description="damping on s [N s/m]")
     lam: Gain = Field(10.0, description="lambda [1/s]")
-    Gamma: Gain = Field(300.0, description="adaptation gain (1x1 for m_hat, 9x9 on the arm)")
+    Gamma: Gain = Field(300.0, description="adaptation gain (1x1 for m_hat, len(theta) square on the arm)")
 
     def build(self, plant_kind, robot=None):
-        n, p = (1, 1) if plant_kind == "mass_spring" else (2, 9)
-        return ForceControl(self.k_e, gain_matrix(self.K_D, n, "K_D"), gain_matrix(self.lam, n, "lam"),
-                            gain_matrix(self.Gamma, p, "Gamma"), theta0(self.theta_hat0, p),
-                            None if plant_kind == "mass_spring" else self.wall_x, rr_params(self.model),
-                            self.singularity.build(), self.elbow)
+        if plant_kind == "mass_spring":
+            return ForceControl(self.k_e, gain_matrix(self.K_D, 1, "K_D"), gain_matrix(self.lam, 1, "lam"),
+                                gain_matrix(self.Gamma, 1, "Gamma"), theta0(self.theta_hat0, 1))
+        return ForceControl(self.k_e, wall_x=self.wall_x, **self.task_law_fields(robot or default_robot()))
 
 
 def check_force(spec, scenario, label: str) -> None:
     """wall_x and the reference's y_d on the wall plant only; on the arm the task path check."""
     plant = scenario.plant.kind
-    on_wall = plant == "rr_arm_wall"
+    on_wall = plant == "arm_wall"
     if on_wall and spec.wall_x is None:
-        raise ValueError(f"{label}.wall_x: required on plant rr_arm_wall (the controller's wall position)")
+        raise ValueError(f"{label}.wall_x: required on plant arm_wall (the controller's wall position)")
     if not on_wall and spec.wall_x is not None:
-        raise ValueError(f"{label}.wall_x: is for plant rr_arm_wall only")
+        raise ValueError(f"{label}.wall_x: is for plant arm_wall only")
     if on_wall != (scenario.reference.y_d is not None):
-        raise ValueError("reference.y_d: " + ("required on plant rr_arm_wall (the tip height along the wall)"
-                                              if on_wall else f"is for plant rr_arm_wall only, not {plant}"))
+        raise ValueError("reference.y_d: " + ("required on plant arm_wall (the tip height along the wall)"
+                                              if on_wall else f"is for plant arm_wall only, not {plant}"))
     if plant != "mass_spring":
         check_task_path(spec, scenario, label)
 
@@ -201,8 +207,9 @@ def certificate(c: ForceControl, plant_kind) -> Certificate:
                        "adaptive_force" if c.k_e is not None else "adaptive_force_unknown_stiffness")
 
 
-register_controller(ControllerEntry("force", ForceControl, ForceSpec, plants=("mass_spring", "rr_arm_wall"),
+register_controller(ControllerEntry("force", ForceControl, ForceSpec, plants=("mass_spring", "arm_wall"),
                                     references=("force_profile",), task=True, check=check_force,
                                     certificate=certificate,
-                                    examples=lambda n, plant: [{"k_e": 5000.0, "wall_x": 1.1}] if plant == "rr_arm_wall"
-                                    else [{"k_e": 1000.0}, {}]))
+                                    examples=lambda n, plant: [{"k_e": 5000.0, "wall_x": 1.1,
+                                                                **({"phi_d": 0.2} if n == 3 else {})}]
+                                    if plant == "arm_wall" else [{"k_e": 1000.0}, {}]))

@@ -45,7 +45,8 @@ class ControllerEntry:
     certificate: Callable | None = None         # (controller, plant_kind) -> Certificate | None
     plants: tuple = ("arm",)                    # plant kinds (rrarm.sim.registry) it runs on
     references: tuple = JOINT_REFERENCES        # reference kinds it tracks
-    task: bool = False                          # task-space (operational space, force): robot rr only
+    task: bool = False                          # task-space (operational space, force): robots with square
+                                                # task coordinates only (refuse_on)
     check: Callable | None = None               # (spec, scenario, label): more checks, ValueError with the message
     certified_law: Callable | None = None       # (controller, t, q, qd, xc, signals) -> (tau, xc_dot) in NumPy:
                                                 # the certificate's formulation, for the conformance test
@@ -89,11 +90,9 @@ def controller(name: str) -> ControllerEntry | None:
 
 
 def refuse_on(robot, controller_type: str) -> str | None:
-    """Why a task-space controller cannot run on `robot` (None on rr)."""
-    if robot.name == "rr":
+    """Why a task-space controller cannot run on `robot` (None where the robot's manifest has square
+    task coordinates: the tip position for 2 joints, tip position and orientation for 3; derive/task.py)."""
+    task = robot.manifest.get("task") or {"refused": "its manifest has no task coordinates"}
+    if "refused" not in task:
         return None
-    if robot.n != 2:
-        return (f"{controller_type} needs as many task coordinates as joints: robot {robot.name} has {robot.n} "
-                "joints, the tip position 2")
-    return (f"{controller_type} is built on robot rr's operational-space functions (eq. 13 over eq. 22's theta); "
-            f"robot {robot.name} is not rr")
+    return f"{controller_type} needs as many task coordinates as joints: robot {robot.name}: {task['refused']}"

@@ -1,5 +1,11 @@
-"""The RR arm's workspace and its singular configurations, for checking a desired end-effector
-path before a run.
+"""The workspace of a robot's task coordinates and its singular configurations, for checking a
+desired task path before a run (operational-space and force control).
+
+Two-link annulus (the manifest's task.workspace: rr, rr_standard, and planar3 through its wrist
+x_w = x - L3 (cos phi, sin phi), derive/task.py): checked exactly, as below.  Other robots (rp): the
+path is followed by inverse kinematics from plant.q0 (Newton steps, continuation along the path) and
+refused where it is out of reach or where the singularity measure w drops below the damping band w0
+(rrarm.control.task_space).
 
 The tip reaches |x| in [|L1 - L2|, L1 + L2]; det J = L1 L2 sin q2 vanishes exactly on the two
 boundary circles: |x| = L1 + L2 (arm stretched, q2 = 0) and |x| = |L1 - L2| (arm folded,
@@ -30,7 +36,8 @@ def sample_path(path, t_final: float, spacing: float, max_samples: int = 400_001
     return t, x
 
 
-def check_path(t: np.ndarray, x: np.ndarray, L1: float, L2: float, min_distance: float) -> str | None:
+def check_path(t: np.ndarray, x: np.ndarray, L1: float, L2: float, min_distance: float,
+               what: str = "end-effector") -> str | None:
     """None if every sample of the path x (N, 2) lies inside the workspace at least min_distance
     [m] from the singular circles; else one line naming the first offending time and point
     (a sample outside the workspace is reported before one that is only close)."""
@@ -44,7 +51,7 @@ def check_path(t: np.ndarray, x: np.ndarray, L1: float, L2: float, min_distance:
     if outside.any():
         k = int(np.argmax(outside))
         side = (f"> L1 + L2 = {outer:.4g} m" if r[k] > outer else f"< |L1 - L2| = {inner:.4g} m")
-        return f"the desired end-effector path leaves the workspace at {point(k)} {side}"
+        return f"the desired {what} path leaves the workspace at {point(k)} {side}"
     d_out, d_in = outer - r, r - inner
     near = np.minimum(d_out, d_in) < min_distance
     if near.any():
@@ -53,6 +60,45 @@ def check_path(t: np.ndarray, x: np.ndarray, L1: float, L2: float, min_distance:
             where = f"the singular circle |x| = L1 + L2 = {outer:.4g} m (arm stretched, q2 = 0)"
         else:
             where = f"the singular circle |x| = |L1 - L2| = {inner:.4g} m (arm folded, q2 = pi)"
-        return (f"the desired end-effector path passes within {min_distance:g} m of a singular configuration "
+        return (f"the desired {what} path passes within {min_distance:g} m of a singular configuration "
                 f"at {point(k)}, {min(d_out[k], d_in[k]):.3g} m from {where}")
     return None
+
+
+NUMERIC_SAMPLES = 4000      # path samples followed by inverse kinematics (robots without the annulus)
+
+
+def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: float) -> str | None:
+    """None if the desired task path x (N, m) is fine for the robot (module docstring), else one line."""
+    ws = task.get("workspace")
+    par = robot.parameters
+    if ws:
+        L1, L2 = (par[k] for k in ws["links"])
+        if ws["wrist_offset"] is None:
+            return check_path(t, x, L1, L2, min_distance)
+        L3 = par[ws["wrist_offset"]]
+        wrist = x[:, :2] - L3 * np.column_stack([np.cos(x[:, 2]), np.sin(x[:, 2])])
+        return check_path(t, wrist, L1, L2, min_distance, what=f"wrist (tip - {L3:g} m along phi_d)")
+    scale = float(np.prod([par[k] for k in task["det_scale"]]))
+    keep = np.unique(np.linspace(0, len(t) - 1, min(len(t), NUMERIC_SAMPLES)).round().astype(int))
+    q = np.asarray(q0, float)
+    for k in keep:
+        q, residual = _newton(robot, q, x[k])
+        where = f"t = {t[k]:.4g} s: x_d = ({', '.join(f'{v:.4g}' for v in x[k])})"
+        if residual > 1e-6:
+            return f"the desired task path is out of reach at {where} (inverse kinematics residual {residual:.3g})"
+        w = abs(np.linalg.det(robot.task_J(q))) / scale
+        if w < w0:
+            return (f"the desired task path comes near a singular configuration at {where}: "
+                    f"|det J| / scale = {w:.3g} < singularity.w0 = {w0:g}")
+    return None
+
+
+def _newton(robot, q, x_d, iterations: int = 30):
+    """q near q with task_x(q) = x_d (least-squares Newton steps), and the residual |task_x(q) - x_d|."""
+    for _ in range(iterations):
+        r = x_d - robot.task_x(q)
+        if np.linalg.norm(r) < 1e-12:
+            break
+        q = q + np.linalg.lstsq(robot.task_J(q), r, rcond=None)[0]
+    return q, float(np.linalg.norm(x_d - robot.task_x(q)))

@@ -168,50 +168,39 @@ class MassSpringPlant(JointStates):
 
 
 @dataclass(frozen=True)
-class ArmOnWallPlant(JointStates):
-    """The RR arm with a wall at x = wall_x: a spring of stiffness k_e along the x axis that pushes
-    the tip back when it is beyond the wall (unilateral, frictionless):
+class ArmOnWallPlant(ArmPlant):
+    """An arm (any robot) with a wall at x = wall_x: a spring of stiffness k_e along the x axis that
+    pushes the tip back when it is beyond the wall (unilateral, frictionless):
 
         F_env = (-k_e (x - wall_x)^+, 0),   H qdd + C qd + D qd + G = tau + J^T F_env
 
-    State, outputs and p as ArmPlant (p = the arm's 11 parameters, so payload events apply);
-    wall_x and k_e are fixed.  The contact force on the wall is f_e = k_e (x - wall_x)^+.  The
-    paper's arm rr only (force control along the wall is the operational-space law of eq. 12)."""
+    (J the tip position's Jacobian, 2 x n).  State, outputs, p and payload events as ArmPlant;
+    wall_x and k_e are fixed.  The contact force on the wall is f_e = k_e (x - wall_x)^+.  Force
+    control along the wall is the operational-space law of eq. 12 (rrarm.control.force)."""
 
-    params: ArmParameters = field(default_factory=ArmParameters)
-    q0: tuple = (0.0, 0.0)
-    qd0: tuple = (0.0, 0.0)
     wall_x: float = 1.0
     k_e: float = 5000.0
-    kind = "rr_arm_wall"
-    n = 2
+    kind = "arm_wall"
 
     def __post_init__(self):
+        super().__post_init__()
         if not self.k_e > 0:
             raise ValueError(f"k_e must be positive, got {self.k_e}")
 
-    @property
-    def robot(self):
-        return as_robot(self.params)
-
-    def parameter_vector(self) -> np.ndarray:
-        return self.params.vector()
-
-    payload_vector = ArmPlant.payload_vector      # the same arm (rr), the same point mass at the tip
-
     def contact_force(self, q, p):
         """f_e = k_e (x - wall_x)^+ at the tip position of q (lengths from p)."""
-        return self.k_e * ca.fmax(0, functions().fk(q, p)[0] - self.wall_x)
+        return self.k_e * ca.fmax(0, functions(self.robot.folder).fk(q, p)[0] - self.wall_x)
 
     def dynamics(self, x, tau, p):
-        q, qd = x[0:2], x[2:4]
+        n, fn = self.n, functions(self.robot.folder)
+        q, qd = x[0:n], x[n:2 * n]
         F_env = ca.vertcat(-self.contact_force(q, p), 0)
-        tau_total = tau + ca.mtimes(functions().J(q, p).T, F_env)
-        return ca.vertcat(qd, functions().forward_dynamics(q, qd, tau_total, p))
+        tau_total = tau + ca.mtimes(fn.J(q, p).T, F_env)
+        return ca.vertcat(qd, fn.forward_dynamics(q, qd, tau_total, p))
 
     def logged(self, x) -> dict:
         """f_e : contact force on the wall (the lengths do not change with a payload)."""
-        return {"f_e": self.contact_force(x[0:2], ca.DM(self.params.vector()))}
+        return {"f_e": self.contact_force(x[0:self.n], ca.DM(self.robot.p))}
 
 
 # -- the scenario side: `plant:` specs, checked against the scenario's robot ------------------------------
@@ -286,33 +275,36 @@ class MassSpringPlantSpec(Spec):
         return MassSpringPlant(self.m, self.k_e, self.x0, self.xd0)
 
 
-class ArmWallPlantSpec(Spec):
-    """The paper's arm (robot rr) pushing on a wall (force control of paper V.C)."""
+class ArmWallPlantSpec(ArmPlantSpec):
+    """The scenario's robot pushing on a wall (force control of paper V.C).  `arm_wall` is the
+    canonical name; `rr_arm_wall` (the shipped scenarios' name) is the same plant, for robot rr only."""
 
-    type: Literal["rr_arm_wall"]
-    params: dict[str, Number] = Field(default_factory=dict, description="true parameters; defaults: paper VI.B")
-    q0: Pair = (0.0, 0.0)
-    qd0: Pair = (0.0, 0.0)
+    type: Literal["arm_wall", "rr_arm_wall"]
     wall_x: Number = Field(description="the wall is the line x = wall_x [m]; it pushes the tip back for x > wall_x")
     k_e: Number = Field(gt=0, description="wall stiffness k_e [N/m]")
 
-    @field_validator("params")
-    @classmethod
-    def _check_params(cls, v):
-        rr_params(v)
-        return v
+    @model_validator(mode="after")
+    def _rr_only(self, info: ValidationInfo):
+        robot = robot_of(info)
+        if self.type == "rr_arm_wall" and robot.name != "rr":
+            raise ValueError(f"type rr_arm_wall is the wall plant of robot rr; use type arm_wall for robot {robot.name}")
+        return self
 
     @property
     def kind(self) -> str:
-        return "rr_arm_wall"
+        return "arm_wall"
 
     def build(self, robot=None):
-        return ArmOnWallPlant(rr_params(self.params), tuple(self.q0), tuple(self.qd0), self.wall_x, self.k_e)
+        robot = robot or default_robot()
+        return ArmOnWallPlant(belief(robot, self.params), self.q0, self.qd0, self.wall_x, self.k_e)
 
+
+# Tip 2 cm before the wall x = 1.1 m at height 0.3 m (rr), and with the last link at phi = 0.2 rad (planar3).
+WALL_EXAMPLE_Q0 = {2: [-0.1914, 1.5644], 3: [-0.5989, 2.4691, -1.6702]}
 
 register_plant(PlantEntry("arm", ArmPlant, ArmPlantSpec, types=("arm", "rr_arm"), payload=True, example=lambda n: {}))
 register_plant(PlantEntry("linear", LinearPlant, LinearPlantSpec, example=lambda n: {}))
 register_plant(PlantEntry("mass_spring", MassSpringPlant, MassSpringPlantSpec, task=True,
                           example=lambda n: {"m": 2.0, "k_e": 1000.0}))
-register_plant(PlantEntry("rr_arm_wall", ArmOnWallPlant, ArmWallPlantSpec, task=True, payload=True,
-                          example=lambda n: {"wall_x": 1.1, "k_e": 5000.0, "q0": [-0.1914, 1.5644]}))
+register_plant(PlantEntry("arm_wall", ArmOnWallPlant, ArmWallPlantSpec, types=("arm_wall", "rr_arm_wall"), task=True,
+                          payload=True, example=lambda n: {"wall_x": 1.1, "k_e": 5000.0, "q0": WALL_EXAMPLE_Q0[n]}))

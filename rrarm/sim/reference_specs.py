@@ -142,7 +142,7 @@ class ForceProfileSpec(Spec):
     initial: Number = Field(0.0, description="desired force before the first segment [N]")
     segments: list[Annotated[Union[ForceStepSpec, ForceRampSpec, ForceSineSpec], Field(discriminator="type")]] = \
         Field(default_factory=list, description="steps, ramps and sines in time order")
-    y_d: Number | None = Field(None, description="desired tip height along the wall [m] (plant rr_arm_wall only)")
+    y_d: Number | None = Field(None, description="desired tip height along the wall [m] (plant arm_wall only)")
 
     @model_validator(mode="after")
     def _in_order(self):
@@ -169,4 +169,4 @@ register_reference(ReferenceEntry("circle", Circle, CircleSpec, task=True,
 register_reference(ReferenceEntry("force_profile", ForceProfile, ForceProfileSpec, task=True,
                                   tags=("step", "ramp", "sine"), example=lambda n, plant: {
                                       "segments": [{"type": "step", "time": 0.05, "value": 10.0}],
-                                      **({"y_d": 0.3} if plant == "rr_arm_wall" else {})}))
+                                      **({"y_d": 0.3} if plant == "arm_wall" else {})}))

@@ -15,7 +15,7 @@ class PlantEntry:
     plant_class: type
     spec: type                 # spec.build(robot) -> plant
     types: tuple = ()          # the scenario's `type:` values (default: the kind)
-    task: bool = False         # only task-space controllers run on it (mass_spring, rr_arm_wall)
+    task: bool = False         # only task-space controllers run on it (mass_spring, arm_wall)
     payload: bool = False      # payload events apply (an arm)
     example: object = None     # (n) -> spec fields besides type, a valid plant (tests/test_conformance.py)
 

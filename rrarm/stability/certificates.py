@@ -266,6 +266,12 @@ LEMMAS = {
     "adaptive_joint_space_no_friction": ("regressor_identity", "skew_symmetry"),
     "adaptive_joint_space": ("regressor_identity_friction", "skew_symmetry"),
     "hybrid_adaptive_pid": ("regressor_identity", "skew_symmetry"),
+    # Operational space (docs/design.md §6): with a square, invertible task Jacobian J, M_x = J^-T H J^-1,
+    # V_x = J^-T (C - H J^-1 Jdot) J^-1 and Y_x = J^-T Y(q, qd, J^-1 xrd, J^-1 (xrdd - Jdot J^-1 xrd)) make
+    # Y_x theta = M_x xrdd + V_x xrd + G_x follow from eq. 21, M_x = M_x^T from H = H^T, and Mdot_x - 2 V_x =
+    # J^-T (Hdot - 2C) J^-1 + (A - A^T) skew from Hdot - 2C skew (derive/opspace.py proves this algebra on rr).
+    "adaptive_operational_space": ("regressor_identity", "skew_symmetry", "inertia_symmetric"),
+    "adaptive_force_wall": ("regressor_identity", "skew_symmetry", "inertia_symmetric"),
 }
 _LEMMA_TEXT = {"regressor_identity": "Y theta = H qrdd + C qrd + G (eq. 21)",
                "regressor_identity_friction": "Y_f theta_f = H qrdd + C qrd + G + D qrd",

@@ -11,7 +11,7 @@ import pytest
 import rrarm
 from rrarm.model.arm import SINGULAR_DET_J, ArmParameters
 from rrarm.control import ForceControl, OperationalSpace, SingularityDamping
-from rrarm.control.opspace import damped_inverse, inverse_kinematics
+from rrarm.control.task_space import damped_inverse
 from rrarm.model.symbolic import functions
 from rrarm.model.workspace import check_path
 
@@ -214,18 +214,23 @@ def test_damping_is_continuous_at_the_band_edge():
     assert float(f(0.1)) == 0.0 and float(f(0.0)) == pytest.approx(0.03**2)
 
 
-def test_inverse_kinematics_inverts_fk_on_both_branches():
-    arm = rrarm.RRArm()
+@pytest.mark.parametrize("robot", ["rr", "planar3"])
+def test_inverse_kinematics_inverts_the_task_coordinates_on_both_branches(robot):
+    """desired_of_task's q_d, qd_d, qdd_d reproduce x, xd, xdd of a random joint motion on its branch
+    (x, xd = J qd, xdd = J qdd + Jdot qd through the robot's numeric task functions)."""
+    arm = rrarm.Robot.load(robot)
+    n, m = arm.n, len(arm.theta_names)
     rng = np.random.default_rng(2)
     for elbow in (1, -1):
+        ctl = OperationalSpace(K_D=np.eye(n), lam=np.eye(n), Gamma=np.eye(m), theta_hat0=np.zeros(m), model=arm,
+                               elbow=elbow, phi_d=0.0 if n == 3 else None)
         for _ in range(10):
-            q = np.array([rng.uniform(-2, 2), elbow * rng.uniform(0.3, 2.8)])
-            qd = rng.normal(0, 1, 2)
-            qdd = rng.normal(0, 1, 2)
-            x, xd = arm.fk(q), arm.J(q) @ qd
-            xdd = arm.J(q) @ qdd + arm.Jdot(q, qd) @ qd
-            q_d, qd_d, qdd_d = (np.array(v).ravel() for v in inverse_kinematics(x, xd, xdd, arm.params, elbow,
-                                                                                 SingularityDamping()))
+            q = np.array([rng.uniform(-2, 2), elbow * rng.uniform(0.3, 2.8), *rng.uniform(-2, 2, n - 2)])
+            qd, qdd = rng.normal(0, 1, n), rng.normal(0, 1, n)
+            x, J = arm.task_x(q), arm.task_J(q)
+            xd, xdd = J @ qd, J @ qdd + arm.task_Jdot(q, qd) @ qd
+            out = ctl.desired_of_task(ca.DM(x), ca.DM(xd), ca.DM(xdd))
+            q_d, qd_d, qdd_d = (np.array(out[k]).ravel() for k in ("q_d", "qd_d", "qdd_d"))
             assert np.allclose(np.angle(np.exp(1j * (q_d - q))), 0, atol=1e-9)
             assert np.allclose(qd_d, qd, atol=1e-8) and np.allclose(qdd_d, qdd, atol=1e-7)
 
@@ -252,8 +257,11 @@ def test_force_law_Vdot_is_minus_KD_s2_at_random_states():
 def test_force_control_checks_its_shapes():
     with pytest.raises(ValueError, match="K_D must have shape"):
         ForceControl(k_e=1.0, K_D=np.eye(2), lam=np.eye(1), Gamma=np.eye(1), theta_hat0=np.zeros(1))
-    with pytest.raises(ValueError, match="Gamma must have shape"):
+    with pytest.raises(ValueError, match=r"Gamma must be 9x9 for robot rr, got shape \(1, 1\)"):
         ForceControl(k_e=1.0, K_D=np.eye(2), lam=np.eye(2), Gamma=np.eye(1), theta_hat0=np.zeros(9), wall_x=1.0)
+    with pytest.raises(ValueError, match="K_D must be 3x3 for robot planar3"):
+        ForceControl(k_e=1.0, K_D=np.eye(2), lam=np.eye(3), Gamma=np.eye(9), theta_hat0=np.zeros(9), wall_x=1.0,
+                     model=rrarm.Robot.load("planar3"), phi_d=0.0)
     with pytest.raises(ValueError, match="k_e must be positive"):
         ForceControl(k_e=0.0, K_D=np.eye(1), lam=np.eye(1), Gamma=np.eye(1), theta_hat0=np.zeros(1))
 

@@ -55,8 +55,7 @@ def refused(data) -> str:
      ["controller: gains.q1: required for robot planar3", "Table II"]),
     ({"controller": {"type": "opspace"}, "reference": {"type": "circle", "center": [0.9, 0.3], "radius": 0.2,
                                                        "period": 5.0}},
-     ["controller.type: opspace needs as many task coordinates as joints: robot planar3 has 3 joints, the tip "
-      "position 2"]),
+     ["controller.phi_d: required on robot planar3 (task coordinates x, y, phi)"]),
     ({"simulation__tau_max": [10.0, 10.0]}, ["simulation.tau_max", "3 numbers"]),
     ({"robot": "planar9"}, ["robot:", "no shipped robot 'planar9'"]),
 ])
