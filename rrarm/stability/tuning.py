@@ -44,6 +44,7 @@ __all__ = ["Loop", "JointTuning", "Target", "Tuning", "TuningError", "loop", "ta
 
 # The measured loop must meet the target to this (the solve is exact up to brentq's xtol).
 _RTOL_WC, _ATOL_PM = 1e-6, 1e-6
+_GM_AT_POLE = 1e-9
 
 
 class TuningError(ValueError):
@@ -118,6 +119,11 @@ def loop(L: control.TransferFunction) -> Loop:
     """The margins of L (control.stability_margins, all crossovers) and the poles of feedback(L, 1)."""
     gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(L, returnall=True)
     gm, wpc = np.atleast_1d(gm), np.atleast_1d(wpc)
+    # A phase crossover at an undamped plant pole (d = 0, k > 0: L is infinite there and its phase
+    # jumps by 180 deg) comes back as gm ~ 1e-15; no gain change moves a closed-loop pole through
+    # it, so it is not a margin.
+    keep = gm > _GM_AT_POLE
+    gm, wpc = gm[keep], wpc[keep]
     k = int(np.argmin(gm)) if gm.size else None
     order = np.argsort(np.atleast_1d(wgc))
     return Loop(wgc=tuple(float(w) for w in np.atleast_1d(wgc)[order]),

@@ -100,6 +100,20 @@ def test_the_loop_crosses_once_at_the_bandwidth_with_the_phase_margin(tuned):
         assert j.loop.pm == pytest.approx([t.phase_margin], abs=1e-6)
 
 
+def test_the_gain_margin_against_the_grid(tuned):
+    """The smallest gain margin 1/|L| where the phase crosses -180 deg; a crossing through an
+    undamped plant pole (|L| infinite: rr near hanging) is no margin and does not count."""
+    tuning, _ = tuned
+    for j in tuning.joints:
+        L = pid_jw(*gains(j), W) / (j.plant.m * (1j * W) ** 2 + j.plant.d * 1j * W + j.plant.k)
+        _, _, mags = crossings(L)
+        mags = mags[mags < 1e6]
+        if mags.size == 0:
+            assert j.loop.gm == math.inf
+        else:
+            assert j.loop.gm == pytest.approx(1.0 / mags.max(), rel=1e-3)      # the smallest 1/|L|
+
+
 def test_the_closed_loop_is_stable_and_its_poles_are_reported(tuned):
     tuning, _ = tuned
     for j in tuning.joints:
