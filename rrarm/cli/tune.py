@@ -41,7 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant", choices=("linear", "arm"), help="eq. 25 per joint (default), or a robot "
                     "linearised at --q0 (--robot, default rr)")
     ap.add_argument("--robot", help="a robot (shipped name or generated folder); implies --plant arm")
-    ap.add_argument("--q0", help="rest point of the linearisation, comma-separated, n values (default zeros)")
+    ap.add_argument("--q0", help="rest point of the linearisation, comma-separated, n values (default zeros); "
+                    "a leading minus needs =: --q0=-1.2,0.4")
     ap.add_argument("--bandwidth", type=float, default=10.0, help="crossover frequency w_c [rad/s] (default 10)")
     ap.add_argument("--phase-margin", type=float, default=60.0, help="phase margin [deg], in (0, 90) (default 60)")
     ap.add_argument("--N", type=float, default=100.0, help="derivative filter coefficient of eq. 27 (default 100)")
