@@ -211,8 +211,19 @@ def _render(tuning, lin) -> None:
     from rich.console import Console
     from rich.table import Table
     from rich.text import Text
-    width = None if sys.stdout.isatty() else int(os.environ.get("COLUMNS", 160))
-    console = Console(width=width, highlight=False, markup=False)
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            # rich exits with status 1 when the reader goes away (`rrarm-tune | head`); the
+            # numbers and the files are complete, so go quiet and exit 0.
+            from rrarm.cli.streams import silence_stdout
+            self.quiet = True
+            silence_stdout()
+
+    if sys.stdout is None:                  # started with stdout closed (`>&-`): nothing to show
+        return
+    columns = os.environ.get("COLUMNS", "")
+    width = None if sys.stdout.isatty() else int(columns) if columns.isdigit() else 160
+    console = _Console(width=width, highlight=False, markup=False)
     t = tuning.target
     table = Table(title=f"rrarm-tune: w_c = {t.bandwidth:g} rad/s, PM = {t.phase_margin:g} deg, N = {t.N:g}, "
                         f"Ti/Td = {t.ti_td:g}\nplant {tuning.plant}", show_lines=True)

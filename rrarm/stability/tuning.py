@@ -133,12 +133,6 @@ def loop(L: control.TransferFunction) -> Loop:
                 poles=np.sort_complex(control.feedback(L, 1).poles()))
 
 
-def pid_response(pid: PIDBlock, w) -> np.ndarray:
-    """C(j w) of eq. 27 (numpy, complex)."""
-    s = 1j * np.asarray(w, dtype=float)
-    return pid.Kp + pid.Ki / s + pid.Kd * pid.N * s / (s + pid.N)
-
-
 def tune_joint(plant: JointPlant, target: Target, joint: int = 1) -> tuple[PIDBlock, float]:
     """(C, Td): the PID of eq. 27 on r - y (positive gains) meeting the target on `plant`."""
     w, N, ratio = target.bandwidth, target.N, target.ti_td
