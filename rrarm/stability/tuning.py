@@ -149,10 +149,12 @@ def tune_joint(plant: JointPlant, target: Target, joint: int = 1) -> tuple[PIDBl
 
     lo, hi = math.log(1e-9 / w), math.log(1e9 / w)       # Td from 1e-9 to 1e9 periods / (2 pi)
     if not (phase_gap(lo) < 0.0 < phase_gap(hi)):
+        hint = ("a higher --bandwidth or a larger --phase-margin" if need < 0 else
+                "a lower --bandwidth, a smaller --phase-margin or a larger --N")
         raise TuningError("phase-margin", f"{target.phase_margin:g} deg at --bandwidth {w:g} rad/s is unreachable "
                           f"for joint {joint} (plant {plant.text()}, phase {math.degrees(np.angle(G)):.1f} deg "
                           f"there): the PID would have to add {need:.1f} deg, and with N = {N:g} it adds "
-                          f"between -90 and {top:.1f} deg")
+                          f"between -90 and {top:.1f} deg; try {hint}")
     Td = math.exp(brentq(phase_gap, lo, hi, xtol=1e-14, rtol=1e-14))
     Kp = 1.0 / abs(F(Td) * G)
     return PIDBlock(Kp=Kp, Ki=Kp / (ratio * Td), Kd=Kp * Td, N=N), Td
