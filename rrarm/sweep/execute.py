@@ -63,7 +63,7 @@ class SchedulerError(Exception):
     """The scheduler named by --scheduler / cluster: does not answer."""
 
 
-def connect(address: str | None, workers: int | None = None, timeout: float = 5.0):
+def connect(address: str | None, workers: int | None = None, timeout: float = 3.0):
     """(client, cluster or None): a distributed.Client of the scheduler at `address` (SchedulerError
     when it does not answer within `timeout` s), or of a new LocalCluster on loopback with one
     single-threaded worker process per core (or `workers` of them)."""
@@ -77,7 +77,7 @@ def connect(address: str | None, workers: int | None = None, timeout: float = 5.
             why = _first_line(exc) if not isinstance(exc, TimeoutError) else f"no answer within {timeout:g} s"
             raise SchedulerError(f"scheduler {address} does not answer ({why})") from None
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+                           host="127.0.0.1", dashboard_address=":0", silence_logs=logging.ERROR)
     try:
         return Client(cluster), cluster
     except BaseException:

@@ -27,6 +27,7 @@ from rrarm.sweep.spec import DEFAULT_MAX_RUNS, Axis, Draw, SweepError, load_swee
 
 TARGET_CHUNK_STEPS = 2.0e6     # RK4 steps per chunk: a few seconds of compiled work on one core
 MAX_CHUNK_RUNS = 50
+MIN_CHUNKS = 16                # enough chunks to keep a few workers busy (the plan cannot know how many)
 
 
 @dataclass(frozen=True)
@@ -139,8 +140,8 @@ def _check_support(base: _Base, where: str, parts: tuple, lo: float, hi: float) 
     rule = base.constraint(parts)
     if rule == "positive" and not lo > 0 or rule == "nonnegative" and not lo >= 0:
         need = "positive" if rule == "positive" else "non-negative"
-        low = "unbounded below" if lo == -math.inf else f"down to {lo:g}"
-        raise SweepError(f"{base.sweep}: {where}: {paths.text(parts)} must be {need}, but the values reach {low}")
+        low = "a normal draw is unbounded below" if lo == -math.inf else f"the values reach down to {lo:g}"
+        raise SweepError(f"{base.sweep}: {where}: {paths.text(parts)} must be {need}, but {low}")
 
 
 def _grid_points(spec, base: _Base):
@@ -208,11 +209,15 @@ def _controllers(spec, base: _Base) -> tuple:
     return tuple(labels)
 
 
-def _chunk_size(spec, base: _Base) -> int:
+def _chunk_size(spec, base: _Base, n_runs: int) -> int:
+    """Runs per chunk: the file's chunk_runs, else about TARGET_CHUNK_STEPS RK4 steps of work, but
+    at most n_runs / MIN_CHUNKS -- a function of the plan only, so chunk ids do not depend on the
+    cluster."""
     if spec.chunk_runs is not None:
         return spec.chunk_runs
     sim = base.scenario.simulation
-    return int(min(MAX_CHUNK_RUNS, max(1, round(TARGET_CHUNK_STEPS / (sim.t_final / sim.dt)))))
+    by_work = round(TARGET_CHUNK_STEPS / (sim.t_final / sim.dt))
+    return int(max(1, min(MAX_CHUNK_RUNS, by_work, math.ceil(n_runs / MIN_CHUNKS))))
 
 
 def make_plan(sweep_path, yes: bool = False) -> Plan:
@@ -258,7 +263,7 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
                 data["controller"] = data.pop("compare")[label]
             runs.append(Run(len(runs), k, label, inputs, data))
 
-    size = _chunk_size(spec, base)
+    size = _chunk_size(spec, base, len(runs))
     chunks = []
     for k, start in enumerate(range(0, len(runs), size)):
         part = runs[start:start + size]

@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Annotated, Any, Optional, Union
 
 import numpy as np
-from pydantic import Field, StrictInt, ValidationError, field_validator, model_validator
+from pydantic import Discriminator, Field, StrictInt, Tag, ValidationError, field_validator, model_validator
 
-from rrarm.model.spec_types import Number, Spec, Vector, one_line
+from rrarm.model.spec_types import Number, Spec, Vector, location, message, most_relevant
 from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
 from rrarm.sweep import paths
 from rrarm.sweep.metric_names import check_metric
@@ -123,7 +123,12 @@ class Axis(Spec):
         return list(self.scale)
 
 
-GridAxis = Union[list[Union[Number, Vector, list[Vector]]], Axis]
+# A list of values or a rule, told apart by the value's shape (not by trying both: the error
+# reported is then the one of what was meant).
+_AXIS_TAGS = ("axis-values", "axis-rule")
+GridAxis = Annotated[Union[Annotated[list[Union[Number, Vector, list[Vector]]], Tag(_AXIS_TAGS[0])],
+                           Annotated[Axis, Tag(_AXIS_TAGS[1])]],
+                     Discriminator(lambda v: _AXIS_TAGS[1] if isinstance(v, dict) else _AXIS_TAGS[0])]
 
 
 class SweepSpec(Spec):
@@ -191,15 +196,15 @@ class SweepSpec(Spec):
         return dict(self.grid) if self.grid is not None else dict(self.monte_carlo.vary)
 
 
-def _tags() -> set:
-    return set()
-
-
 def parse_sweep(data, source: str) -> SweepSpec:
+    """The validated sweep of plain data; SweepError 'source: field: reason' (rrarm.model.spec_types'
+    choice of the error to report, and its wording)."""
     try:
         return SweepSpec.model_validate(data)
     except ValidationError as exc:
-        where, msg = one_line(exc, _tags())
+        err = most_relevant(exc.errors())
+        err = {**err, "loc": tuple(p for p in err["loc"] if p not in _AXIS_TAGS)}
+        where, msg = location(err, set()), message(err)
         raise SweepError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
 
 
