@@ -23,7 +23,7 @@ from pydantic import Field, field_validator
 
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
-from rrarm.control.base import ModelBelief, gain_matrix, robot_functions, trajectory_desired
+from rrarm.control.base import ModelBelief, as_ca, gain_matrix, robot_functions, trajectory_desired
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 
@@ -37,6 +37,7 @@ class SlotineLi(ModelBelief):
     friction: bool = False
     model: object = None     # Robot or ArmParameters (rr); None: rr with the paper's defaults
     name: ClassVar[str] = "adaptive"
+    parametric: ClassVar[bool] = True     # gains, theta_hat0 and the belief's p may be symbols
 
     def __post_init__(self):
         robot = self.robot
@@ -55,7 +56,7 @@ class SlotineLi(ModelBelief):
 
     @property
     def n_states(self) -> int:
-        return len(self.theta_hat0)
+        return self.n_theta          # == len(theta_hat0) (checked); also on the symbolic twin
 
     def initial_state(self):
         return np.asarray(self.theta_hat0, float)
@@ -65,7 +66,7 @@ class SlotineLi(ModelBelief):
 
     def sliding(self, q, qd, ref):
         """(s, qrd, qrdd) of the corrected eq. 8."""
-        lam = ca.DM(self.lam)
+        lam = as_ca(self.lam)
         e, edot = q - ref["q_d"], qd - ref["qd_d"]
         qrd = ref["qd_d"] - ca.mtimes(lam, e)
         qrdd = ref["qdd_d"] - ca.mtimes(lam, edot)
@@ -74,9 +75,9 @@ class SlotineLi(ModelBelief):
     def law(self, t, q, qd, xc, ref):
         s, qrd, qrdd = self.sliding(q, qd, ref)
         fn, robot = robot_functions(self.robot), self.robot
-        Y = (fn.Y_friction if self.friction else fn.Y)(q, qd, qrd, qrdd, ca.DM(robot.p))
-        tau = ca.mtimes(Y, xc) - ca.mtimes(ca.DM(self.K_D), s)
-        theta_hat_dot = -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Y.T, s))
+        Y = (fn.Y_friction if self.friction else fn.Y)(q, qd, qrd, qrdd, as_ca(robot.p))
+        tau = ca.mtimes(Y, xc) - ca.mtimes(as_ca(self.K_D), s)
+        theta_hat_dot = -ca.mtimes(as_ca(self.Gamma), ca.mtimes(Y.T, s))
         return tau, theta_hat_dot
 
     desired = staticmethod(trajectory_desired)

@@ -23,6 +23,40 @@ class Controller(Protocol):
     def desired(self, t, xc, ref) -> dict: ...
 
 
+# -- numbers or symbols: one law body for both -------------------------------------------------
+# The simulator compiles one closed loop per *structure* and passes every number (gains, the
+# belief's parameters, reference amplitudes) in as an input (rrarm.sim.twin): it builds the law
+# from a twin of the controller whose float and array fields are CasADi symbols.  A class opts in
+# with ``parametric = True``; its law must then read its numbers through `as_ca` (never
+# ca.DM(...), float(...), numpy, or a Python `if` on a number).  A class without it keeps its
+# numbers baked into the compiled code, and they go into the cache key.
+def as_ca(value):
+    """A gain, vector or tuple of numbers as a CasADi matrix: SX / MX / DM pass through (a
+    symbolic twin's field), a tuple of numbers or symbols becomes a column, numbers a DM."""
+    if isinstance(value, (ca.SX, ca.MX, ca.DM)):
+        return value
+    if isinstance(value, (tuple, list)) and any(isinstance(v, (ca.SX, ca.MX)) for v in value):
+        return ca.vertcat(*value)
+    return ca.DM(np.asarray(value, dtype=float))
+
+
+class SymbolicRobot:
+    """The twin of a controller's belief (a Robot): the same robot (folder, n, names), its
+    parameter vector p a CasADi symbol.  What a law reads of its model: folder, name, n,
+    parameter_names, theta_names, p."""
+
+    symbolic = True
+
+    def __init__(self, robot, p):
+        self.folder, self.name, self.n = robot.folder, robot.name, robot.n
+        self.parameter_names, self.theta_names = robot.parameter_names, robot.theta_names
+        self.theta_friction_names = robot.theta_friction_names
+        self.p = p
+
+    def has(self, function: str) -> bool:
+        from rrarm.model.generated import manifest
+        info = manifest(self.folder)
+        return info["prefix"] + function in info["functions"]
 
 
 def gain_matrix(value, n: int, name: str, robot: str | None = None) -> np.ndarray:
@@ -50,6 +84,8 @@ class ModelBelief:
 
     @property
     def robot(self):
+        if isinstance(self.model, SymbolicRobot):      # inside the compiled loop (rrarm.sim.twin)
+            return self.model
         from rrarm.model.arm import as_robot
         return as_robot(self.model)
 

@@ -21,7 +21,7 @@ from pydantic import Field, field_validator
 from rrarm.model.arm import ArmParameters
 from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Gain, Number, Spec
-from rrarm.control.base import (ModelBelief, Stateless, gain_matrix, no_states, robot_functions,
+from rrarm.control.base import (ModelBelief, Stateless, as_ca, gain_matrix, no_states, robot_functions,
                                 trajectory_desired)
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
@@ -33,15 +33,16 @@ class ComputedTorque(ModelBelief, Stateless):
     K_D: np.ndarray
     model: object = field(default_factory=ArmParameters)   # Robot or ArmParameters (rr)
     name: ClassVar[str] = "computed_torque"
+    parametric: ClassVar[bool] = True
 
     def __post_init__(self):
         self._check_joint_gains("K_P", "K_D")
 
     def law(self, t, q, qd, xc, ref):
         e, edot = q - ref["q_d"], qd - ref["qd_d"]
-        v = ref["qdd_d"] - ca.mtimes(ca.DM(self.K_D), edot) - ca.mtimes(ca.DM(self.K_P), e)
+        v = ref["qdd_d"] - ca.mtimes(as_ca(self.K_D), edot) - ca.mtimes(as_ca(self.K_P), e)
         # inverse_dynamics = H v + (C + D) qd + G, with the believed parameters.
-        return robot_functions(self.robot).inverse_dynamics(q, qd, v, self.robot.p), no_states()
+        return robot_functions(self.robot).inverse_dynamics(q, qd, v, as_ca(self.robot.p)), no_states()
 
     desired = staticmethod(trajectory_desired)
 

@@ -11,6 +11,7 @@ which supplies x_m as (q_d, qd_d) and r.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar
 
 import casadi as ca
@@ -19,7 +20,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from rrarm.model.spec_types import Gain, Number, Spec
-from rrarm.control.base import gain_matrix, trajectory_desired
+from rrarm.control.base import as_ca, gain_matrix, trajectory_desired
 from rrarm.control.specs import sized
 
 
@@ -32,6 +33,9 @@ class LinearMRAC:
     k0: tuple = (0.0, 0.0, 0.0)     # initial (k_x1, k_x2, k_r), same for every joint
     n: int = 2                      # joints: one copy of eq. 25 (and of this law) per joint
     name: ClassVar[str] = "linear_mrac"
+    parametric: ClassVar[bool] = True
+    # P solves a Lyapunov equation of the numbers (SciPy): the twin gets P b as its own input.
+    derived_inputs: ClassVar[tuple] = ("Pb",)
 
     @property
     def n_states(self) -> int:
@@ -53,15 +57,20 @@ class LinearMRAC:
     def state_names(self):
         return [f"k_{n}_{j + 1}" for j in range(self.n) for n in ("x1", "x2", "r")]
 
+    @cached_property
+    def Pb(self) -> np.ndarray:
+        """P b with b = (0, 1): the column of P the adaptation law uses."""
+        return self.P[:, 1]
+
     def law(self, t, q, qd, xc, ref):
-        Pb = self.P[:, 1]            # P b with b = (0, 1)
+        Pb = as_ca(self.Pb)
         u, k_dot = [], []
         for j in range(self.n):
             k = xc[3 * j:3 * j + 3]
             phi = ca.vertcat(q[j], qd[j], ref["r"][j])
             e = ca.vertcat(q[j] - ref["q_d"][j], qd[j] - ref["qd_d"][j])
             u.append(ca.dot(k, phi))
-            k_dot.append(-self.gamma * phi * ca.dot(e, ca.DM(Pb)))
+            k_dot.append(-self.gamma * phi * ca.dot(e, Pb))
         return ca.vertcat(*u), ca.vertcat(*k_dot)
 
     desired = staticmethod(trajectory_desired)

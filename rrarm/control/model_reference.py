@@ -26,6 +26,7 @@ class ReferenceModel:
     a_m1: float = 8.0
     a_m0: float = 25.0
     b_m: float = 1.0
+    parametric: ClassVar[bool] = True
 
     def derivatives(self, x_m, r):
         """(yd_m, ydd_m) for x_m = (y_m1..y_mn, yd_m1..yd_mn)."""
@@ -39,6 +40,7 @@ class ModelReference:
     inner: Controller
     model: ReferenceModel = ReferenceModel()
     name: ClassVar[str] = "model_reference"
+    parametric: ClassVar[bool] = True
 
     @property
     def n(self) -> int:
@@ -73,6 +75,7 @@ class Sum:
 
     parts: tuple
     name: ClassVar[str] = "sum"
+    parametric: ClassVar[bool] = True
 
     @property
     def n(self) -> int:

@@ -21,7 +21,7 @@ from pydantic import Field, field_validator
 from rrarm.model.arm import ArmParameters
 from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
-from rrarm.control.base import (ModelBelief, Stateless, gain_matrix, no_states, robot_functions,
+from rrarm.control.base import (ModelBelief, Stateless, as_ca, gain_matrix, no_states, robot_functions,
                                 trajectory_desired)
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
@@ -34,15 +34,16 @@ class PD(ModelBelief, Stateless):
     gravity_compensation: bool = False
     model: object = field(default_factory=ArmParameters)   # the controller's belief: Robot or ArmParameters (rr)
     name: ClassVar[str] = "pd"
+    parametric: ClassVar[bool] = True
 
     def __post_init__(self):
         self._check_joint_gains("K_P", "K_D")
 
     def law(self, t, q, qd, xc, ref):
         e = q - ref["q_d"]
-        tau = -ca.mtimes(ca.DM(self.K_P), e) - ca.mtimes(ca.DM(self.K_D), qd)
+        tau = -ca.mtimes(as_ca(self.K_P), e) - ca.mtimes(as_ca(self.K_D), qd)
         if self.gravity_compensation:
-            tau = tau + robot_functions(self.robot).G(q, self.robot.p)
+            tau = tau + robot_functions(self.robot).G(q, as_ca(self.robot.p))
         return tau, no_states()
 
     desired = staticmethod(trajectory_desired)

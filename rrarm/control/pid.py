@@ -33,6 +33,7 @@ class PIDBlock:
     Ki: float
     Kd: float
     N: float
+    parametric: ClassVar[bool] = True
 
     def tf(self):
         """C(s) as a control.TransferFunction (without the filter factor when Kd = 0)."""
@@ -67,6 +68,7 @@ def block_names(n: int) -> tuple:
 class PID:
     blocks: dict            # q1..qn, qd1..qdn -> PIDBlock (n = 2: BLOCKS, Table II)
     name: ClassVar[str] = "pid"
+    parametric: ClassVar[bool] = True
 
     def __post_init__(self):
         if set(self.blocks) != set(block_names(self.n)):

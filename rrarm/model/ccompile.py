@@ -111,6 +111,16 @@ def _compile(cc: str, sources, output, include_dirs, flags, cwd=None) -> list[st
     return cmd
 
 
+def find_library(kind: str, key: str, name: str, sources_hash: str) -> Path | None:
+    """The verified library ``<cache>/<kind>/<key>/<name>`` (or in this process's fallback
+    folder) if one is in place, else None; never builds.  A caller that finds none builds its
+    sources and calls cached_library with the same key and hash."""
+    for root in (cache_root(), _process_dir):
+        if root is not None and verified(root / kind / key / name, key, sources_hash):
+            return root / kind / key / name
+    return None
+
+
 def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=(), written=None,
                    include_dirs=(), flags=CFLAGS) -> Path:
     """The verified library ``<cache>/<kind>/<key>/<name>``, built first if it is missing or fails

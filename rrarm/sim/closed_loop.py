@@ -1,27 +1,49 @@
 """Plant + controller + reference composed into one closed-loop ODE, discretised by RK4 and
-compiled (docs/design.md §5).
+compiled (docs/design.md §5), once per *structure*.
 
 The integrated vector is z = (x_plant, x_controller, n, p): n counts steps (t = n dt, exact in
 floating point) and p holds the plant's true parameters, carried unchanged so that an event
-(a payload grasped at time T) changes them between chunks without recompiling.
+(a payload grasped at time T) changes them between chunks without recompiling.  Every other
+number of the run -- the controller's gains, its belief's parameters, the reference's
+amplitudes and periods, the torque limits -- is the second input w of every function: the law is
+built from symbolic twins of the controller and the reference (rrarm.sim.twin), so runs that
+differ only in numbers share one compiled loop (rrarm.sim.loop_cache, keyed by the structure).
 
-    step:   z -> z after one RK4 step of  xdot = f(x, t, p)
-    sample: step.fold(k)               one output sample = k steps, intermediate steps discarded
-    chunk:  sample.mapaccum(M)         M samples in one call, kept
+    step:   (z, w) -> z after one RK4 step of  xdot = f(x, t, p, w)
+    sample: (z, w) -> k steps later             one output sample, intermediate steps discarded
+    chunk:  (z, w) -> (nz, M)                   M samples in one call, kept
 """
 from __future__ import annotations
 
 import hashlib
+import sys
 from dataclasses import dataclass
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from rrarm.model.ccompile import cached_library
+from rrarm.sim import loop_cache, twin
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
 LOOP_FLAGS = ("-O3", "-fPIC", "-shared")
+# Modules whose code builds every loop (their source is part of the cache key).
+LOOP_MODULES = ("rrarm.sim.closed_loop", "rrarm.sim.twin", "rrarm.control.base", "rrarm.model.symbolic",
+                "rrarm.model.generated")
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What one compiled loop serves.  digest: the cache key (None: not cacheable, built for its
+    run only); signal_digest: the same without the time grid (the logged signals' layout);
+    w: this run's numbers; sizes: the lengths of w's parts (controller, reference, tau_max)."""
+
+    digest: str | None
+    signal_digest: str | None
+    w: np.ndarray
+    sizes: tuple
+    parametric: bool
+    constants: bool = True            # some numbers are constants of the code (a part not parametric)
 
 
 @dataclass(frozen=True)
@@ -33,16 +55,17 @@ class ClosedLoop:
     steps_per_sample: int = 10
     samples_per_chunk: int = 500
     tau_max: tuple | None = None      # symmetric torque saturation per joint
+    parametric: bool = True           # False: every number baked into the code (and into the key)
 
-    @property
+    @cached_property
     def nx(self) -> int:
         return self.plant.n_states + self.controller.n_states
 
-    @property
+    @cached_property
     def n_p(self) -> int:
         return len(self.plant.parameter_vector())
 
-    @property
+    @cached_property
     def nz(self) -> int:
         return self.nx + 1 + self.n_p
 
@@ -50,153 +73,240 @@ class ClosedLoop:
         return np.concatenate([self.plant.initial_state(), self.controller.initial_state(), [0.0],
                                self.plant.parameter_vector()])
 
+    # -- the structure and its numbers -------------------------------------------------------------
+    @cached_property
+    def structure(self) -> Structure:
+        try:
+            return self._structure(self.parametric)
+        except twin.Unkeyable:
+            return Structure(None, None, np.zeros(0), (0, 0, 0), False, True)
+
+    def _structure(self, parametric: bool) -> Structure:
+        version = sys.modules["rrarm"].__version__      # the package (a parent: always imported)
+        parts, values, modules, constants = [], [], set(LOOP_MODULES), False
+        for obj in (self.controller, self.reference):
+            key, w, mods, const = twin.describe(obj) if parametric else twin.describe_exact(obj)
+            parts.append(key)
+            values.append(w)
+            modules |= mods
+            constants |= const
+        if self.tau_max is None:
+            parts.append(("saturation", False))
+            values.append(np.zeros(0))
+        else:
+            lim = np.asarray(self.tau_max, float)
+            parts.append(("saturation", True, lim.shape) if parametric else ("saturation", twin.exact(lim)))
+            values.append(lim if parametric else np.zeros(0))
+        plant, mods = twin.plant_key(self.plant)
+        modules |= mods
+        code = tuple(sorted((m, twin.module_digest(m)) for m in modules))
+        what = ("rrarm closed loop", version, ca.__version__, LOOP_FLAGS, code, plant, *parts,
+                self.nx, self.n_p)
+        grid = (float(self.dt).hex(), int(self.steps_per_sample), int(self.samples_per_chunk))
+        return Structure(hashlib.sha256(repr((what, grid)).encode()).hexdigest(),
+                         hashlib.sha256(repr(what).encode()).hexdigest(),
+                         np.concatenate(values), tuple(len(v) for v in values), parametric, constants)
+
+    @property
+    def w(self) -> np.ndarray:
+        """This run's numbers, the second input of every loop function."""
+        return self.structure.w
+
+    @property
+    def nw(self) -> int:
+        return len(self.structure.w)
+
+    # -- the expression graph (built on a cache miss only) -----------------------------------------
+    @cached_property
+    def _symbolic(self) -> tuple:
+        """(controller, reference, torque limit, w): twins over the symbol w, or the numeric
+        objects themselves when the loop is not parametric."""
+        w = ca.SX.sym("w", self.nw)
+        lim = None
+        if self.structure.parametric:
+            nc, nr, nt = self.structure.sizes
+            controller, reference = twin.twin(self.controller, w[0:nc]), twin.twin(self.reference, w[nc:nc + nr])
+            if self.tau_max is not None:
+                lim = w[nc + nr:nc + nr + nt]
+        else:
+            controller, reference = self.controller, self.reference
+            if self.tau_max is not None:
+                lim = ca.DM(np.asarray(self.tau_max, float))
+        return controller, reference, lim, w
+
     def _law(self, x, t):
+        controller, reference, lim, _ = self._symbolic
         xp, xc = x[: self.plant.n_states], x[self.plant.n_states:]
         q, qd = self.plant.outputs(xp)
-        ref = self.reference.signals(t)
+        ref = reference.signals(t)
         if hasattr(self.plant, "measured"):   # sensor signals beside q, qd (e.g. a contact force)
             ref = {**ref, **self.plant.measured(xp)}
-        tau, xc_dot = self.controller.law(t, q, qd, xc, ref)
-        if self.tau_max is not None:
-            lim = ca.DM(self.tau_max)
+        tau, xc_dot = controller.law(t, q, qd, xc, ref)
+        if lim is not None:
             tau = ca.fmin(ca.fmax(tau, -lim), lim)
         return q, qd, ref, tau, xc_dot
 
     @cached_property
     def ode(self) -> ca.Function:
-        """f(x, t, p) -> xdot."""
+        """f(x, t, p, w) -> xdot."""
+        loop_cache.count("graphs")
+        w = self._symbolic[3]
         x, t, p = ca.SX.sym("x", self.nx), ca.SX.sym("t"), ca.SX.sym("p", self.n_p)
         _, _, _, tau, xc_dot = self._law(x, t)
         xp_dot = self.plant.dynamics(x[: self.plant.n_states], tau, p)
-        return ca.Function("rrarm_cl_ode", [x, t, p], [ca.vertcat(xp_dot, xc_dot)], ["x", "t", "p"], ["xdot"])
+        return ca.Function("rrarm_cl_ode", [x, t, p, w], [ca.vertcat(xp_dot, xc_dot)], ["x", "t", "p", "w"], ["xdot"])
 
     @cached_property
     def _logged(self) -> tuple:
         """(x, t, tau, desired, extra): the symbols and the logged expressions.  extra holds the
         optional plant.logged(x_plant) and controller.logged(t, q, qd, xc, ref) signals (task-space
         position, contact force, det J, ...)."""
+        controller = self._symbolic[0]
         x, t = ca.SX.sym("x", self.nx), ca.SX.sym("t")
         q, qd, ref, tau, _ = self._law(x, t)
         xc = x[self.plant.n_states:]
-        des = self.controller.desired(t, xc, ref)
+        des = controller.desired(t, xc, ref)
         extra = {}
         if hasattr(self.plant, "logged"):
             extra.update(self.plant.logged(x[: self.plant.n_states]))
-        if hasattr(self.controller, "logged"):
-            extra.update(self.controller.logged(t, q, qd, xc, ref))
+        if hasattr(controller, "logged"):
+            extra.update(controller.logged(t, q, qd, xc, ref))
         clash = sorted(set(extra) & {"tau", *des})
         if clash:
             raise ValueError(f"logged signals {clash} clash with the desired signals")
         return x, t, tau, des, extra
 
-    @property
-    def extra_signal_names(self) -> tuple:
-        """Names of the plant's and controller's extra logged signals (SimResult.signals)."""
-        return tuple(self._logged[4])
-
     @cached_property
     def signals(self) -> ca.Function:
-        """(x, t) -> named logged signals: tau (applied), q_d, qd_d, qdd_d (and any other entries
-        of controller.desired), then the extra_signal_names."""
+        """(state, time, w) -> named logged signals: tau (applied), q_d, qd_d, qdd_d (and any other
+        entries of controller.desired), then the extra signals."""
         x, t, tau, des, extra = self._logged
         names = ["tau", *des, *extra]
         # Inputs named state/time, so that a logged signal may be called x (the tip position).
-        return ca.Function("rrarm_cl_signals", [x, t], [tau, *des.values(), *extra.values()], ["state", "time"], names)
+        return ca.Function("rrarm_cl_signals", [x, t, self._symbolic[3]], [tau, *des.values(), *extra.values()],
+                           ["state", "time", "w"], names)
+
+    @cached_property
+    def extra(self) -> ca.Function:
+        """w -> one empty output per extra logged signal, named by it: the split of the signals
+        into desired and extra, kept inside the compiled library."""
+        names = list(self._logged[4])
+        w = self._symbolic[3]
+        return ca.Function("rrarm_cl_extra", [w], [ca.SX(0, 1) for _ in names], ["w"], names)
 
     @cached_property
     def step(self) -> ca.Function:
         """One classical RK4 step on z."""
-        z = ca.SX.sym("z", self.nz)
+        z, w = ca.SX.sym("z", self.nz), ca.SX.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
         h, t = self.dt, z[self.nx] * self.dt
         f = self.ode
-        k1 = f(x, t, p)
-        k2 = f(x + h / 2 * k1, t + h / 2, p)
-        k3 = f(x + h / 2 * k2, t + h / 2, p)
-        k4 = f(x + h * k3, t + h, p)
+        k1 = f(x, t, p, w)
+        k2 = f(x + h / 2 * k1, t + h / 2, p, w)
+        k3 = f(x + h / 2 * k2, t + h / 2, p, w)
+        k4 = f(x + h * k3, t + h, p, w)
         x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return ca.Function("rrarm_cl_step", [z], [ca.vertcat(x_next, n + 1, p)], ["z"], ["z_next"])
+        return ca.Function("rrarm_cl_step", [z, w], [ca.vertcat(x_next, n + 1, p)], ["z", "w"], ["z_next"])
 
     @cached_property
     def sample(self) -> ca.Function:
-        return ca.Function("rrarm_cl_sample", [z := ca.MX.sym("z", self.nz)],
-                           [self.step.fold(self.steps_per_sample)(z)], ["z"], ["z_next"])
+        # A chain of k step calls that all read the same w (mapaccum / fold would copy w per step).
+        z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
+        out = z
+        for _ in range(self.steps_per_sample):
+            out = self.step(out, w)
+        return ca.Function("rrarm_cl_sample", [z, w], [out], ["z", "w"], ["z_next"])
 
     @cached_property
     def chunk(self) -> ca.Function:
-        # Wrapped under a fixed name: mapaccum renames (or returns `sample` itself) for some M.
-        z = ca.MX.sym("z", self.nz)
-        return ca.Function("rrarm_cl_chunk", [z], [self.sample.mapaccum(self.samples_per_chunk)(z)], ["z"], ["Z"])
+        z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
+        outs, out = [], z
+        for _ in range(self.samples_per_chunk):
+            out = self.sample(out, w)
+            outs.append(out)
+        return ca.Function("rrarm_cl_chunk", [z, w], [ca.horzcat(*outs)], ["z", "w"], ["Z"])
 
-    @cached_property
+    @property
     def signal_layout(self) -> tuple:
         """((name, size), ...) of the rows of signal_vector, in the order of `signals`."""
-        f = self.signals
-        return tuple((f.name_out(i), f.numel_out(i)) for i in range(f.n_out()))
+        return loop_cache.layout(self)[0]
+
+    @property
+    def extra_signal_names(self) -> tuple:
+        """Names of the plant's and controller's extra logged signals (SimResult.signals)."""
+        return loop_cache.layout(self)[1]
 
     @property
     def stored_columns(self) -> int:
         """float64 values simulate() stores per sample: z (states, step counter, plant parameters)
-        and the logged signals (building their expressions, compiling nothing)."""
+        and the logged signals (their expressions built once per structure, compiling nothing)."""
         return self.nz + sum(size for _, size in self.signal_layout)
 
     @cached_property
     def signal_vector(self) -> ca.Function:
-        """z -> all logged signals stacked in one column (t = n dt from z, like the step)."""
-        z = ca.SX.sym("z", self.nz)
-        outs = self.signals(z[: self.nx], z[self.nx] * self.dt)
+        """(z, w) -> all logged signals stacked in one column (t = n dt from z, like the step)."""
+        z, w = ca.SX.sym("z", self.nz), ca.SX.sym("w", self.nw)
+        outs = self.signals(z[: self.nx], z[self.nx] * self.dt, w)
         outs = outs if isinstance(outs, (list, tuple)) else [outs]
-        return ca.Function("rrarm_cl_sig", [z], [ca.vertcat(*(ca.vec(o) for o in outs))], ["z"], ["s"])
+        return ca.Function("rrarm_cl_sig", [z, w], [ca.vertcat(*(ca.vec(o) for o in outs))], ["z", "w"], ["s"])
 
     @cached_property
     def signal_chunk(self) -> ca.Function:
-        """The signals of a whole chunk's samples: (nz, M) -> (n_sig, M)."""
-        Z = ca.MX.sym("Z", self.nz, self.samples_per_chunk)
-        return ca.Function("rrarm_cl_sig_chunk", [Z], [self.signal_vector.map(self.samples_per_chunk)(Z)],
-                           ["Z"], ["S"])
+        """The signals of a whole chunk's samples: ((nz, M), w) -> (n_sig, M)."""
+        M = self.samples_per_chunk
+        Z, w = ca.MX.sym("Z", self.nz, M), ca.MX.sym("w", self.nw)
+        mapped = self.signal_vector.map("rrarm_cl_sig_map", "serial", M, [1], [])   # w shared, not repeated
+        return ca.Function("rrarm_cl_sig_chunk", [Z, w], [mapped(Z, w)], ["Z", "w"], ["S"])
 
     def functions(self) -> "LoopFunctions":
-        """The loop's functions as CasADi evaluates them (no compilation)."""
-        return LoopFunctions(self.chunk, self.sample, self.signal_chunk, self.signal_vector)
+        """The loop's functions as CasADi evaluates them (no compilation), once per structure."""
+        return loop_cache.functions(self, compiled=False)
 
     def compiled(self) -> "LoopFunctions":
-        """The same functions as compiled code, built once per distinct closed loop and cached by
-        the hash of the generated C.  Raises rrarm.model.ccompile.CompilerError without a compiler."""
-        cg = ca.CodeGenerator("rrarm_closed_loop.c")
-        for f in self.functions():
-            cg.add(f)
-        source = cg.dump()
-        digest = hashlib.sha256(source.encode()).hexdigest()
-        # The full source hash goes into the record: a library copied in from another loop's
-        # folder (with or without its record) fails the check and is rebuilt before ca.external
-        # loads it.  The C file is kept beside the library for inspection.
-        lib = cached_library("closed_loop", digest[:20], "rrarm_closed_loop.so", digest,
-                             written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS)
-        return LoopFunctions(*(ca.external(f.name(), str(lib)) for f in self.functions()))
+        """The same functions as compiled code, built once per structure and cached by its key
+        (in this process, and as a verified library on disk).  Raises
+        rrarm.model.ccompile.CompilerError without a compiler."""
+        return loop_cache.functions(self, compiled=True)
+
+    def resolved(self) -> "ClosedLoop":
+        """The loop whose functions (and w) a run uses: this one, or the same with every number
+        baked in when the controller's law did not build on symbols (loop_cache)."""
+        return loop_cache.resolved(self)
 
 
 @dataclass(frozen=True)
 class LoopFunctions:
-    """chunk: z -> (nz, M) states; sample: z -> z one output sample later; signal_chunk:
-    (nz, M) -> (n_sig, M); signal_vector: z -> (n_sig,)."""
+    """chunk: (z, w) -> (nz, M) states; sample: (z, w) -> z one output sample later;
+    signal_chunk: ((nz, M), w) -> (n_sig, M); signal_vector: (z, w) -> (n_sig,); signals: the
+    named signals (the layout); extra: the names of the extra signals."""
 
     chunk: ca.Function
     sample: ca.Function
     signal_chunk: ca.Function
     signal_vector: ca.Function
+    signals: ca.Function
+    extra: ca.Function
 
     def __iter__(self):
-        return iter((self.chunk, self.sample, self.signal_chunk, self.signal_vector))
+        return iter((self.chunk, self.sample, self.signal_chunk, self.signal_vector, self.signals, self.extra))
+
+    @property
+    def layout(self) -> tuple:
+        f = self.signals
+        return (tuple((f.name_out(i), f.numel_out(i)) for i in range(f.n_out())),
+                tuple(self.extra.name_out()))
 
 
 def buffered(f: ca.Function):
-    """call(a, out): evaluate a one-input, one-output Function from and into numpy buffers
-    (C-contiguous float64; a (M, n) row block is CasADi's column-major (n, M)), without CasADi's
-    per-call conversion of numpy arrays."""
+    """call(*inputs, out): evaluate a one-output Function from and into numpy buffers (C-contiguous
+    float64; a (M, n) row block is CasADi's column-major (n, M)), without CasADi's per-call
+    conversion of numpy arrays."""
     buf, evaluate = f.buffer()
+    n_in = f.n_in()
 
-    def call(a: np.ndarray, out: np.ndarray) -> None:
-        buf.set_arg(0, memoryview(a))
-        buf.set_res(0, memoryview(out))
+    def call(*arrays) -> None:
+        for i in range(n_in):
+            buf.set_arg(i, memoryview(arrays[i]))
+        buf.set_res(0, memoryview(arrays[n_in]))
         evaluate()
     return call

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from rrarm.control.base import as_ca
+
 
 @dataclass(frozen=True)
 class Sinusoid:
@@ -17,6 +19,7 @@ class Sinusoid:
 
     amplitude: tuple = (0.4, -0.5)
     omega: tuple = (0.4 * np.pi, 0.5 * np.pi)
+    parametric = True        # amplitudes and frequencies may be symbols (rrarm.sim.twin)
 
     def __post_init__(self):
         if len(self.amplitude) != len(self.omega):
@@ -28,7 +31,7 @@ class Sinusoid:
         return len(self.amplitude)
 
     def signals(self, t) -> dict:
-        A, w = ca.DM(self.amplitude), ca.DM(self.omega)
+        A, w = as_ca(self.amplitude), as_ca(self.omega)
         return {"q_d": A * ca.sin(w * t), "qd_d": A * w * ca.cos(w * t), "qdd_d": -A * w**2 * ca.sin(w * t)}
 
     def time_scales(self) -> list:
@@ -41,6 +44,7 @@ class Setpoint:
     """A constant desired position (regulation, PD of eqs. 1-4)."""
 
     q_d: tuple = (0.0, 0.0)
+    parametric = True
 
     @property
     def n(self) -> int:
@@ -48,7 +52,7 @@ class Setpoint:
 
     def signals(self, t) -> dict:
         z = ca.DM.zeros(self.n)
-        return {"q_d": ca.DM(self.q_d) + 0 * t, "qd_d": z + 0 * t, "qdd_d": z + 0 * t}
+        return {"q_d": as_ca(self.q_d) + 0 * t, "qd_d": z + 0 * t, "qdd_d": z + 0 * t}
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,7 @@ class Pulse:
     period: float = 100.0
     width: float = 50.0
     delay: float = 0.0
+    parametric = True
 
     def __call__(self, t):
         phase = ca.fmod(t - self.delay, self.period)
@@ -92,6 +97,7 @@ class PulseTrains:
     PulseTrains(r1, r2)); the trains are also attributes r1, r2, ..."""
 
     trains: tuple
+    parametric = True
 
     def __init__(self, *trains: Pulse):
         if not trains:
@@ -127,13 +133,14 @@ class Circle:
     radius: float = 0.2
     period: float = 5.0
     phase: float = 0.0
+    parametric = True
 
     def signals(self, t) -> dict:
         w = 2 * np.pi / self.period
         phi = self.phase + w * t
         c, s = ca.cos(phi), ca.sin(phi)
         r = self.radius
-        return {"x_d": ca.DM(self.center) + r * ca.vertcat(c, s), "xd_d": r * w * ca.vertcat(-s, c),
+        return {"x_d": as_ca(self.center) + r * ca.vertcat(c, s), "xd_d": r * w * ca.vertcat(-s, c),
                 "xdd_d": -r * w**2 * ca.vertcat(c, s)}
 
     def time_scales(self) -> list:

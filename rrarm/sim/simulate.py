@@ -36,28 +36,38 @@ class ParameterEvent:
 def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, output_dt: float = 1e-2,
              events: tuple = (), tau_max=None, state_bound: float = 1e6, progress: bool = False,
              compiled: bool = True, samples_per_chunk: int = 500, name: str = "run",
-             max_memory_mb: float = limits.MAX_MEMORY_MB) -> SimResult:
+             max_memory_mb: float = limits.MAX_MEMORY_MB, parametric: bool = True) -> SimResult:
     """Simulate the closed loop from t = 0 to t_final with fixed-step RK4 of step dt, storing one
     sample every output_dt.  Event times must be multiples of output_dt.
 
     Refused up front, with a ValueError naming the argument (rrarm.sim.limits): more than
     MAX_RK4_STEPS steps, a reference time scale shorter than MIN_STEPS_PER_PERIOD steps, and
     stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays and one
-    chunk of states and signals, nothing else that grows with the number of samples."""
+    chunk of states and signals, nothing else that grows with the number of samples.
+
+    The compiled loop is shared by every run of the same structure (rrarm.sim.loop_cache): a
+    changed gain, belief, reference amplitude, torque limit or initial state does not recompile.
+    parametric=False bakes every number into the code instead (one loop per set of numbers: the
+    old behaviour, kept to check the shared loop against)."""
     k, n_samples = grid.check_grid(t_final, dt, output_dt)    # the one check of the grid (rrarm.sim.grid)
     limits.check_steps(t_final, dt)
     limits.check_reference(reference, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
+    # One compiled loop per structure (rrarm.sim.loop_cache): a run that changes only numbers
+    # (gains, belief, reference amplitudes, torque limits) reuses it, with its numbers as input w.
     loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
                       samples_per_chunk=min(samples_per_chunk, n_samples),
-                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n))
+                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n),
+                      parametric=parametric).resolved()
     limits.check_memory(n_samples + 1, loop.stored_columns, budget, "t_final", "raise max_memory_mb")
     stops = {}
     for ev in events:
         stops[grid.event_sample(ev.time, output_dt, t_final)] = ev
     stop_at = sorted(stops)
     fns = _functions(loop, compiled)
+    loop = loop.resolved()           # baked-in numbers if the law just failed on symbols
     chunk, sample = buffered(fns.chunk), buffered(fns.sample)
+    w = np.ascontiguousarray(loop.w)
 
     # B holds one chunk: row 0 is z at sample i, rows 1..M the M samples after it; a block of M
     # rows is the (nz, M) column-major output of a chunk.  Samples go into the result a block at a
@@ -65,7 +75,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     M = loop.samples_per_chunk
     B = np.empty((M + 1, loop.nz))
     B[0] = loop.initial()
-    store = _Store(loop, fns, n_samples + 1, name, tuple(events))
+    store = _Store(loop, fns, n_samples + 1, name, tuple(events), w)
     p_slice = slice(loop.nx + 1, loop.nz)
     i = 0
     with _progress(progress, n_samples, name) as advance:
@@ -76,11 +86,11 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
             later = bisect.bisect_right(stop_at, i)
             stop = stop_at[later] if later < len(stop_at) else n_samples
             if stop - i >= M:
-                chunk(B[0], B[1:1 + M])
+                chunk(B[0], w, B[1:1 + M])
                 k = M
             else:
                 for j in range(stop - i):
-                    sample(B[j], B[j + 1])
+                    sample(B[j], w, B[j + 1])
                 k = stop - i
             _check(B[1:1 + k, : loop.nx], (i + 1 + np.arange(k)) * output_dt, state_bound)
             store.put(i, B[:k])          # samples i .. i + k - 1 (sample i + k may still get an event)
@@ -106,15 +116,15 @@ class _Store:
     block (it owns the layout of z and of the signals) is copied into arrays of all N samples,
     allocated at the first block -- every ndarray field, and every ndarray of a dict field."""
 
-    def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple):
-        self.loop, self.n, self.name, self.events = loop, n, name, events
+    def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple, w: np.ndarray):
+        self.loop, self.n, self.name, self.events, self.w = loop, n, name, events, w
         self.block, self.single = buffered(fns.signal_chunk), buffered(fns.signal_vector)
         self.S = np.empty((loop.samples_per_chunk, sum(size for _, size in loop.signal_layout)))
         self.first, self.full = None, {}
 
     def put(self, i: int, Z: np.ndarray) -> None:
         S = self.S[: Z.shape[0]]
-        _signals(self.loop, self.block, self.single, Z, S)
+        _signals(self.loop, self.block, self.single, Z, self.w, S)
         part = SimResult.from_states(self.loop, Z, S, name=self.name, events=self.events)
         if self.first is None:
             self.first = part
@@ -143,13 +153,13 @@ def _arrays(result: SimResult):
                 yield (f.name, key), a
 
 
-def _signals(loop: ClosedLoop, block, single, Z: np.ndarray, S: np.ndarray) -> None:
+def _signals(loop: ClosedLoop, block, single, Z: np.ndarray, w: np.ndarray, S: np.ndarray) -> None:
     """S (k, n_sig) = the logged signals of the k states Z (k, nz): one call for a whole chunk."""
     if Z.shape[0] == loop.samples_per_chunk:
-        block(Z, S)
+        block(Z, w, S)
     else:
         for j in range(Z.shape[0]):
-            single(Z[j], S[j])
+            single(Z[j], w, S[j])
 
 
 def _functions(loop: ClosedLoop, compiled: bool):

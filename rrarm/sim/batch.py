@@ -1,0 +1,201 @@
+"""N runs of one closed-loop structure at once: the compiled chunk mapped over the runs
+(CasADi ``Function.map(N, "thread", n_threads)``), so N runs cost about N times one run's
+compiled work and one run's Python.
+
+    results = simulate_batch(plant, [SlotineLi(K_D=..., ...), ...], reference, t_final=400.0)
+    results[i]     SimResult, or the SimulationDiverged of run i (the others are not affected)
+
+plant, controller and reference may each be one object (shared) or a sequence of N; the runs
+must differ only in numbers (rrarm.sim.twin: gains, beliefs, amplitudes, the plant's parameters
+and initial state), i.e. share one structure.  Events: one tuple for all runs, or one per run;
+their p may differ between the runs, their times may not.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from collections.abc import Sequence
+
+import numpy as np
+
+from rrarm.model.ccompile import CompilerError, warn_no_compiler
+from rrarm.sim import grid, limits
+from rrarm.sim.closed_loop import ClosedLoop, buffered
+from rrarm.sim.simulate import SimulationDiverged, _check, _per_joint, _Store, simulate
+
+_MAPPED: OrderedDict = OrderedDict()      # (digest, compiled, N, threads) -> (chunk map, sample map)
+MAPPED_KEPT = 16
+
+
+def _many(value, n_hint=None) -> list | None:
+    """value as a list of runs, or None when it is one object shared by all runs."""
+    if isinstance(value, Sequence) and not isinstance(value, (str, bytes)) and not dataclasses.is_dataclass(value):
+        return list(value)
+    return None
+
+
+def _event_sets(events, N: int) -> list:
+    """One tuple of events per run: a flat tuple of ParameterEvent is shared."""
+    events = tuple(events)
+    if not events or not isinstance(events[0], (tuple, list)):
+        return [events] * N
+    if len(events) != N:
+        raise ValueError(f"events: one tuple of events per run ({N} runs), got {len(events)}")
+    return [tuple(e) for e in events]
+
+
+def simulate_batch(plant, controllers, reference, t_final: float, dt: float = 1e-3, output_dt: float = 1e-2,
+                   events=(), tau_max=None, state_bound: float = 1e6, n_threads: int = 1, compiled: bool = True,
+                   samples_per_chunk: int = 500, name: str = "run",
+                   max_memory_mb: float = limits.MAX_MEMORY_MB) -> list:
+    """Simulate N runs as rrarm.sim.simulate.simulate does one: [SimResult | SimulationDiverged].
+
+    Runs named ``name[i]``.  A run that diverges is reported by its SimulationDiverged (its own
+    time) and the others go on.  The batch refuses, with a ValueError naming the argument, runs of
+    different structures, and events whose times differ between the runs.  Runs of a controller
+    whose law keeps its numbers baked in (rrarm.sim.twin) are simulated one at a time."""
+    lists = {"plant": _many(plant), "controllers": _many(controllers), "reference": _many(reference)}
+    sizes = {k: len(v) for k, v in lists.items() if v is not None}
+    if not sizes:
+        raise ValueError("controllers: give a sequence of controllers (or of plants or references), one per run")
+    N = max(sizes.values())
+    for key, size in sizes.items():
+        if size != N or size == 0:
+            raise ValueError(f"{key}: {size} entries, but the batch has {N} runs")
+    plants = lists["plant"] or [plant] * N
+    ctrls = lists["controllers"] or [controllers] * N
+    refs = lists["reference"] or [reference] * N
+    event_sets = _event_sets(events, N)
+    n_threads = int(n_threads)
+    if n_threads < 1:
+        raise ValueError(f"n_threads must be at least 1, got {n_threads}")
+
+    k, n_samples = grid.check_grid(t_final, dt, output_dt)
+    limits.check_steps(t_final * N, dt)
+    for r in refs:
+        limits.check_reference(r, dt, t_final)
+    budget = limits.positive_megabytes(max_memory_mb)
+    lim = None if tau_max is None else _per_joint(tau_max, plants[0].n)
+    loops = [ClosedLoop(p, c, r, dt=dt, steps_per_sample=k, samples_per_chunk=min(samples_per_chunk, n_samples),
+                        tau_max=lim).resolved() for p, c, r in zip(plants, ctrls, refs)]
+    limits.check_memory(N * (n_samples + 1), loops[0].stored_columns, budget, "t_final", "raise max_memory_mb")
+    digest = loops[0].structure.digest
+    for i, loop in enumerate(loops):
+        if loop.structure.digest != digest or digest is None:
+            if any(lp.structure.constants or not lp.structure.parametric for lp in loops):
+                return _one_at_a_time(plants, ctrls, refs, event_sets, t_final, dt, output_dt, tau_max, state_bound,
+                                      compiled, samples_per_chunk, name, max_memory_mb)
+            raise ValueError(f"controllers[{i}]: run {i} is not the structure of run 0 (the runs of a batch may "
+                             "differ in numbers only: gains, beliefs, amplitudes, plant parameters)")
+    stops = _stops(event_sets, output_dt, t_final)
+
+    fns, is_compiled = _functions(loops[0], compiled)
+    loops = [loop.resolved() for loop in loops]
+    if any(loop.structure.digest != loops[0].structure.digest for loop in loops):
+        # The law failed on symbols while building: its runs now have a structure per number set.
+        return _one_at_a_time(plants, ctrls, refs, event_sets, t_final, dt, output_dt, tau_max, state_bound,
+                              compiled, samples_per_chunk, name, max_memory_mb)
+    chunk_map, sample_map = _mapped(loops[0].structure.digest, is_compiled, fns, N, n_threads)
+    return _run(loops, fns, chunk_map, sample_map, event_sets, stops, n_samples, output_dt, state_bound, name,
+                t_final)
+
+
+def _stops(event_sets, output_dt, t_final) -> list:
+    """The sample indices of the events, shared by all runs (else ValueError)."""
+    first = [grid.event_sample(ev.time, output_dt, t_final) for ev in event_sets[0]]
+    for i, evs in enumerate(event_sets):
+        if [grid.event_sample(ev.time, output_dt, t_final) for ev in evs] != first:
+            raise ValueError(f"events[{i}]: the runs of a batch must share their event times (their p may differ)")
+    return first
+
+
+def _functions(loop, compiled: bool):
+    if compiled:
+        try:
+            return loop.compiled(), True
+        except CompilerError as exc:
+            warn_no_compiler(str(exc).splitlines()[0])
+    return loop.functions(), False
+
+
+def _mapped(digest, is_compiled, fns, N: int, n_threads: int):
+    key = (digest, is_compiled, N, n_threads)
+    found = _MAPPED.get(key)
+    if found is None:
+        mode = "thread" if n_threads > 1 else "serial"
+        found = (fns.chunk.map(N, mode, n_threads) if n_threads > 1 else fns.chunk.map(N),
+                 fns.sample.map(N, mode, n_threads) if n_threads > 1 else fns.sample.map(N))
+        _MAPPED[key] = found
+        while len(_MAPPED) > MAPPED_KEPT:
+            _MAPPED.popitem(last=False)
+    return found
+
+
+def _run(loops, fns, chunk_map, sample_map, event_sets, stops, n_samples, output_dt, state_bound, name, t_final):
+    N, loop0 = len(loops), loops[0]
+    M, nz, nx = loop0.samples_per_chunk, loop0.nz, loop0.nx
+    W = np.ascontiguousarray(np.stack([loop.w for loop in loops])) if loop0.nw else np.zeros((N, 0))
+    chunk, sample = buffered(chunk_map), buffered(sample_map)
+    # B[r] holds run r's chunk as simulate() does: row 0 is z at sample i, rows 1..M the samples after.
+    B = np.empty((N, M + 1, nz))
+    for r, loop in enumerate(loops):
+        B[r, 0] = loop.initial()
+    Z0, OUT = np.empty((N, nz)), np.empty((N, M, nz))      # the mapped calls' contiguous buffers
+    S_out = np.empty((N, nz))
+    stores = [_Store(loop, fns, n_samples + 1, f"{name}[{r}]", event_sets[r], np.ascontiguousarray(loop.w))
+              for r, loop in enumerate(loops)]
+    results: list = [None] * N
+    p_slice = slice(nx + 1, nz)
+    stop_at = sorted(set(stops))
+    i = 0
+    while i < n_samples:
+        if i in stops:
+            j = stops.index(i)
+            for r in range(N):
+                B[r, 0, p_slice] = event_sets[r][j].p
+        later = [s for s in stop_at if s > i]
+        stop = later[0] if later else n_samples
+        Z0[:] = B[:, 0]
+        if stop - i >= M:
+            chunk(Z0, W, OUT)
+            B[:, 1:] = OUT
+            k = M
+        else:
+            k = stop - i
+            for j in range(k):
+                sample(Z0, W, S_out)
+                B[:, j + 1] = S_out
+                Z0[:] = S_out
+        t = (i + 1 + np.arange(k)) * output_dt
+        for r in range(N):
+            if results[r] is not None:
+                continue
+            try:
+                _check(B[r, 1:1 + k, :nx], t, state_bound)
+            except SimulationDiverged as exc:
+                results[r] = SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]")
+                continue
+            stores[r].put(i, B[r, :k])
+        B[:, 0] = B[:, k]
+        i += k
+    for r in range(N):
+        if results[r] is None:
+            stores[r].put(n_samples, B[r, :1])
+            result = stores[r].result()
+            result.meta.update(reference=loops[r].reference, t_final=float(t_final), output_dt=float(output_dt))
+            results[r] = result
+    return results
+
+
+def _one_at_a_time(plants, ctrls, refs, event_sets, t_final, dt, output_dt, tau_max, state_bound, compiled,
+                   samples_per_chunk, name, max_memory_mb) -> list:
+    out = []
+    for r, (p, c, ref) in enumerate(zip(plants, ctrls, refs)):
+        try:
+            out.append(simulate(p, c, ref, t_final=t_final, dt=dt, output_dt=output_dt, events=event_sets[r],
+                                tau_max=tau_max, state_bound=state_bound, compiled=compiled,
+                                samples_per_chunk=samples_per_chunk, name=f"{name}[{r}]",
+                                max_memory_mb=max_memory_mb))
+        except SimulationDiverged as exc:
+            out.append(SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]"))
+    return out

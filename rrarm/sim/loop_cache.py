@@ -1,0 +1,180 @@
+"""The compiled closed loops of this process, one per structure (rrarm.sim.closed_loop), and the
+counters that show when one was built.
+
+    functions(loop, compiled) -> LoopFunctions      a dict look-up when the structure is known
+    stats() -> {"loops": ..., "graphs": ..., "compilations": ..., "disk": ..., "hits": ...}
+    build_count()                                   loops set up in this process (built or loaded)
+
+A structure is set up at most once per process (until evicted: the LOOPS_KEPT most recently
+used stay): on disk its library is found by the structure's key (<cache>/closed_loop/<key>/,
+verified against its record before it is loaded: rrarm.model.ccompile), so a fresh process loads
+it without building any expression graph; otherwise the graph is built, its C generated and
+compiled once.  A loop whose structure cannot be keyed (rrarm.sim.twin.Unkeyable) is built for
+its run only.  A controller whose law does not build on symbols (it converts a gain with float()
+or NumPy) is remembered, and its runs use the loop with every number baked in (a structure per
+set of numbers): slower to set up, never wrong.
+"""
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections import Counter, OrderedDict
+
+import casadi as ca
+
+from rrarm.model import ccompile
+
+LIBRARY = "rrarm_closed_loop.so"
+LOOPS_KEPT = 64                  # compiled loops kept loaded (a sweep of fallback controllers grows)
+_loops: OrderedDict = OrderedDict()            # (digest, compiled) -> LoopFunctions
+_layouts: dict = {}                            # signal digest -> (signal layout, extra names)
+_unparametric: set = set()                     # digests whose law did not build on symbols
+_stats: Counter = Counter()
+_lock = threading.RLock()
+
+
+def count(what: str) -> None:
+    _stats[what] += 1
+
+
+def stats() -> dict:
+    """loops: structures set up (built or loaded from disk); graphs: expression graphs built;
+    compilations: C compilations started; disk: libraries loaded from the disk cache; hits:
+    runs served by a loop already set up in this process."""
+    return {k: _stats[k] for k in ("loops", "graphs", "compilations", "disk", "hits")}
+
+
+def build_count() -> int:
+    """Closed loops set up in this process: a run that changes only numbers does not add one."""
+    return _stats["loops"]
+
+
+def clear() -> None:
+    """Forget the loops of this process (the disk cache stays)."""
+    with _lock:
+        _loops.clear()
+        _layouts.clear()
+        _unparametric.clear()
+
+
+def resolved(loop):
+    """loop, or the same loop with its numbers baked in when its law failed on symbols."""
+    s = loop.structure
+    if s.parametric and s.digest in _unparametric:
+        return dataclasses.replace(loop, parametric=False)
+    return loop
+
+
+def functions(loop, compiled: bool):
+    """The LoopFunctions of loop's structure (loop as resolved(); see there)."""
+    loop = resolved(loop)
+    digest = loop.structure.digest
+    if digest is None:
+        count("loops")
+        return _build(loop, compiled)
+    key = (digest, compiled)
+    fns = _loops.get(key)
+    if fns is not None:
+        count("hits")
+        _loops.move_to_end(key, last=True) if len(_loops) > 1 else None
+        return fns
+    with _lock:
+        fns = _loops.get(key)
+        if fns is None:
+            try:
+                fns = _build(loop, compiled)
+            except Exception:
+                if not loop.structure.parametric:
+                    raise
+                # The law converted a symbol to a number (float(), NumPy, an `if` on a gain):
+                # this structure runs with its numbers baked in from now on.
+                _unparametric.add(digest)
+                return functions(dataclasses.replace(loop, parametric=False), compiled)
+            count("loops")
+            _loops[key] = fns
+            _layouts[loop.structure.signal_digest] = fns.layout
+            while len(_loops) > LOOPS_KEPT:
+                _loops.popitem(last=False)
+        else:
+            count("hits")
+    return fns
+
+
+def check_against_baked(loop, points: int = 3) -> None:
+    """ValueError unless the parametric loop's derivative and signals, at w, equal those of the
+    same loop with its numbers baked in, at a few seeded random states.  Run once per structure
+    when its graph is built: a law that converts a symbol to a number where `as_ca` belongs
+    (float() of an SX is NaN, silently) is caught here and falls back to baked numbers."""
+    import dataclasses as dc
+
+    import numpy as np
+    baked = dc.replace(loop, parametric=False)
+    rng = np.random.default_rng(20240229)
+    p = loop.plant.parameter_vector()
+    x0 = np.concatenate([loop.plant.initial_state(), loop.controller.initial_state()])
+    for _ in range(points):
+        x, t = x0 + rng.uniform(0.05, 0.5, size=loop.nx) * rng.choice([-1.0, 1.0], size=loop.nx), rng.uniform(0.0, 10.0)
+        pairs = [(loop.ode(x, t, p, loop.w), baked.ode(x, t, p, baked.w))]
+        pairs += list(zip(_outs(loop.signals(x, t, loop.w)), _outs(baked.signals(x, t, baked.w))))
+        for a, b in pairs:
+            a, b = np.asarray(a, float), np.asarray(b, float)
+            scale = 1.0 + max(np.nanmax(np.abs(b), initial=0.0), 0.0)
+            if a.shape != b.shape or not np.allclose(a, b, rtol=1e-9, atol=1e-9 * scale, equal_nan=True):
+                raise ValueError("the law built on symbols differs from the law on numbers")
+
+
+def _outs(v) -> list:
+    return list(v) if isinstance(v, (list, tuple)) else [v]
+
+
+def _build(loop, compiled: bool):
+    from rrarm.sim.closed_loop import LOOP_FLAGS, LoopFunctions
+    if loop.structure.parametric:
+        check_against_baked(loop)
+    if not compiled:
+        return LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
+    digest = loop.structure.digest
+    names = ("rrarm_cl_chunk", "rrarm_cl_sample", "rrarm_cl_sig_chunk", "rrarm_cl_sig", "rrarm_cl_signals",
+             "rrarm_cl_extra")
+    lib = None
+    if digest is not None:
+        # The folder is named by the key and the record holds the whole digest: a library copied
+        # in from another structure's folder (with or without its record) fails the check.
+        lib = ccompile.find_library("closed_loop", digest[:24], LIBRARY, digest)
+    if lib is not None:
+        count("disk")
+    else:
+        fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
+        cg = ca.CodeGenerator("rrarm_closed_loop.c")
+        for f in fns:
+            cg.add(f)
+        source = cg.dump()
+        count("compilations")
+        if digest is None:
+            import hashlib
+            digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
+        lib = ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
+                                      written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS)
+    return LoopFunctions(*(ca.external(name, str(lib)) for name in names))
+
+
+def layout(loop) -> tuple:
+    """((name, size), ...) of the logged signals and the names of the extra ones: from the loop
+    already set up, else from its expression graph (nothing compiled)."""
+    loop = resolved(loop)
+    s = loop.structure
+    found = _layouts.get(s.signal_digest) if s.signal_digest is not None else None
+    if found is None and s.digest is not None and ccompile.find_library("closed_loop", s.digest[:24], LIBRARY, s.digest):
+        found = functions(loop, compiled=True).layout       # a fresh process: load, build nothing
+    if found is None:
+        try:
+            f, extra = loop.signals, tuple(loop._logged[4])
+        except Exception:
+            if not s.parametric:
+                raise
+            _unparametric.add(s.digest)          # as in functions(): the law failed on symbols
+            return layout(loop)
+        found = (tuple((f.name_out(i), f.numel_out(i)) for i in range(f.n_out())), extra)
+        if s.signal_digest is not None:
+            _layouts[s.signal_digest] = found
+    return found

@@ -1,0 +1,317 @@
+"""One compiled closed loop per structure (rrarm.sim.closed_loop, rrarm.sim.loop_cache,
+rrarm.sim.twin): runs that differ only in numbers (gains, the belief's parameters, theta_hat(0),
+reference amplitudes, payload, torque limits) reuse the loop, and give what a loop with those
+numbers baked in gives (1e-12) for every registered controller kind; a structural change (dt,
+controller kind, robot, saturation on/off, a flag) builds another loop and never shares a key;
+batched runs equal the runs one at a time, a diverging run of a batch keeps its own time."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import rrarm
+from rrarm.control import PD, PID, ComputedTorque, ModelReference, SlotineLi
+from rrarm.control.base import Stateless, trajectory_desired
+from rrarm.control.registry import controllers
+from rrarm.scenario.schema import ScenarioError, parse_scenario
+from rrarm.sim import loop_cache
+from rrarm.sim.batch import simulate_batch
+from rrarm.sim.closed_loop import ClosedLoop
+from rrarm.sim.plants import ArmPlant
+from rrarm.sim.references import Pulse, PulseTrains, Sinusoid
+from rrarm.sim.registry import plants, references
+from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
+
+ROBOTS = {"rr": 2, "planar3": 3}
+T = 0.3          # short horizons: the claims are about structure, not about long runs
+
+
+def scenario(robot, ctype, spec, plant, t_final=T):
+    n, entry, p = ROBOTS[robot], controllers()[ctype], plants()[plant]
+    ref = entry.references[0]
+    spec_plant = {"type": p.types[0], **p.example(n)}
+    if plant == "arm":             # away from the stretched arm, where task-space laws are singular
+        spec_plant["q0"] = [0.3, 1.0, 0.5][:n]
+    return parse_scenario({"name": "c", "robot": robot, "plant": spec_plant,
+                           "reference": {"type": ref, **references()[ref].example(n, plant)},
+                           "controller": {"type": ctype, **spec}, "simulation": {"t_final": t_final}})
+
+
+def parts(s):
+    (c,) = s.build_controllers().values()
+    return s.build_plant(), c, s.build_reference()
+
+
+def assert_same_run(a, b, rtol=1e-12):
+    for key in ("t", "q", "qd", "tau", "xc", "p"):
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=rtol, atol=rtol, err_msg=key)
+    assert a.desired.keys() == b.desired.keys() and a.signals.keys() == b.signals.keys()
+    for key in a.desired:
+        np.testing.assert_allclose(a.desired[key], b.desired[key], rtol=rtol, atol=rtol, err_msg=key)
+    for key in a.signals:
+        np.testing.assert_allclose(a.signals[key], b.signals[key], rtol=rtol, atol=rtol, err_msg=key)
+
+
+def run(plant, c, ref, **kw):
+    return simulate(plant, c, ref, t_final=kw.pop("t_final", T), **kw)
+
+
+# -- the MRAC of scenarios/mrac.yaml, as rrarm-sim builds it ---------------------------------------
+@pytest.fixture(scope="module")
+def mrac():
+    s = rrarm.load_scenario("scenarios/mrac.yaml")
+    return parts(s)
+
+
+def with_inner(c: ModelReference, **changes) -> ModelReference:
+    return dataclasses.replace(c, inner=dataclasses.replace(c.inner, **changes))
+
+
+def test_changed_numbers_reuse_the_loop(mrac):
+    plant, c, ref = mrac
+    base = run(plant, c, ref)
+    loops, graphs = loop_cache.build_count(), loop_cache.stats()["graphs"]
+    variants = {
+        "K_D": (plant, with_inner(c, K_D=c.inner.K_D * 1.7), ref),
+        "lam": (plant, with_inner(c, lam=c.inner.lam * 0.5), ref),
+        "Gamma": (plant, with_inner(c, Gamma=c.inner.Gamma * 3.0), ref),
+        "theta_hat0": (plant, with_inner(c, theta_hat0=np.linspace(0.1, 0.9, 9)), ref),
+        "reference model": (plant, dataclasses.replace(c, model=dataclasses.replace(c.model, a_m0=30.0)), ref),
+        "pulse amplitude": (plant, c, PulseTrains(dataclasses.replace(ref.r1, high=5.0), ref.r2)),
+        "plant": (ArmPlant(plant.robot.with_parameters(m2=4.0), q0=(0.1, -0.2)), c, ref),
+    }
+    results = {}
+    for label, (p, ci, r) in variants.items():
+        results[label] = run(p, ci, r)
+    payload = plant.payload_vector(plant.parameter_vector(), 1.5)
+    results["payload"] = run(plant, c, ref, events=(ParameterEvent(0.1, tuple(payload)),))
+    assert loop_cache.build_count() == loops, "a run that changed only numbers set up a new loop"
+    assert loop_cache.stats()["graphs"] == graphs
+    for label, r in results.items():      # and each change did change the run
+        assert not (np.array_equal(r.q, base.q) and np.array_equal(r.xc, base.xc)), label
+
+
+def test_changed_belief_reuses_the_loop():
+    """Eq. 22's Y does not depend on p, so the belief shows in computed torque (H, C, G of the model)."""
+    plant, sin = ArmPlant(), Sinusoid()
+    ct = ComputedTorque(100.0 * np.eye(2), 20.0 * np.eye(2), model=rrarm.Robot.load("rr"))
+    base = run(plant, ct, sin)
+    loops = loop_cache.build_count()
+    wrong = run(plant, dataclasses.replace(ct, model=rrarm.Robot.load("rr", L1=1.2, m2=4.0)), sin)
+    gains = run(plant, dataclasses.replace(ct, K_P=50.0 * np.eye(2)), sin)
+    assert loop_cache.build_count() == loops
+    assert not np.allclose(wrong.q, base.q) and not np.allclose(gains.q, base.q)
+    assert_same_run(wrong, run(plant, dataclasses.replace(ct, model=rrarm.Robot.load("rr", L1=1.2, m2=4.0)), sin,
+                               parametric=False))
+
+
+def test_saturation_limits_are_numbers(mrac):
+    plant, c, ref = mrac
+    a = run(plant, c, ref, tau_max=50.0)
+    loops = loop_cache.build_count()
+    b = run(plant, c, ref, tau_max=(20.0, 1.0))
+    assert loop_cache.build_count() == loops
+    assert np.abs(b.tau).max(axis=0) == pytest.approx([20.0, 1.0]) and np.abs(a.tau).max() <= 50.0
+    assert_same_run(b, run(plant, c, ref, tau_max=(20.0, 1.0), parametric=False))
+
+
+def structures(mrac):
+    """Loops that must not share a key with each other."""
+    plant, c, ref = mrac
+    planar3 = rrarm.Robot.load("planar3")
+    pd = PD(100.0 * np.eye(2), 20.0 * np.eye(2))
+    sin = Sinusoid()
+    return {
+        "mrac": ClosedLoop(plant, c, ref),
+        "dt": ClosedLoop(plant, c, ref, dt=2e-3),
+        "steps per sample": ClosedLoop(plant, c, ref, steps_per_sample=5),
+        "samples per chunk": ClosedLoop(plant, c, ref, samples_per_chunk=100),
+        "saturation": ClosedLoop(plant, c, ref, tau_max=(50.0, 50.0)),
+        "pd": ClosedLoop(plant, pd, sin),
+        "pd gravity": ClosedLoop(plant, dataclasses.replace(pd, gravity_compensation=True), sin),
+        "pd dense K_D": ClosedLoop(plant, dataclasses.replace(pd, K_D=np.array([[20.0, 1.0], [1.0, 20.0]])), sin),
+        "computed torque": ClosedLoop(plant, ComputedTorque(100.0 * np.eye(2), 20.0 * np.eye(2)), sin),
+        "friction": ClosedLoop(plant, with_inner(c, friction=True, Gamma=np.eye(11), theta_hat0=np.zeros(11)), ref),
+        "pid": ClosedLoop(plant, dataclasses.replace(c, inner=PID(rrarm.control.TABLE_II)), ref),
+        "planar3": ClosedLoop(ArmPlant(planar3), PD(100.0 * np.eye(3), 20.0 * np.eye(3), model=planar3),
+                              Sinusoid((0.1, 0.2, 0.3), (1.0, 2.0, 3.0))),
+        "rr_standard": ClosedLoop(ArmPlant(rrarm.Robot.load("rr_standard")),
+                                  PD(100.0 * np.eye(2), 20.0 * np.eye(2), model=rrarm.Robot.load("rr_standard")),
+                                  sin),
+        "setpoint": ClosedLoop(plant, pd, rrarm.sim.references.Setpoint((0.1, 0.2))),
+    }
+
+
+def test_structures_never_share_a_key(mrac):
+    loops = structures(mrac)
+    digests = {label: loop.structure.digest for label, loop in loops.items()}
+    assert None not in digests.values()
+    seen = {}
+    for label, d in digests.items():
+        assert d not in seen, f"{label} shares its key with {seen.get(d)}"
+        seen[d] = label
+    plant, c, ref = mrac
+    # ... while numbers share one
+    assert ClosedLoop(plant, with_inner(c, K_D=3 * c.inner.K_D), ref).structure.digest == digests["mrac"]
+    assert ClosedLoop(plant, c, ref, tau_max=(1.0, 2.0)).structure.digest == digests["saturation"]
+
+
+def test_structural_changes_build_a_loop(mrac):
+    plant, c, ref = mrac
+    loop_cache.clear()             # other tests set up some of these structures already
+    run(plant, c, ref)
+    for label, change in {"dt": dict(dt=2e-3), "saturation": dict(tau_max=80.0)}.items():
+        before = loop_cache.build_count()
+        run(plant, c, ref, **change)
+        assert loop_cache.build_count() == before + 1, label
+    before = loop_cache.build_count()
+    run(plant, dataclasses.replace(c, inner=PID(rrarm.control.TABLE_II)), ref)
+    assert loop_cache.build_count() == before + 1, "controller kind"
+    planar3 = rrarm.Robot.load("planar3")
+    before = loop_cache.build_count()
+    run(ArmPlant(planar3), PD(100.0 * np.eye(3), 20.0 * np.eye(3), model=planar3), Sinusoid((0.1, 0.2, 0.3), (1.0, 2.0, 3.0)))
+    assert loop_cache.build_count() == before + 1, "robot"
+
+
+# -- the shared loop equals a loop with the numbers baked in, every controller kind ----------------
+def cases():
+    out = []
+    for name, entry in controllers().items():
+        for robot in ROBOTS:
+            for plant in entry.plants:
+                for k, spec in enumerate(entry.examples(ROBOTS[robot], plant)):
+                    out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
+    return out
+
+
+@pytest.mark.parametrize("robot, ctype, spec, plant", cases())
+def test_shared_loop_equals_baked_numbers(robot, ctype, spec, plant):
+    try:
+        s = scenario(robot, ctype, spec, plant)
+    except ScenarioError:
+        pytest.skip(f"{ctype} does not run on {robot}")
+    p, c, ref = parts(s)
+    outcome(p, c, ref)                               # the loop of this structure exists now
+    other = scaled(c, 1.3)
+    loops = loop_cache.build_count()
+    shared = outcome(p, other, ref)
+    if ClosedLoop(p, c, ref).resolved().structure.parametric:
+        assert loop_cache.build_count() == loops, "new numbers built a new loop"
+    baked = outcome(p, other, ref, parametric=False)
+    if isinstance(baked, SimulationDiverged):        # (an example far from its task-space path)
+        assert isinstance(shared, SimulationDiverged) and shared.time == baked.time
+    else:
+        assert_same_run(shared, baked)
+
+
+def outcome(*args, **kw):
+    try:
+        return run(*args, **kw)
+    except SimulationDiverged as exc:
+        return exc
+
+
+def scaled(obj, factor):
+    """obj with every float gain of its parametric parts scaled (not the belief's parameters)."""
+    if dataclasses.is_dataclass(obj) and getattr(type(obj), "parametric", False):
+        changes = {}
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if isinstance(v, float) and f.name not in ("N",):
+                changes[f.name] = v * factor
+            elif isinstance(v, np.ndarray) and f.name != "theta_hat0":
+                changes[f.name] = v * factor
+            elif isinstance(v, dict):
+                changes[f.name] = {k: scaled(x, factor) for k, x in v.items()}
+            elif isinstance(v, tuple) and v and dataclasses.is_dataclass(v[0]):
+                changes[f.name] = tuple(scaled(x, factor) for x in v)
+            elif dataclasses.is_dataclass(v):
+                changes[f.name] = scaled(v, factor)
+        return dataclasses.replace(obj, **changes)
+    return obj
+
+
+def test_scaled_changes_the_gains():
+    c = SlotineLi(np.eye(2), np.eye(2), np.eye(9), np.zeros(9))
+    assert scaled(c, 2.0).K_D[0, 0] == 2.0 and scaled(c, 2.0).Gamma[3, 3] == 2.0
+
+
+# -- controllers that do not take symbols -----------------------------------------------------------
+@dataclass(frozen=True)
+class BakedPD(Stateless):
+    """Not parametric: its gain is a constant of the graph, so it goes into the key."""
+
+    k: float
+    n: int = 2
+    name: ClassVar[str] = "baked"
+    law = lambda self, t, q, qd, xc, ref: (-self.k * (q - ref["q_d"]) - 10.0 * qd, ca.DM.zeros(0, 1))
+    desired = staticmethod(trajectory_desired)
+
+
+@dataclass(frozen=True)
+class FloatPD(BakedPD):
+    """Claims to be parametric but converts its gain with float(): falls back to baked numbers."""
+
+    parametric: ClassVar[bool] = True
+    law = lambda self, t, q, qd, xc, ref: (-float(self.k) * (q - ref["q_d"]) - 10.0 * qd, ca.DM.zeros(0, 1))
+
+
+@pytest.mark.parametrize("cls", [BakedPD, FloatPD])
+def test_controllers_without_symbols_get_a_loop_per_number(cls):
+    plant, ref = ArmPlant(), Sinusoid()
+    a = run(plant, cls(100.0), ref)
+    before = loop_cache.build_count()
+    b = run(plant, cls(300.0), ref)
+    assert loop_cache.build_count() == before + 1, "a baked gain must not reuse another gain's loop"
+    assert not np.allclose(a.q, b.q)
+    assert_same_run(b, run(plant, PD(300.0 * np.eye(2), 10.0 * np.eye(2)), ref), rtol=1e-11)
+    before = loop_cache.build_count()
+    assert_same_run(b, run(plant, cls(300.0), ref))
+    assert loop_cache.build_count() == before
+
+
+# -- batches -----------------------------------------------------------------------------------------
+def test_batch_equals_runs_one_at_a_time(mrac):
+    plant, c, ref = mrac
+    cs = [with_inner(c, K_D=c.inner.K_D * f, theta_hat0=np.full(9, 0.1 * f)) for f in (0.5, 1.0, 2.0)]
+    plants_ = [plant, ArmPlant(plant.robot.with_parameters(m2=3.0)), plant]
+    payload = plant.payload_vector(plant.parameter_vector(), 1.0)
+    events = [(ParameterEvent(0.1, tuple(payload)),), (ParameterEvent(0.1, tuple(plant.parameter_vector())),), ()]
+    events[2] = (ParameterEvent(0.1, tuple(plant.payload_vector(plant.parameter_vector(), 2.0))),)
+    for threads in (1, 2):
+        batch = simulate_batch(plants_, cs, ref, t_final=T, events=events, n_threads=threads)
+        for p, ci, ev, b in zip(plants_, cs, events, batch):
+            assert_same_run(b, run(p, ci, ref, events=ev), rtol=1e-15)
+
+
+def test_a_diverging_run_keeps_its_time(mrac):
+    plant, c, ref = mrac
+    pd = PD(100.0 * np.eye(2), 20.0 * np.eye(2))
+    unstable = PD(-400.0 * np.eye(2), -50.0 * np.eye(2))
+    batch = simulate_batch(plant, [pd, unstable, pd], Sinusoid(), t_final=2.0, state_bound=1e3)
+    with pytest.raises(SimulationDiverged) as single:
+        run(plant, unstable, Sinusoid(), t_final=2.0, state_bound=1e3)
+    assert isinstance(batch[1], SimulationDiverged) and batch[1].time == single.value.time
+    assert_same_run(batch[0], run(plant, pd, Sinusoid(), t_final=2.0))
+    assert_same_run(batch[2], batch[0], rtol=0)
+
+
+def test_batch_refusals(mrac):
+    plant, c, ref = mrac
+    with pytest.raises(ValueError, match=r"controllers\[1\]: run 1 is not the structure of run 0"):
+        simulate_batch(plant, [c, dataclasses.replace(c, inner=PID(rrarm.control.TABLE_II))], ref, t_final=T)
+    p = tuple(plant.parameter_vector())
+    with pytest.raises(ValueError, match=r"events\[1\]: the runs of a batch must share their event times"):
+        simulate_batch(plant, [c, c], ref, t_final=T, events=[(ParameterEvent(0.1, p),), (ParameterEvent(0.2, p),)])
+
+
+def test_batch_of_baked_controllers_runs_them_one_at_a_time():
+    plant, ref = ArmPlant(), Sinusoid()
+    batch = simulate_batch(plant, [BakedPD(100.0), BakedPD(300.0)], ref, t_final=T)
+    assert_same_run(batch[1], run(plant, BakedPD(300.0), ref))
+    assert not np.allclose(batch[0].q, batch[1].q)
