@@ -241,17 +241,26 @@ def variant_cases():
     return out
 
 
-def assert_compiled_is_certified(c, law, n: int, model_reference: bool, seed: int = 11, draws: int = 4):
+def assert_compiled_is_certified(c, law, n: int, model_reference: bool, seed: int = 11, draws: int = 4,
+                                 twin: bool = False):
     """The law compiled into a CasADi Function, at random t, q, qd, internal states and reference
-    signals (r for a model-reference law, else q_d, qd_d, qdd_d), equals law(c, ...) to rtol 1e-9."""
+    signals (r for a model-reference law, else q_d, qd_d, qdd_d), equals law(c, ...) to rtol 1e-9.
+    twin: compile the law the simulator compiles instead, that of c's symbolic twin over its numbers
+    w (rrarm.sim.twin), evaluated at c's w."""
     t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", c.n_states)
     sig = {k: ca.SX.sym(k, n) for k in (("r",) if model_reference else ("q_d", "qd_d", "qdd_d"))}
-    f = ca.Function("law", [t, q, qd, xc, *sig.values()], list(c.law(t, q, qd, xc, sig)))
+    inputs, w, compiled_law = [t, q, qd, xc, *sig.values()], None, c
+    if twin:
+        from rrarm.sim import twin as twins
+        w = twins.describe(c)[1]
+        w_sym = ca.SX.sym("w", len(w))
+        inputs, compiled_law = [*inputs, w_sym], twins.twin(c, w_sym)
+    f = ca.Function("law", inputs, list(compiled_law.law(t, q, qd, xc, sig)))
     rng = np.random.default_rng(seed)
     for _ in range(draws):
         tv, qv, qdv, xv = rng.uniform(0, 20), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
         sv = {k: rng.normal(size=n) for k in sig}
-        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv, *sv.values())]
+        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv, *sv.values(), *([w] if w is not None else []))]
         for a, b in zip(compiled, law(c, tv, qv, qdv, xv, sv), strict=True):
             np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
 
@@ -263,6 +272,17 @@ def test_compiled_law_is_the_certified_law_at_other_gains(robot, ctype, spec, pl
     for law in (certified_laws.KINDS[ctype], entry.certified_law):
         if law is not None:
             assert_compiled_is_certified(c, law, ROBOTS[robot], entry.model_reference)
+
+
+@pytest.mark.parametrize("robot, ctype, spec, plant",
+                         [p for p in controller_cases() if p.values[1] not in UNTIED] + variant_cases())
+def test_the_simulators_twin_law_is_the_certified_law(robot, ctype, spec, plant):
+    """The closed loop compiles the law of a twin whose numbers are an input w (rrarm.sim.twin):
+    at the controller's w it is the certified law too."""
+    (c,) = scenario(robot, ctype, spec, plant).build_controllers().values()
+    entry = controllers()[ctype]
+    assert_compiled_is_certified(c, certified_laws.KINDS[ctype], ROBOTS[robot], entry.model_reference, draws=2,
+                                 twin=True)
 
 
 def test_state_layout_is_the_certified_laws():
