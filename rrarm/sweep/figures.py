@@ -4,6 +4,7 @@ re-simulated here in the parent, since the workers send back metrics only."""
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -95,7 +96,8 @@ def worst_run(plan, table):
         for ax in axes[:, i]:
             ax.grid(True, alpha=0.3)
     inputs = ", ".join(f"{k} = {v:.4g}" for k, v in run.inputs.items())
-    fig.suptitle(f"worst run {run.run} ({run.controller}; {inputs}): {metric} = {row[metric]:.4g}", fontsize=9)
+    title = f"worst run {run.run} ({run.controller}): {metric} = {row[metric]:.4g}; {inputs}"
+    fig.suptitle("\n".join(textwrap.wrap(title, 60 * n)), fontsize=9)
     fig.tight_layout()
     return fig
 
