@@ -1,4 +1,5 @@
-"""rrarm-derive ROBOT.yaml [--out DIR]: derive a user's robot into a generated folder.
+"""rrarm-derive ROBOT.yaml [--out DIR], rrarm-derive ROBOT.urdf --tip LINK [--out DIR]: derive a
+user's robot (planar or spatial YAML, or the chain of a URDF from its root to LINK) into a generated folder.
 
 Without --out the folder is the cache entry that ``rrarm.Robot.load("ROBOT.yaml")`` looks up:
 $XDG_CACHE_HOME/rrarm/robots/<first 16 hex digits of the description's sha256>/ (default
@@ -46,11 +47,14 @@ def _replaceable(folder: Path) -> bool:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="rrarm-derive", description="Derive a robot description into "
                                  "generated code (H, C, G, D, Y, base parameters, kinematics).")
-    ap.add_argument("description", type=Path, help="robot description (YAML)")
+    ap.add_argument("description", type=Path, help="robot description (YAML: planar, or spatial with a DH table; or URDF)")
+    ap.add_argument("--tip", help="URDF only: the tip link of the serial chain")
     ap.add_argument("--out", type=Path, help="output folder (default: the rrarm cache, where Robot.load finds it)")
     args = ap.parse_args(argv)
     try:
-        desc = load_description(args.description)
+        if args.tip is not None and args.description.suffix.lower() != ".urdf":
+            raise DescriptionError(f"{args.description}: --tip: only for a URDF file")
+        desc = load_description(args.description, tip=args.tip)
         out = args.out if args.out is not None else cache_folder(args.description)
         if str(args.out) in ("", "."):
             raise DescriptionError(f"{args.description}: --out: give a folder of its own, not '{args.out}'")

@@ -145,8 +145,13 @@ def parse_description(data, source: str = "<description>") -> RobotDescription:
         raise DescriptionError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
 
 
-def load_description(path) -> RobotDescription:
+def load_description(path, tip: str | None = None):
+    """A planar RobotDescription, or a spatial robot (derive/spatial/model.py::SpatialRobot) for a
+    YAML file with a DH table (`dh:` or `kind: spatial`) or a URDF file (chain root -> ``tip``)."""
     path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        from .spatial.urdf import load_urdf
+        return load_urdf(path, tip)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -163,6 +168,9 @@ def load_description(path) -> RobotDescription:
         raise DescriptionError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     except RecursionError:
         raise DescriptionError(f"{path}: nested too deeply") from None
+    from .spatial.dh import is_spatial, load_dh
+    if is_spatial(data):
+        return load_dh(data, str(path))
     return parse_description(data, str(path))
 
 

@@ -17,11 +17,12 @@ SOURCES = Path(__file__).resolve().parent
 
 
 def derive_hash() -> str:
-    """sha256 of the derivation code: every derive/*.py, template and certificates/*.py, and the
+    """sha256 of the derivation code: every derive/*.py, template, certificates/*.py and spatial/*.py, and the
     CasADi version (the serialized files depend on it).  rrarm/model/generated.py recomputes it by
     the same rule to detect a stale generated/; the SymPy version is recorded in the manifest."""
     h = hashlib.sha256()
-    for path in sorted([*SOURCES.glob("*.py"), *SOURCES.glob("templates/*"), *SOURCES.glob("certificates/*.py")]):
+    for path in sorted([*SOURCES.glob("*.py"), *SOURCES.glob("templates/*"), *SOURCES.glob("certificates/*.py"),
+                        *SOURCES.glob("spatial/*.py")]):
         h.update(path.relative_to(SOURCES).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(f"casadi={ca.__version__}".encode())
     return h.hexdigest()

@@ -125,10 +125,11 @@ manifest.cache_clear = _verified_manifest.cache_clear   # tests point the runtim
 
 
 def derivation_input_hash(derive: Path) -> str:
-    """sha256 over derive/*.py, derive/templates/* and derive/certificates/*.py, and the CasADi
+    """sha256 over derive/*.py, derive/templates/*, derive/certificates/*.py and derive/spatial/*.py, and the CasADi
     version (the rule of derive/emit.py::derive_hash)."""
     h = hashlib.sha256()
-    for path in sorted([*derive.glob("*.py"), *derive.glob("templates/*"), *derive.glob("certificates/*.py")]):
+    for path in sorted([*derive.glob("*.py"), *derive.glob("templates/*"), *derive.glob("certificates/*.py"),
+                        *derive.glob("spatial/*.py")]):
         h.update(path.relative_to(derive).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(f"casadi={ca.__version__}".encode())
     return h.hexdigest()

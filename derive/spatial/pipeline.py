@@ -1,0 +1,160 @@
+"""A spatial robot's derivation (derive/spatial/dynamics.py) as the planar pipeline's Derivation
+offers it to derive/write.py: ``functions()`` (the same names, inputs, outputs and manifest keys
+as the planar robots where the meaning is the same) and ``manifest_extra()``.
+
+Functions (p = per link m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, then d1..dn):
+    H(q, p), C(q, qd, p), G(q, p), D(p), Y / Y_friction / Y_b(q, qd, qrd, qrdd, p),
+    theta / theta_friction / theta_b(p), fk(q, p) -> x (3,) tip position, pose(q, p) -> T (4x4),
+    J(q, p) -> (6, n) [linear; angular] in the base frame, Jdot(q, qd, p), inverse_dynamics(q, qd, qdd, p)
+    (RNEA + D qd), forward_dynamics(q, qd, tau, p) (LDL^T solve, derive/functions.py).
+"""
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..functions import _forward_dynamics, robot_prefix
+from .base import BaseParameters, base_parameters
+from .dynamics import THETA_TEXT, SpatialDynamics, derive_spatial, theta_of_parameters
+from .model import SpatialRobot, parameter_names, theta_names
+
+TASK_REFUSAL = ("operational-space and force control are not derived for spatial robots yet "
+                "(no square task coordinates: the tip pose has 6 coordinates)")
+LEMMA_POINTS, LEMMA_TOL = 20, 1e-10
+
+
+class SpatialDerivation:
+    def __init__(self, robot: SpatialRobot):
+        self.description = robot
+        self.robot = robot
+        self.n = robot.n
+        self.prefix = robot_prefix(robot.name)
+        self.dyn: SpatialDynamics = derive_spatial(robot)
+        n = self.n
+        self.p = ca.SX.sym("p", 11 * n)
+        self.theta_p = theta_of_parameters(n, self.p[:10 * n])
+        self.d = self.p[10 * n:]
+
+    def _of_p(self, expr):
+        """expr(theta) at theta = theta(p)."""
+        return ca.substitute(expr, self.dyn.theta, self.theta_p)
+
+    def _fn(self, name, inputs: dict, outputs: dict) -> ca.Function:
+        outs = [ca.densify(ca.SX(e)) for e in outputs.values()]
+        f = ca.Function(self.prefix + name, list(inputs.values()), outs, list(inputs), list(outputs))
+        if f.has_free():
+            raise ValueError(f"{self.prefix + name}: free symbols {f.get_free()}")
+        return f
+
+    @cached_property
+    def Y_state(self) -> ca.Function:
+        d = self.dyn
+        return ca.Function("Y", [d.q, d.qd, d.qrd, d.qrdd], [d.Y])
+
+    @cached_property
+    def base(self) -> BaseParameters:
+        return base_parameters(self.Y_state, self.n)
+
+    def functions(self) -> list[ca.Function]:
+        d, n, p = self.dyn, self.n, self.p
+        q, qd, qdd, qrd, qrdd = d.q, d.qd, d.qdd, d.qrd, d.qrdd
+        D = ca.diag(self.d)
+        base = self.base
+        Y_b = d.Y[:, list(base.independent)]
+        theta_b = ca.mtimes(ca.DM(base.matrix(10 * n)), self.theta_p)
+        state_r = {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd, "p": p}
+        H = self._fn("H", {"q": q, "p": p}, {"H": self._of_p(d.H)})
+        C = self._fn("C", {"q": q, "qd": qd, "p": p}, {"C": self._of_p(d.C)})
+        G = self._fn("G", {"q": q, "p": p}, {"G": self._of_p(d.G)})
+        Df = self._fn("D", {"p": p}, {"D": D})
+        funcs = [
+            H, C, G, Df,
+            self._fn("Y", state_r, {"Y": d.Y}),
+            self._fn("Y_friction", state_r, {"Y": ca.horzcat(d.Y, ca.diag(qrd))}),
+            self._fn("Y_b", state_r, {"Y_b": Y_b}),
+            self._fn("theta", {"p": p}, {"theta": self.theta_p}),
+            self._fn("theta_friction", {"p": p}, {"theta": ca.vertcat(self.theta_p, self.d)}),
+            self._fn("theta_b", {"p": p}, {"theta_b": theta_b}),
+            self._fn("fk", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
+            self._fn("pose", {"q": q, "p": p}, {"T": d.pose}),
+            self._fn("J", {"q": q, "p": p}, {"J": d.J}),
+            self._fn("Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": d.Jdot}),
+            self._fn("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
+                     {"tau": self._of_p(d.tau) + ca.mtimes(D, qd)}),
+        ]
+        funcs.append(_forward_dynamics(H, C, G, Df, self.prefix))
+        return funcs
+
+    def lemmas(self, funcs) -> dict:
+        """The identities of derive/lemmas.py, checked numerically with the emitted Functions at
+        LEMMA_POINTS random states and physical parameters (random masses, centres of mass and
+        positive definite inertias), relative tolerance LEMMA_TOL:
+        Y theta == H qrdd + C qrd + G (and with friction), Hdot - 2C skew (Hdot by the exact
+        derivative of the H graph along qd), H == H^T."""
+        f = {fn.name().removeprefix(self.prefix): fn for fn in funcs}
+        n = self.n
+        Hdot = ca.Function("Hdot", [self.dyn.q, self.dyn.qd, self.p],
+                           [ca.reshape(ca.mtimes(ca.jacobian(ca.vec(self._of_p(self.dyn.H)), self.dyn.q), self.dyn.qd), n, n)])
+        rng = np.random.default_rng(7)
+        ok = {"regressor_identity": True, "regressor_identity_friction": True, "skew_symmetry": True,
+              "inertia_symmetric": True}
+
+        def close(a, b):
+            return np.abs(a - b).max() <= LEMMA_TOL * max(1.0, np.abs(b).max())
+
+        for _ in range(LEMMA_POINTS):
+            p = random_parameters(n, rng)
+            q, qd, qrd, qrdd = rng.uniform(-np.pi, np.pi, (4, n))
+            H, C, G = (np.array(f["H"](q, p)), np.array(f["C"](q, qd, p)), np.array(f["G"](q, p)).ravel())
+            D = np.array(f["D"](p))
+            tau_r = H @ qrdd + C @ qrd + G
+            Y, th = np.array(f["Y"](q, qd, qrd, qrdd, p)), np.array(f["theta"](p)).ravel()
+            Yf, thf = np.array(f["Y_friction"](q, qd, qrd, qrdd, p)), np.array(f["theta_friction"](p)).ravel()
+            N = np.array(Hdot(q, qd, p)) - 2 * C
+            ok["regressor_identity"] &= bool(close(Y @ th, tau_r))
+            ok["regressor_identity_friction"] &= bool(close(Yf @ thf, tau_r + D @ qrd))
+            ok["skew_symmetry"] &= bool(np.abs(N + N.T).max() <= LEMMA_TOL * max(1.0, np.abs(C).max()))
+            ok["inertia_symmetric"] &= bool(np.array_equal(H, H.T))
+        return ok
+
+    def manifest_extra(self, funcs) -> dict:
+        r, n = self.robot, self.n
+        names = parameter_names(n)
+        constraints = {k: "positive" if k[0] == "m" else "nonnegative" if k[0] == "d" else "real" for k in names}
+        theta = [t.format(i=i) for i in range(1, n + 1) for t in THETA_TEXT]
+        defaults = r.defaults()
+        return {
+            "n": n, "links": n, "kind": "spatial", "joint_types": list(r.joint_types),
+            "parameters": names, "parameter_constraints": constraints,
+            "theta_kind": "standard", "theta": theta, "theta_names": theta_names(n),
+            "theta_friction": theta + [f"d{i}" for i in range(1, n + 1)],
+            "theta_friction_names": theta_names(n) + [f"d{i}" for i in range(1, n + 1)],
+            "theta_b": self.base.expressions(10 * n), "base_columns": list(self.base.independent),
+            "lemmas": self.lemmas(funcs),
+            "lemmas_method": (f"numeric: the emitted Functions at {LEMMA_POINTS} random states and parameters, "
+                              f"relative tolerance {LEMMA_TOL:g} (derive/spatial/pipeline.py)"),
+            "task": {"refused": TASK_REFUSAL},
+            "payload": {"model": "point mass at the origin of the last link's frame (the tip frame)",
+                        "link": n, "mass": f"m{n}", "com": [f"cx{n}", f"cy{n}", f"cz{n}"],
+                        "inertia": [f"I{k}{n}" for k in ("xx", "xy", "xz", "yy", "yz", "zz")]},
+            "spatial": {"source": r.source, "gravity": [float(g) for g in r.gravity],
+                        "joints": [{"type": j.kind, "A": np.asarray(j.A).tolist(), "axis": np.asarray(j.axis).tolist(),
+                                    "B": np.asarray(j.B).tolist()} for j in r.joints],
+                        "tip": "origin of the last link's frame L_n"},
+            "name": r.name, "title": r.title, "defaults": defaults,
+        }
+
+
+def random_parameters(n: int, rng) -> np.ndarray:
+    """Physical parameters p of a random physical robot: per link m > 0, c, I_C symmetric positive
+    definite with the triangle inequality (R diag(a) R^T, a from sums of squares), d >= 0."""
+    p = []
+    for _ in range(n):
+        x = rng.uniform(0.1, 1.0, 3) ** 2
+        a = np.array([x[1] + x[2], x[0] + x[2], x[0] + x[1]])     # principal moments of a mass cloud
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        I = Q @ np.diag(a) @ Q.T
+        p += [rng.uniform(0.5, 5.0), *rng.uniform(-0.3, 0.3, 3), I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]]
+    return np.array(p + list(rng.uniform(0, 1, n)))
