@@ -287,6 +287,9 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
         budget = limits.MAX_MEMORY_MB if max_memory_mb is None else limits.positive_megabytes(max_memory_mb)
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
+    if isinstance(data, dict) and "base" in data and "plant" not in data:
+        raise ScenarioError(f"{source}: base: this is a sweep file (a base scenario and what varies); "
+                            "run it with rrarm-sweep")
     robot = None
     if isinstance(data, dict) and "robot" in data:
         try:

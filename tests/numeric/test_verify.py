@@ -26,7 +26,7 @@ from rrarm.cli.verify import EXIT_BAD_INPUT, EXIT_NOT_CERTIFIED, EXIT_OK
 from rrarm.stability.verify import verify_scenario, verify_warning
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_"))
 
 # What each scenario of scenarios/ must give: (exit code, a failure every run must report).
 EXPECTED = {

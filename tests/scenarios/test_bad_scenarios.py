@@ -250,6 +250,12 @@ def test_bad_scenario_file(name, tmp_path, monkeypatch, capsys):
     assert_bad_input(code, captured, out, work, [str(path), *must_name])
 
 
+def test_a_sweep_file_is_named_as_one(tmp_path, monkeypatch, capsys):
+    path = write_case(tmp_path, "sweep", "name: s\nbase: mrac.yaml\ngrid: {controller.K_D: [1.0, 2.0]}\n")
+    code, captured, out, work = run_cli(tmp_path, monkeypatch, capsys, path)
+    assert_bad_input(code, captured, out, work, [str(path), "base: this is a sweep file", "rrarm-sweep"])
+
+
 def test_missing_file(tmp_path, monkeypatch, capsys):
     path = tmp_path / "in" / "nowhere.yaml"
     code, captured, out, work = run_cli(tmp_path, monkeypatch, capsys, path)

@@ -28,7 +28,8 @@ from hypothesis import strategies as st  # noqa: E402
 
 from rrarm.cli.sim import main  # noqa: E402
 
-SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted(p for p in (Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml")
+                   if not p.name.startswith("sweep_"))      # sweep files are rrarm-sweep's
 SHORT = 0.05          # seconds of simulated time per example
 
 

@@ -13,7 +13,8 @@ import rrarm
 from rrarm.analysis.expect import check_expect
 from rrarm.scenario.runner import run_scenario
 
-SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted(p for p in (Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml")
+                   if not p.name.startswith("sweep_"))      # sweep files are rrarm-sweep's
 
 
 def test_the_paper_scenarios_are_there():

@@ -83,7 +83,7 @@ def test_the_runner_passes_the_budget_to_simulate(tmp_path, monkeypatch):
 
 
 def test_shipped_scenarios_are_far_inside_the_limits(paths):
-    for path in sorted(paths.scenarios.glob("*.yaml")):
+    for path in sorted(p for p in paths.scenarios.glob("*.yaml") if not p.name.startswith("sweep_")):
         scenario = rrarm.load_scenario(path, max_memory_mb=limits.MAX_MEMORY_MB / 5)
         sim = scenario.simulation
         assert sim.t_final / sim.dt * len(scenario.controllers_spec()) < limits.MAX_RK4_STEPS / 100, path.name
