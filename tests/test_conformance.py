@@ -6,10 +6,10 @@ and equals the certificate's formulation in NumPy from the robot's numeric H, C,
 certified_law where it gives one, and the independent formulations of tests/certified_laws.py for
 every built-in kind but opspace and force (PD, computed torque, Slotine-Li with and without friction
 in theta, MRAC on the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference
-model's states), also at non-default gains and for the simulator's twin law (its numbers an input w);
-broken variants of those laws are caught; the PID
-blocks realise eq. 27 (Table II on rr) and the reference model eq. 24 in the frequency domain;
-plants' dynamics and outputs follow their declared layout; references give one entry per joint.  A toy controller registered by this module (one
+model's states), also at non-default gains and for the simulator's twin law (its numbers an input
+w); broken variants of those laws are caught; the PID blocks realise eq. 27 (Table II on rr) and the
+reference model eq. 24 in the frequency domain.  Plants' dynamics and outputs follow their declared
+layout; references give one entry per joint.  A toy controller registered by this module (one
 entry, no other file) is a scenario type and an rrarm-verify row ("no certificate")."""
 from __future__ import annotations
 
