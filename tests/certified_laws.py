@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rrarm.control import PD, PID, ComputedTorque, LinearMRAC, ModelReference, SlotineLi, Sum
+from rrarm.control import PD, PID, ComputedTorque, ForceControl, LinearMRAC, ModelReference, OperationalSpace, SlotineLi, Sum
 from rrarm.model.arm import as_robot
 
 # Table II of the paper: error -> (K_p, K_I, K_D, N) of eq. 27, typed from the paper.
@@ -159,18 +159,88 @@ def model_reference(c, t, q, qd, xc, sig):
     return tau, np.concatenate([yd, ydd, np.asarray(inner_dot, float).ravel()])
 
 
+# -- task space (certificates adaptive_operational_space, adaptive_force_wall, adaptive_force*) ------------
+def task_reference(c, sig):
+    # x_d = (tip path, phi_d held) on robots whose task coordinates are (x, y, phi) (docs/design.md §6)
+    x_d, xd_d, xdd_d = _m(sig["x_d"]), _m(sig["xd_d"]), _m(sig["xdd_d"])
+    if c.phi_d is None:
+        return x_d, xd_d, xdd_d
+    return np.append(x_d, c.phi_d), np.append(xd_d, 0.0), np.append(xdd_d, 0.0)
+
+
+def task_regressor(r, q, qd, xrd, xrdd, Jinv):
+    # eq. 13 through tau = J^T F: Y_x = J^-T Y(q, qd, J^-1 xrd, J^-1 (xrdd - Jdot J^-1 xrd)); for rr the
+    # closed form Y_x theta = M_x xrdd + V_x xrd + G_x derived symbolically (rrarm_rr_Yx) where regular
+    if r.has("Yx") and np.allclose(Jinv @ r.task_J(q), np.eye(r.n), atol=1e-12):
+        return r.Yx(q, qd, xrd, xrdd)
+    qrd = Jinv @ xrd
+    return Jinv.T @ r.Y(q, qd, qrd, Jinv @ (xrdd - r.task_Jdot(q, qd) @ qrd))
+
+
+def task_law(c, q, qd, theta_hat, x_d, xd_d, xdd_d):
+    # eqs. 12-14 (corrected signs): s_x = xd_e + lam x_e, xrd = xd_d - lam x_e, xrdd = xdd_d - lam xd_e,
+    #   F = Y_x theta_hat - K_D s_x, theta_hat_dot = -Gamma Y_x^T s_x; inside the band w = |det J| / scale
+    #   < w0: J^-1 -> J^T (J J^T + mu^2 I)^-1, mu^2 = mu_max^2 (1 - (w / w0)^2), adaptation held
+    r = _robot(c)
+    lam = _m(c.lam)
+    J = r.task_J(q)
+    x_e, xd_e = r.task_x(q) - x_d, J @ qd - xd_d
+    s = xd_e + lam @ x_e
+    xrd, xrdd = xd_d - lam @ x_e, xdd_d - lam @ xd_e
+    scale = np.prod([r.parameters[k] for k in r.manifest["task"]["det_scale"]])
+    w = abs(np.linalg.det(J)) / scale
+    d = c.damping
+    mu2 = d.mu_max**2 * (1 - (w / d.w0) ** 2) if w < d.w0 else 0.0
+    Jinv = J.T @ np.linalg.inv(J @ J.T + mu2 * np.eye(r.n)) if mu2 > 0 else np.linalg.inv(J)
+    Yx = task_regressor(r, q, qd, xrd, xrdd, Jinv)
+    F = Yx @ theta_hat - _m(c.K_D) @ s
+    return F, (np.zeros(len(theta_hat)) if mu2 > 0 else adaptation(_m(c.Gamma), Yx, s)), J
+
+
+def operational_space(c, t, q, qd, xc, sig):
+    # certificate adaptive_operational_space: tau = J^T F
+    F, theta_hat_dot, J = task_law(c, q, qd, xc, *task_reference(c, sig))
+    return J.T @ F, theta_hat_dot
+
+
+def force(c, t, q, qd, xc, sig):
+    k = c.k_e
+    lam, K_D, gamma = (float(_m(v).ravel()[0]) for v in (c.lam, c.K_D, c.Gamma))
+    if k is None:
+        # certificate adaptive_force_unknown_stiffness, on z = f_e (a = m / k_e): s = zdot_e + lam z_e,
+        #   f = a_hat zrdd + z - K_D s, a_hat_dot = -gamma zrdd s
+        z_e, zd_e = sig["f_e"] - sig["f_d"], sig["fd_e"] - sig["fd_d"]
+        s, zrdd = zd_e + lam * z_e, sig["fdd_d"] - lam * zd_e
+        f = xc[0] * zrdd + sig["f_e"] - K_D * s
+        return np.array([f.item(), 0.0]), np.array([-gamma * (zrdd * s).item()])
+    x_d, xd_d, xdd_d = sig["f_d"] / k, sig["fd_d"] / k, sig["fdd_d"] / k     # f_e = k_e x (eq. 16)
+    if c.wall_x is None:
+        # certificate adaptive_force, eqs. 16-18: f = m_hat xrdd + k_e x - K_D s, m_hat_dot = -gamma xrdd s
+        s = (qd[0] - xd_d) + lam * (q[0] - x_d)
+        xrdd = xdd_d - lam * (qd[0] - xd_d)
+        f = xc[0] * xrdd + k * q[0] - K_D * s
+        return np.array([f.item(), 0.0]), np.array([-gamma * (xrdd * s).item()])
+    # certificate adaptive_force_wall: x_d = (wall_x + f_d / k_e, y_d[, phi_d]); F + (k_e (x - wall_x)^+, 0..)
+    tip = {"x_d": np.array([c.wall_x + x_d.item(), sig["y_d"].item()]),
+           "xd_d": np.array([xd_d.item(), 0.0]), "xdd_d": np.array([xdd_d.item(), 0.0])}
+    F, theta_hat_dot, J = task_law(c, q, qd, xc, *task_reference(c, tip))
+    F[0] += k * max(0.0, _robot(c).task_x(q)[0] - c.wall_x)
+    return J.T @ F, theta_hat_dot
+
+
 def _wm(part, W_m) -> dict:
     """The reference model's (a_m1, a_m0) for the laws whose equations use A_m."""
     return {"W_m": W_m} if isinstance(part, (LinearMRAC, Sum)) and W_m is not None else {}
 
 
 LAWS = [(PD, pd), (ComputedTorque, computed_torque), (SlotineLi, slotine_li), (LinearMRAC, linear_mrac),
-        (PID, pid), (Sum, parallel), (ModelReference, model_reference)]
+        (PID, pid), (Sum, parallel), (ModelReference, model_reference), (OperationalSpace, operational_space),
+        (ForceControl, force)]
 
 # the registered controller kinds (the scenario's `type:`) and their certified laws; mrac, pid and
 # hybrid are built as a ModelReference around SlotineLi / LinearMRAC / PID / a Sum of them.
 KINDS = {"pd": pd, "computed_torque": computed_torque, "adaptive": slotine_li, "mrac": model_reference,
-         "pid": model_reference, "hybrid": model_reference}
+         "pid": model_reference, "hybrid": model_reference, "opspace": operational_space, "force": force}
 
 
 def law_of(c):

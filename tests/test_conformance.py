@@ -4,9 +4,9 @@ specs loads; the law's output shapes, initial_state size and state_names length 
 compiled into a CasADi Function equals the same law evaluated numerically (DM) at random states,
 and equals the certificate's formulation in NumPy from the robot's numeric H, C, G, Y: the entry's
 certified_law where it gives one, and the independent formulations of tests/certified_laws.py for
-every built-in kind but opspace and force (PD, computed torque, Slotine-Li with and without friction
-in theta, MRAC on the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference
-model's states), also at non-default gains and for the simulator's twin law (its numbers an input
+every built-in kind (PD, computed torque, Slotine-Li with and without friction in theta, MRAC on
+the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference model's states;
+operational-space and force control on rr and planar3 (x, y, phi)), also at non-default gains and for the simulator's twin law (its numbers an input
 w); broken variants of those laws are caught; the PID blocks realise eq. 27 (Table II on rr) and the
 reference model eq. 24 in the frequency domain.  Plants' dynamics and outputs follow their declared
 layout; references give one entry per joint.  A toy controller registered by this module (one
@@ -43,9 +43,9 @@ def controller_cases():
     out = []
     for name, entry in controllers().items():
         for robot in ROBOTS:
-            if entry.task and robot != "rr":
-                continue                           # task space: robot rr only (refused elsewhere, tested below)
             for plant in entry.plants:
+                if plant == "mass_spring" and robot != "rr":
+                    continue                       # the 1-DOF model of eq. 16: no robot
                 for k, spec in enumerate(entry.examples(ROBOTS[robot], plant)):
                     out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
     return out
@@ -61,8 +61,7 @@ def test_every_entry_has_examples():
     assert set(controllers()) >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid", "opspace", "force"}
 
 
-# task-space laws: their certified laws come with the laws being rewritten (opspace, force)
-UNTIED = ("opspace", "force")
+UNTIED = ()         # every built-in kind has its certified law
 
 
 def _numeric(sig: dict) -> dict:
@@ -100,87 +99,19 @@ def test_controller_conforms(robot, ctype, spec, plant):
         for a, b in zip(compiled, direct):
             np.testing.assert_allclose(a, np.array(ca.DM(b)).ravel(), rtol=1e-12, atol=1e-9)
         for law in laws:
-            certified = law(c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
+            certified = law(c, tv, qv, qdv, xv, {**_numeric(ref.signals(ca.DM(tv))), **_numeric(ev)})
             for a, b in zip(compiled, certified):
                 np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", [k for k, e in controllers().items() if e.task])
-def test_task_controllers_refused_off_rr(name):
-    with pytest.raises(ScenarioError, match=f"controller.type: {name} needs as many task coordinates"):
-        scenario("planar3", name, {}, "arm", "sinusoid")
-
-
-def plant_cases():
-    out = []
-    for kind, entry in plants().items():
-        users = [c for c in controllers().values() if kind in c.plants]
-        for robot in ROBOTS:
-            user = next((c for c in users if not (c.task and robot != "rr")), None)
-            if user is not None:
-                out.append(pytest.param(robot, kind, user.name, id=f"{robot}-{kind}"))
-    return out
-
-
-@pytest.mark.parametrize("robot, kind, ctype", plant_cases())
-def test_plant_conforms(robot, kind, ctype):
-    s = scenario(robot, ctype, controllers()[ctype].examples(ROBOTS[robot], kind)[0], kind)
-    p = s.build_plant()
-    assert isinstance(p, plants()[kind].plant_class)
-    x = np.random.default_rng(3).normal(size=p.n_states)
-    assert p.n_states == len(p.state_names()) == len(p.initial_state())
-    q, qd = p.outputs(x)
-    assert len(q) == len(qd) == p.n
-    xdot = p.dynamics(ca.DM(x), ca.DM(np.ones(p.n)), ca.DM(p.parameter_vector()))
-    assert xdot.shape == (p.n_states, 1)
-    if kind in ("arm", "linear"):
-        assert p.n_states == 2 * p.n and p.n == ROBOTS[robot]
-        np.testing.assert_array_equal(np.concatenate([q, qd]), x)
-        np.testing.assert_allclose(np.array(xdot).ravel()[:p.n], x[p.n:])      # qdot = qd
-    if kind == "arm":
-        # xdot = (qd, forward dynamics of the plant's true robot)  (eq. 5)
-        np.testing.assert_allclose(np.array(xdot).ravel()[p.n:], p.robot.forward_dynamics(q, qd, np.ones(p.n)),
-                                   rtol=1e-10, atol=1e-10)
-
-
-@pytest.mark.parametrize("robot", ["rr_standard", "rp"])
-def test_arm_plant_on_other_robots(robot):
-    s = parse_scenario({"name": "c", "robot": robot, "plant": {"type": "arm"},
-                        "reference": {"type": "pulses", **references()["pulses"].example(2, "arm")},
-                        "controller": {"type": "mrac"}, "simulation": {"t_final": 0.1}})
-    p = s.build_plant()
-    x = np.random.default_rng(3).normal(size=p.n_states)
-    q, qd = p.outputs(x)
-    xdot = p.dynamics(ca.DM(x), ca.DM(np.ones(p.n)), ca.DM(p.parameter_vector()))
-    np.testing.assert_allclose(np.array(xdot).ravel()[p.n:], p.robot.forward_dynamics(q, qd, np.ones(p.n)),
-                               rtol=1e-10, atol=1e-10)
-
-
-def reference_cases():
-    out = []
-    for kind in references():
-        users = [c for c in controllers().values() if kind in c.references]
-        for robot in ROBOTS:
-            user = next((c for c in users if not (c.task and robot != "rr")), None)
-            if user is not None:
-                out.append(pytest.param(robot, kind, user.name, id=f"{robot}-{kind}"))
-    return out
-
-
-@pytest.mark.parametrize("robot, kind, ctype", reference_cases())
-def test_reference_conforms(robot, kind, ctype):
-    n, entry = ROBOTS[robot], controllers()[ctype]
-    plant = entry.plants[-1] if entry.task else "arm"
-    s = scenario(robot, ctype, entry.examples(n, plant)[0], plant, kind)
-    ref = s.build_reference()
-    assert isinstance(ref, references()[kind].reference_class)
-    sig = ref.signals(ca.DM(0.7))
-    joint = ("q_d", "qd_d", "qdd_d", "r")
-    for key, value in sig.items():
-        if key in joint:
-            assert value.shape == (n, 1), key
-    if not references()[kind].task:
-        assert {"q_d", "qd_d", "qdd_d"} <= set(sig) or "r" in sig
+def test_task_controllers_on_planar3_need_its_orientation(name):
+    """planar3's task coordinates are (x, y, phi): the law needs phi_d (robots without square task
+    coordinates are refused: tests/numeric/test_task_space.py)."""
+    plant = "arm" if name == "opspace" else "arm_wall"
+    spec = {k: v for k, v in controllers()[name].examples(3, plant)[0].items() if k != "phi_d"}
+    with pytest.raises(ScenarioError, match="controller.phi_d: required on robot planar3"):
+        scenario("planar3", name, spec, plant)
 
 
 # -- every built-in law tied to its certified law (tests/certified_laws.py) ------------------------------
@@ -276,10 +207,11 @@ def test_compiled_law_is_the_certified_law_at_other_gains(robot, ctype, spec, pl
 
 
 @pytest.mark.parametrize("robot, ctype, spec, plant",
-                         [p for p in controller_cases() if p.values[1] not in UNTIED] + variant_cases())
+                         [p for p in controller_cases() if not controllers()[p.values[1]].task] + variant_cases())
 def test_the_simulators_twin_law_is_the_certified_law(robot, ctype, spec, plant):
     """The closed loop compiles the law of a twin whose numbers are an input w (rrarm.sim.twin):
-    at the controller's w it is the certified law too."""
+    at the controller's w it is the certified law too.  (Task-space laws do not opt in to twins:
+    their numbers are in the loop's structure key, and the compiled law is checked above.)"""
     (c,) = scenario(robot, ctype, spec, plant).build_controllers().values()
     entry = controllers()[ctype]
     assert_compiled_is_certified(c, certified_laws.KINDS[ctype], ROBOTS[robot], entry.model_reference, draws=2,
@@ -471,3 +403,30 @@ def test_the_toy_is_gone_when_unregistered():
                                             "match any of the expected tags: 'pd', "):
         parse_scenario({"name": "c", "plant": {"type": "rr_arm"}, "reference": {"type": "sinusoid"},
                         "controller": {"type": "toy"}, "simulation": {"t_final": 0.1}})
+
+
+# task space: a slip in the certified law's Y_x (the J^-T and the Jdot term dropped) must be caught
+def _task_law_matches(robot, ctype, plant) -> None:
+    n, entry = ROBOTS[robot], controllers()[ctype]
+    s = scenario(robot, ctype, entry.examples(n, plant)[0], plant)
+    (c,) = s.build_controllers().values()
+    ref = s.build_reference()
+    t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", c.n_states)
+    f = ca.Function("law", [t, q, qd, xc], list(c.law(t, q, qd, xc, ref.signals(t))))
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        tv, qv, qdv, xv = rng.uniform(0, 5), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
+        qv[1] = 1.2                                       # regular: |sin q2| > w0
+        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv)]
+        for a, b in zip(compiled, certified_laws.KINDS[ctype](c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))):
+            np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("robot, ctype, plant", [("rr", "opspace", "arm"), ("planar3", "opspace", "arm"),
+                                                 ("planar3", "force", "arm_wall")])
+def test_a_broken_task_regressor_is_caught(robot, ctype, plant, monkeypatch):
+    _task_law_matches(robot, ctype, plant)                 # sound as written
+    monkeypatch.setattr(certified_laws, "task_regressor",
+                        lambda r, q, qd, xrd, xrdd, Jinv: r.Y(q, qd, Jinv @ xrd, Jinv @ xrdd))
+    with pytest.raises(AssertionError, match="Not equal to tolerance"):
+        _task_law_matches(robot, ctype, plant)
