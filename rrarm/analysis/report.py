@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rrarm.analysis.csv_text import write_csv
 from rrarm.analysis.expect import check_expect
 from rrarm.analysis.expect import verdict as verdict_of
 from rrarm.analysis.metrics import plain_json
@@ -70,8 +71,8 @@ def write_timeseries(results: dict, path: Path) -> None:
                 continue
             header.append(name if len(runs) == 1 else f"{label}.{name}")
             data.append(values)
-    # np.savetxt rather than pandas: 3x faster for these sizes, and no pandas import on the CLI path.
-    np.savetxt(path, np.column_stack(data), fmt="%.10g", delimiter=",", header=",".join(header), comments="")
+    # np.savetxt's "%.10g" text, formatted in C (rrarm.analysis.csv_text): ~10x faster for a 400 s run.
+    write_csv(path, header, np.column_stack(data))
 
 
 def summary(scenario, report: dict) -> str:
