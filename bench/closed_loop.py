@@ -168,7 +168,9 @@ def build_driver(case, folder: Path) -> tuple[Path | None, str]:
 
     src = folder / f"{case.name}_step.c"
     cg = ca.CodeGenerator(src.name)
-    cg.add(case.loop.step)
+    # The driver calls rrarm_cl_step(z): the loop's step(z, w) with this run's numbers w inlined.
+    z = ca.SX.sym("z", case.loop.nz)
+    cg.add(ca.Function("rrarm_cl_step", [z], [case.loop.step(z, ca.DM(case.loop.w))], ["z"], ["z_next"]))
     src.write_text(cg.dump())
     exe, obj = folder / f"{case.name}_driver", folder / f"{case.name}_step.o"
     err = (_build([_cc(), "-O3", "-fPIC", "-c", str(src), "-o", str(obj)])
@@ -203,12 +205,12 @@ def chunk_loop(fns, loop, n_samples: int):
 
     M = loop.samples_per_chunk
     t0 = _pc()
-    chunk = buffered(fns.chunk)
+    chunk, w = buffered(fns.chunk), np.ascontiguousarray(loop.w)
     Z = np.empty((n_samples + 1, loop.nz))
     Z[0] = loop.initial()
     stop = n_samples - n_samples % M
     for i in range(0, stop, M):
-        chunk(Z[i], Z[i + 1:i + 1 + M])
+        chunk(Z[i], w, Z[i + 1:i + 1 + M])
     return _pc() - t0, stop * loop.steps_per_sample, Z[:stop + 1]
 
 
@@ -290,8 +292,8 @@ def timed(T: dict, patches):
             setattr(owner, name, static)
 
 
-SIM_PARTS = ("closed-loop graph (ClosedLoop.functions: SX ODE, step, fold, mapaccum, signals)",
-             "compiled(): generated C for the cache key (CodeGenerator.dump + sha256), lookup, ca.external",
+SIM_PARTS = ("closed-loop graph (ClosedLoop.functions, uncompiled runs only)",
+             "compiled(): the structure's loop (a dict look-up once set up in the process; else disk or build)",
              "chunk loop: chunks through buffers + divergence checks (by difference)",
              "logged signals per chunk (rrarm.sim.simulate._signals)",
              "SimResult.from_states")

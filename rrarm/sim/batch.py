@@ -21,7 +21,7 @@ import numpy as np
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
 from rrarm.sim import grid, limits
 from rrarm.sim.closed_loop import ClosedLoop, buffered
-from rrarm.sim.simulate import SimulationDiverged, _check, _per_joint, _Store, simulate
+from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Stage, _Store, simulate
 
 _MAPPED: OrderedDict = OrderedDict()      # (digest, compiled, N, threads) -> (chunk map, sample map)
 MAPPED_KEPT = 16
@@ -136,51 +136,60 @@ def _run(loops, fns, chunk_map, sample_map, event_sets, stops, n_samples, output
     M, nz, nx = loop0.samples_per_chunk, loop0.nz, loop0.nx
     W = np.ascontiguousarray(np.stack([loop.w for loop in loops])) if loop0.nw else np.zeros((N, 0))
     chunk, sample = buffered(chunk_map), buffered(sample_map)
-    # B[r] holds run r's chunk as simulate() does: row 0 is z at sample i, rows 1..M the samples after.
-    B = np.empty((N, M + 1, nz))
-    for r, loop in enumerate(loops):
-        B[r, 0] = loop.initial()
-    Z0, OUT = np.empty((N, nz)), np.empty((N, M, nz))      # the mapped calls' contiguous buffers
-    S_out = np.empty((N, nz))
+    # One stage per run, as simulate() keeps it; the mapped calls read and write contiguous
+    # (N, nz) and (N, M, nz) buffers, copied from and into the stages.
+    stages = [_Stage(loop, M, n_samples) for loop in loops]
+    for stage, loop in zip(stages, loops):
+        stage.Z[0] = loop.initial()
+    Z0, OUT, S_out = np.empty((N, nz)), np.empty((N, M, nz)), np.empty((N, nz))
     stores = [_Store(loop, fns, n_samples + 1, f"{name}[{r}]", event_sets[r], np.ascontiguousarray(loop.w))
               for r, loop in enumerate(loops)]
     results: list = [None] * N
     p_slice = slice(nx + 1, nz)
     stop_at = sorted(set(stops))
+
+    def flush(last=False):
+        for r, stage in enumerate(stages):
+            if results[r] is None:
+                try:
+                    stage.flush(stores[r], output_dt, state_bound, last=last)
+                except SimulationDiverged as exc:
+                    results[r] = SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]")
+            if results[r] is not None:       # keep stepping it (its numbers are harmless), store nothing
+                stage.Z[0] = stage.Z[stage.j]
+                stage.j = 0
+
     i = 0
     while i < n_samples:
         if i in stops:
-            j = stops.index(i)
-            for r in range(N):
-                B[r, 0, p_slice] = event_sets[r][j].p
+            j_ev = stops.index(i)
+            for r, stage in enumerate(stages):
+                stage.Z[stage.j, p_slice] = event_sets[r][j_ev].p
         later = [s for s in stop_at if s > i]
         stop = later[0] if later else n_samples
-        Z0[:] = B[:, 0]
+        if stages[0].full(M):
+            flush()
+        j = stages[0].j
+        for r, stage in enumerate(stages):
+            Z0[r] = stage.Z[j]
         if stop - i >= M:
             chunk(Z0, W, OUT)
-            B[:, 1:] = OUT
+            for r, stage in enumerate(stages):
+                stage.Z[j + 1:j + 1 + M] = OUT[r]
             k = M
         else:
-            k = stop - i
-            for j in range(k):
+            k = min(stop - i, len(stages[0].Z) - 1 - j)
+            for jj in range(j, j + k):
                 sample(Z0, W, S_out)
-                B[:, j + 1] = S_out
+                for r, stage in enumerate(stages):
+                    stage.Z[jj + 1] = S_out[r]
                 Z0[:] = S_out
-        t = (i + 1 + np.arange(k)) * output_dt
-        for r in range(N):
-            if results[r] is not None:
-                continue
-            try:
-                _check(B[r, 1:1 + k, :nx], t, state_bound)
-            except SimulationDiverged as exc:
-                results[r] = SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]")
-                continue
-            stores[r].put(i, B[r, :k])
-        B[:, 0] = B[:, k]
+        for stage in stages:
+            stage.j += k
         i += k
+    flush(last=True)
     for r in range(N):
         if results[r] is None:
-            stores[r].put(n_samples, B[r, :1])
             result = stores[r].result()
             result.meta.update(reference=loops[r].reference, t_final=float(t_final), output_dt=float(output_dt))
             results[r] = result

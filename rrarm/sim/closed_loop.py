@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from rrarm.sim import loop_cache, twin
+from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters, re-exported)
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
 LOOP_FLAGS = ("-O3", "-fPIC", "-shared")

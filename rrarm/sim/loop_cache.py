@@ -34,7 +34,8 @@ _lock = threading.RLock()
 
 
 def count(what: str) -> None:
-    _stats[what] += 1
+    with _lock:
+        _stats[what] += 1
 
 
 def stats() -> dict:
@@ -73,30 +74,28 @@ def functions(loop, compiled: bool):
         count("loops")
         return _build(loop, compiled)
     key = (digest, compiled)
-    fns = _loops.get(key)
-    if fns is not None:
-        count("hits")
-        _loops.move_to_end(key, last=True) if len(_loops) > 1 else None
-        return fns
     with _lock:
         fns = _loops.get(key)
-        if fns is None:
-            try:
-                fns = _build(loop, compiled)
-            except Exception:
-                if not loop.structure.parametric:
-                    raise
-                # The law converted a symbol to a number (float(), NumPy, an `if` on a gain):
-                # this structure runs with its numbers baked in from now on.
-                _unparametric.add(digest)
-                return functions(dataclasses.replace(loop, parametric=False), compiled)
-            count("loops")
-            _loops[key] = fns
-            _layouts[loop.structure.signal_digest] = fns.layout
-            while len(_loops) > LOOPS_KEPT:
-                _loops.popitem(last=False)
-        else:
-            count("hits")
+        if fns is not None:
+            _stats["hits"] += 1
+            _loops.move_to_end(key)
+            return fns
+        try:
+            fns = _build(loop, compiled)
+        except ccompile.CompilerError:
+            raise
+        except Exception:
+            if not loop.structure.parametric:
+                raise
+            # The law converted a symbol to a number (float(), NumPy, an `if` on a gain): this
+            # structure runs with its numbers baked in from now on.
+            _unparametric.add(digest)
+            return functions(dataclasses.replace(loop, parametric=False), compiled)
+        _stats["loops"] += 1
+        _loops[key] = fns
+        _layouts[loop.structure.signal_digest] = fns.layout
+        while len(_loops) > LOOPS_KEPT:
+            _loops.popitem(last=False)
     return fns
 
 

@@ -69,12 +69,14 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     chunk, sample = buffered(fns.chunk), buffered(fns.sample)
     w = np.ascontiguousarray(loop.w)
 
-    # B holds one chunk: row 0 is z at sample i, rows 1..M the M samples after it; a block of M
-    # rows is the (nz, M) column-major output of a chunk.  Samples go into the result a block at a
-    # time (_Store), so all of z is never held beside the result.
+    # Z holds the samples not stored yet: row 0 is z at sample i0, rows 1..j the j samples after
+    # it, each chunk written in place (a block of M rows is the (nz, M) column-major output of a
+    # chunk).  Every STAGE_ROWS samples (and at the end) the block is checked and goes into the
+    # result (_Store): Python runs once per block, not per chunk, and beyond STAGE_ROWS samples
+    # all of z is never held beside the result.
     M = loop.samples_per_chunk
-    B = np.empty((M + 1, loop.nz))
-    B[0] = loop.initial()
+    stage = _Stage(loop, M, n_samples)
+    stage.Z[0] = loop.initial()
     store = _Store(loop, fns, n_samples + 1, name, tuple(events), w)
     p_slice = slice(loop.nx + 1, loop.nz)
     i = 0
@@ -82,25 +84,60 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
         while i < n_samples:
             if i in stops:
                 # From the event time on (its own sample included) the plant has the new parameters.
-                B[0, p_slice] = stops[i].p
+                stage.Z[stage.j, p_slice] = stops[i].p
             later = bisect.bisect_right(stop_at, i)
             stop = stop_at[later] if later < len(stop_at) else n_samples
+            if stage.full(M):
+                stage.flush(store, output_dt, state_bound)
+            Z, j = stage.Z, stage.j
             if stop - i >= M:
-                chunk(B[0], w, B[1:1 + M])
+                chunk(Z[j], w, Z[j + 1:j + 1 + M])
                 k = M
             else:
-                for j in range(stop - i):
-                    sample(B[j], w, B[j + 1])
-                k = stop - i
-            _check(B[1:1 + k, : loop.nx], (i + 1 + np.arange(k)) * output_dt, state_bound)
-            store.put(i, B[:k])          # samples i .. i + k - 1 (sample i + k may still get an event)
-            B[0] = B[k]
+                k = min(stop - i, len(Z) - 1 - j)
+                for r in range(j, j + k):
+                    sample(Z[r], w, Z[r + 1])
+            stage.j += k
             i += k
             advance(k)
-    store.put(n_samples, B[:1])
+    stage.flush(store, output_dt, state_bound, last=True)
     result = store.result()
     result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
     return result
+
+
+# Samples checked and stored per Python pass: 65536 x 40 columns is 21 MB, and a run of up to
+# that many samples (the paper's 400 s at 100 Hz: 40 001) goes into its result in one piece.
+STAGE_ROWS = 65536
+
+
+def stage_rows(M: int, n_samples: int) -> int:
+    """Rows after row 0 of the stage: whole chunks, at most STAGE_ROWS, no more than the run needs."""
+    return min(max(1, STAGE_ROWS // M), -(-n_samples // M)) * M
+
+
+class _Stage:
+    """The samples computed but not stored yet: Z[0] is sample i0 (stored with the block),
+    Z[1..j] the samples after it."""
+
+    def __init__(self, loop, M: int, n_samples: int):
+        self.loop, self.M = loop, M
+        self.Z = np.empty((stage_rows(M, n_samples) + 1, loop.nz))
+        self.i0, self.j = 0, 0
+
+    def full(self, M: int) -> bool:
+        return self.j + M > len(self.Z) - 1
+
+    def flush(self, store, output_dt: float, state_bound: float, last: bool = False) -> None:
+        """Check and store samples i0 .. i0 + j - 1 (and the last one, i0 + j, at the end: until
+        then it may still get an event's parameters)."""
+        j = self.j
+        if j:
+            _check(self.Z[1:1 + j, : self.loop.nx], (self.i0 + 1 + np.arange(j)) * output_dt, state_bound)
+        store.put(self.i0, self.Z[:j + 1] if last else self.Z[:j])
+        self.Z[0] = self.Z[j]
+        self.i0 += j
+        self.j = 0
 
 
 def _per_joint(tau_max, n: int) -> tuple:
@@ -119,13 +156,21 @@ class _Store:
     def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple, w: np.ndarray):
         self.loop, self.n, self.name, self.events, self.w = loop, n, name, events, w
         self.block, self.single = buffered(fns.signal_chunk), buffered(fns.signal_vector)
-        self.S = np.empty((loop.samples_per_chunk, sum(size for _, size in loop.signal_layout)))
-        self.first, self.full = None, {}
+        rows = stage_rows(loop.samples_per_chunk, n - 1) + 1
+        self.S = np.empty((rows, sum(size for _, size in loop.signal_layout)))
+        self.first, self.full, self.whole = None, {}, False
 
     def put(self, i: int, Z: np.ndarray) -> None:
+        if Z.shape[0] == 0:
+            return
         S = self.S[: Z.shape[0]]
         _signals(self.loop, self.block, self.single, Z, self.w, S)
         part = SimResult.from_states(self.loop, Z, S, name=self.name, events=self.events)
+        if i == 0 and Z.shape[0] == self.n:
+            # The whole run in one block: its arrays are the result's (from_states copied them
+            # out of Z; the signals are views of S, which nothing writes again).
+            self.first, self.whole = part, True
+            return
         if self.first is None:
             self.first = part
             self.full = {key: np.empty((self.n, *a.shape[1:]), a.dtype) for key, a in _arrays(part)}
@@ -133,6 +178,8 @@ class _Store:
             self.full[key][i:i + Z.shape[0]] = a
 
     def result(self) -> SimResult:
+        if self.whole:
+            return self.first
         fields = {}
         for (f, sub), a in self.full.items():
             if sub is None:
@@ -154,12 +201,13 @@ def _arrays(result: SimResult):
 
 
 def _signals(loop: ClosedLoop, block, single, Z: np.ndarray, w: np.ndarray, S: np.ndarray) -> None:
-    """S (k, n_sig) = the logged signals of the k states Z (k, nz): one call for a whole chunk."""
-    if Z.shape[0] == loop.samples_per_chunk:
-        block(Z, w, S)
-    else:
-        for j in range(Z.shape[0]):
-            single(Z[j], w, S[j])
+    """S (k, n_sig) = the logged signals of the k states Z (k, nz): one call per whole chunk of rows."""
+    M, k = loop.samples_per_chunk, Z.shape[0]
+    whole = k - k % M
+    for r in range(0, whole, M):
+        block(Z[r:r + M], w, S[r:r + M])
+    for r in range(whole, k):
+        single(Z[r], w, S[r])
 
 
 def _functions(loop: ClosedLoop, compiled: bool):
@@ -174,7 +222,7 @@ def _functions(loop: ClosedLoop, compiled: bool):
 def _check(X: np.ndarray, t: np.ndarray, bound: float) -> None:
     """X: (k, nx) states at the times t; raise at the first sample that is not finite or not
     inside the bound."""
-    if np.abs(X).max() <= bound:          # the common case, one pass (NaN compares False)
+    if X.size == 0 or (X.max() <= bound and X.min() >= -bound):   # the common case: no temporary (NaN compares False)
         return
     finite = np.isfinite(X).all(axis=1)
     inside = finite & (np.abs(np.where(np.isfinite(X), X, 0)).max(axis=1) <= bound)
