@@ -9,6 +9,10 @@ link, and the runtime never re-derives, so the chain is walked here:
     tip_i = origin_i + L_i e(phi_i),   e(phi) = (cos phi, sin phi)
 
 The tests check tip_n against Robot.fk on every shipped robot (tests/numeric/test_animation.py).
+
+A spatial robot (manifest kind 'spatial', docs/spatial.md) is drawn by SpatialChain, with the same
+interface: its links walked by the manifest's constant transforms, T_i = T_{i-1} A_i M_i(q_i) B_i,
+and projected on the base frame's x-z plane (a side view; z is up for gravity (0, 0, -g)).
 """
 from __future__ import annotations
 
@@ -34,6 +38,8 @@ class Chain:
         """The chain of a rrarm.Robot; ``p`` (the plant's parameter vector, in the order of
         robot.parameter_names) overrides the lengths when given -- a run's true plant may differ
         from the robot's defaults."""
+        if robot.manifest.get("kind") == "spatial":
+            return SpatialChain.of(robot)
         values = robot.parameters if p is None else dict(zip(robot.parameter_names, map(float, p)))
         return cls(joint_types=tuple(robot.joint_types),
                    lengths=tuple(values[f"L{i + 1}"] for i in range(robot.n)),
@@ -79,3 +85,67 @@ def fixed_angles(robot) -> tuple[float, ...]:
         # No description beside the manifest (a hand-made folder): the chain without fixed angles.
         return (0.0,) * robot.n
     return angles
+
+
+def _motion(kind: str, u: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N, 4, 4): rotation by q about the unit axis u (Rodrigues) or translation by q along it."""
+    N = q.shape[0]
+    T = np.tile(np.eye(4), (N, 1, 1))
+    if kind == "revolute":
+        K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        T[:, :3, :3] += np.sin(q)[:, None, None] * K + (1 - np.cos(q))[:, None, None] * (K @ K)
+    else:
+        T[:, :3, 3] = q[:, None] * u
+    return T
+
+
+@dataclass(frozen=True)
+class SpatialChain:
+    """A spatial chain from its manifest ('spatial': per joint A, axis, B): every link frame's
+    origin, projected on the x-z plane.  The geometry is not a parameter of spatial robots, so a
+    run's parameter vector does not change it."""
+
+    joint_types: tuple[str, ...]
+    A: tuple
+    axes: tuple
+    B: tuple
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_types)
+
+    @classmethod
+    def of(cls, robot) -> "SpatialChain":
+        joints = robot.manifest["spatial"]["joints"]
+        return cls(tuple(j["type"] for j in joints), tuple(np.array(j["A"]) for j in joints),
+                   tuple(np.array(j["axis"]) for j in joints), tuple(np.array(j["B"]) for j in joints))
+
+    def frames(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """(joint frame origins, link frame origins), each (N, n, 3), in the base frame."""
+        Q = np.atleast_2d(np.asarray(q, float))
+        if Q.shape[1] != self.n:
+            raise ValueError(f"q must have {self.n} columns (one per joint), got shape {np.shape(q)}")
+        N = Q.shape[0]
+        T = np.tile(np.eye(4), (N, 1, 1))
+        joints, links = np.empty((N, self.n, 3)), np.empty((N, self.n, 3))
+        for i, kind in enumerate(self.joint_types):
+            T = T @ self.A[i]
+            joints[:, i] = T[:, :3, 3]
+            T = T @ _motion(kind, self.axes[i], Q[:, i]) @ self.B[i]
+            links[:, i] = T[:, :3, 3]
+        return joints, links
+
+    def points(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """(origins, tips) projected on (x, z), each (N, n, 2) ((n, 2) for q : (n,))."""
+        joints, links = self.frames(q)
+        origins, tips = joints[..., [0, 2]], links[..., [0, 2]]
+        return (origins[0], tips[0]) if np.ndim(q) == 1 else (origins, tips)
+
+    def reach(self, q=None) -> float:
+        """Half-width of a frame holding every pose: the sum of the constant offsets' lengths (plus
+        the largest prismatic extension in q)."""
+        r = float(sum(np.linalg.norm(a[:3, 3]) + np.linalg.norm(b[:3, 3]) for a, b in zip(self.A, self.B)))
+        if q is not None:
+            Q = np.atleast_2d(np.asarray(q, float))
+            r += sum(float(np.abs(Q[:, i]).max()) for i, k in enumerate(self.joint_types) if k == "prismatic")
+        return r

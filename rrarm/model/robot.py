@@ -35,13 +35,39 @@ def _number(name: str, value, constraint: str) -> float:
 
 def with_payload(params: dict, n: int, mass: float) -> dict[str, float]:
     """The physical parameters (by name) after a point mass is grasped at the tip of link n: its
-    mass, centre of mass and inertia change (parallel-axis theorem about the new centre of mass)."""
+    mass, centre of mass and inertia change (parallel-axis theorem about the new centre of mass).
+    Planar robots: the tip at L_n along the link; spatial ones (m_n, cx_n.., Ixx_n..): the origin
+    of link n's frame (_spatial_payload)."""
     mass = _number("payload mass", mass, "nonnegative")
+    if f"cx{n}" in params:
+        return _spatial_payload(params, n, mass)
     m0, lc0, I0, L = (float(params[f"{key}{n}"]) for key in ("m", "lc", "I", "L"))
     m = m0 + mass
     lc = (m0 * lc0 + mass * L) / m
     inertia = I0 + m0 * (lc - lc0) ** 2 + mass * (L - lc) ** 2
     return {**params, f"m{n}": m, f"lc{n}": lc, f"I{n}": inertia}
+
+
+_INERTIA = ("xx", "xy", "xz", "yy", "yz", "zz")
+
+
+def _spatial_payload(params: dict, n: int, mass: float) -> dict[str, float]:
+    """A spatial robot (manifest 'payload': the point mass sits at the origin of link n's frame,
+    the tip frame): m = m0 + mass, c = m0 c0 / m, and about the new centre of mass
+    I = I0 + m0 (|r0|^2 E - r0 r0^T) + mass (|rp|^2 E - rp rp^T), r0 = c0 - c, rp = -c."""
+    m0 = float(params[f"m{n}"])
+    c0 = np.array([float(params[f"c{a}{n}"]) for a in "xyz"])
+    I0 = np.empty((3, 3))
+    for k, (i, j) in zip(_INERTIA, ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        I0[i, j] = I0[j, i] = float(params[f"I{k}{n}"])
+    m = m0 + mass
+    c = m0 * c0 / m
+    r0, rp = c0 - c, -c
+    inertia = I0 + m0 * (r0 @ r0 * np.eye(3) - np.outer(r0, r0)) + mass * (rp @ rp * np.eye(3) - np.outer(rp, rp))
+    out = {**params, f"m{n}": m, **{f"c{a}{n}": float(v) for a, v in zip("xyz", c)}}
+    out.update({f"I{k}{n}": float(inertia[i, j]) for k, (i, j)
+                in zip(_INERTIA, ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)))})
+    return out
 
 
 class Robot:
@@ -171,11 +197,11 @@ class Robot:
         return self._fn.theta_b(self._p)
 
     def fk(self, q):
-        """x : (2,) tip position in the plane."""
+        """x : tip position, (2,) in the plane (planar robots) or (3,) in the base frame (spatial)."""
         return self._fn.fk(q, self._p)
 
     def J(self, q):
-        """J : (2, n) tip Jacobian dx/dq."""
+        """J : (2, n) tip Jacobian dx/dq; spatial robots (6, n), [linear; angular] in the base frame."""
         return self._fn.J(q, self._p)
 
     def Jdot(self, q, qd):
