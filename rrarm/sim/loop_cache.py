@@ -128,9 +128,9 @@ def _outs(v) -> list:
 
 def _build(loop, compiled: bool):
     from rrarm.sim.closed_loop import LOOP_FLAGS, LoopFunctions
-    if loop.structure.parametric:
-        check_against_baked(loop)
     if not compiled:
+        if loop.structure.parametric:
+            check_against_baked(loop)
         return LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
     digest = loop.structure.digest
     names = ("rrarm_cl_chunk", "rrarm_cl_sample", "rrarm_cl_sig_chunk", "rrarm_cl_sig", "rrarm_cl_signals",
@@ -143,6 +143,8 @@ def _build(loop, compiled: bool):
     if lib is not None:
         count("disk")
     else:
+        if loop.structure.parametric:
+            check_against_baked(loop)          # once, when the structure's graph is built
         fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
         cg = ca.CodeGenerator("rrarm_closed_loop.c")
         for f in fns:

@@ -315,3 +315,88 @@ def test_batch_of_baked_controllers_runs_them_one_at_a_time():
     batch = simulate_batch(plant, [BakedPD(100.0), BakedPD(300.0)], ref, t_final=T)
     assert_same_run(batch[1], run(plant, BakedPD(300.0), ref))
     assert not np.allclose(batch[0].q, batch[1].q)
+
+
+# -- the scenario path, threads, the disk cache, objects without a key --------------------------------
+def test_scenarios_that_differ_in_numbers_share_the_loop():
+    """rrarm.simulate(scenario), as rrarm-sim and rrarm-sweep call it: no API change, no rebuild."""
+    import yaml
+    data = yaml.safe_load(open("scenarios/mrac.yaml"))
+    data["simulation"]["t_final"], data["expect"] = T, {}
+    first = rrarm.simulate(parse_scenario(data, "mrac.yaml"))
+    loops = loop_cache.build_count()
+    data["controller"]["adaptive"].update(K_D=[150.0, 80.0], Gamma=3.0, theta_hat0=[0.5] * 9)
+    data["reference"]["r1"]["high"] = 6.0
+    data["plant"]["params"] = {"m2": 3.5}
+    second = rrarm.simulate(parse_scenario(data, "mrac.yaml"))
+    assert loop_cache.build_count() == loops
+    assert not np.allclose(first.q, second.q)
+
+
+def test_concurrent_runs_in_threads(mrac):
+    """A threaded sweep (several simulate() calls at once on one loop) gives the sequential numbers."""
+    from concurrent.futures import ThreadPoolExecutor
+    plant, c, ref = mrac
+    cs = [with_inner(c, K_D=c.inner.K_D * (1 + 0.2 * k)) for k in range(4)]
+    sequential = [run(plant, ci, ref) for ci in cs]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda ci: run(plant, ci, ref), cs))
+    for a, b in zip(sequential, threaded):
+        assert_same_run(a, b, rtol=0)
+
+
+PROBE = r"""
+import json, numpy as np, rrarm
+from rrarm.control import PD
+from rrarm.sim import loop_cache
+from rrarm.sim.plants import ArmPlant
+from rrarm.sim.references import Sinusoid
+r = rrarm.simulate(ArmPlant(), PD({k} * np.eye(2), 20.0 * np.eye(2)), Sinusoid(), t_final=0.2)
+print(json.dumps({{**loop_cache.stats(), "q": r.q[-1].tolist()}}))
+"""
+
+
+def test_a_fresh_process_loads_the_structure_from_disk(tmp_path):
+    """No expression graph, no compilation: the library is found by the structure's key."""
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+
+    def probe(gain):
+        out = subprocess.run([sys.executable, "-c", PROBE.format(k=gain)], env=env, capture_output=True, text=True,
+                             check=True, cwd=os.getcwd())
+        return json.loads(out.stdout.strip().splitlines()[-1])
+    first, again, other = probe(100.0), probe(100.0), probe(300.0)
+    assert first["compilations"] == 1 and first["graphs"] >= 1
+    for later in (again, other):
+        assert later["disk"] == 1 and later["graphs"] == 0 and later["compilations"] == 0, later
+    assert again["q"] == first["q"] and other["q"] != first["q"]
+    (folder,) = (tmp_path / "rrarm" / "closed_loop").iterdir()      # one structure, one library
+    assert (folder / "rrarm_closed_loop.so").is_file()
+
+
+class PlainLaw(BakedPD.__mro__[1]):
+    """Not a dataclass: nothing states its numbers, so its loop is never cached."""
+
+    n_states = 0
+
+    def __init__(self, k):
+        self.k = k
+
+    def law(self, t, q, qd, xc, ref):
+        return -self.k * (q - ref["q_d"]) - 10.0 * qd, ca.DM.zeros(0, 1)
+
+    desired = staticmethod(trajectory_desired)
+
+
+def test_an_object_without_a_key_is_built_for_its_run():
+    plant, ref = ArmPlant(), Sinusoid()
+    assert ClosedLoop(plant, PlainLaw(100.0), ref).structure.digest is None
+    a = run(plant, PlainLaw(100.0), ref)
+    before = loop_cache.build_count()
+    b = run(plant, PlainLaw(300.0), ref)
+    assert loop_cache.build_count() == before + 1
+    assert_same_run(b, run(plant, BakedPD(300.0), ref), rtol=1e-11)
+    assert not np.allclose(a.q, b.q)
