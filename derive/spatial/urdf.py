@@ -63,6 +63,13 @@ def load_urdf(path, tip: str | None) -> SpatialRobot:
         _fail(source, "urdf", "reading URDF needs yourdfpy: pip install -e '.[derive]'")
     if tip is None:
         _fail(source, "--tip", "name the chain's tip link (rrarm-derive ROBOT.urdf --tip LINK)")
+    import xml.etree.ElementTree as ET
+    try:
+        ET.parse(str(path))                   # yourdfpy recovers from broken XML; a description must not
+    except ET.ParseError as exc:
+        _fail(source, "urdf", f"not well-formed XML: {exc}")
+    except OSError as exc:
+        _fail(source, "urdf", f"cannot read: {exc.strerror}")
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, build_collision_scene_graph=False,
                                   load_meshes=False, load_collision_meshes=False)
