@@ -28,9 +28,6 @@ from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
 LOOP_FLAGS = ("-O3", "-fPIC", "-shared")
-# Modules whose code builds every loop (their source is part of the cache key).
-LOOP_MODULES = ("rrarm.sim.closed_loop", "rrarm.sim.twin", "rrarm.control.base", "rrarm.model.symbolic",
-                "rrarm.model.generated")
 
 
 @dataclass(frozen=True)
@@ -84,7 +81,7 @@ class ClosedLoop:
 
     def _structure(self, parametric: bool) -> Structure:
         version = sys.modules["rrarm"].__version__      # the package (a parent: always imported)
-        parts, values, modules, constants = [], [], set(LOOP_MODULES), False
+        parts, values, modules, constants = [], [], set(), False
         for obj in (self.controller, self.reference):
             key, w, mods, const = twin.describe(obj) if parametric else twin.describe_exact(obj)
             parts.append(key)
@@ -100,7 +97,7 @@ class ClosedLoop:
             values.append(lim if parametric else np.zeros(0))
         plant, mods = twin.plant_key(self.plant)
         modules |= mods
-        code = tuple(sorted((m, twin.module_digest(m)) for m in modules))
+        code = (twin.code_digest(), *((m, twin.module_digest(m)) for m in twin.outside_layers(modules)))
         what = ("rrarm closed loop", version, ca.__version__, LOOP_FLAGS, code, plant, *parts,
                 self.nx, self.n_p)
         grid = (float(self.dt).hex(), int(self.steps_per_sample), int(self.samples_per_chunk))

@@ -30,6 +30,7 @@ import json
 import numbers
 import sys
 from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -242,6 +243,29 @@ def plant_key(plant) -> tuple:
         else:
             parts.append((f.name, exact(value)))
     return (qualname(cls), tuple(parts)), walk.modules
+
+
+LAYERS = ("model", "control", "sim")       # what a closed loop is built from (docs/design.md §1)
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """sha256 over the source of every module of rrarm's model, control and sim layers, as this
+    process found them: a law, a helper it calls or the loop's own code changed, and every
+    structure's key changes with it (a library built from other code is never loaded)."""
+    root = Path(__file__).resolve().parent.parent          # the rrarm package
+    h = hashlib.sha256()
+    for layer in LAYERS:
+        for path in sorted((root / layer).glob("*.py")):
+            h.update(f"{layer}/{path.name}\0".encode())
+            h.update(hashlib.sha256(path.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def outside_layers(modules) -> list:
+    """The modules of a structure's classes that code_digest() does not cover (a user's law)."""
+    return sorted(m for m in modules if not any(m == f"rrarm.{layer}" or m.startswith(f"rrarm.{layer}.")
+                                                for layer in LAYERS))
 
 
 @lru_cache(maxsize=None)
