@@ -49,6 +49,7 @@ EXPECTED = {
     "rp_computed_torque": (EXIT_OK, None),
     "rr_standard_adaptive": (EXIT_OK, None),
     "puma560_adaptive": (EXIT_NOT_CERTIFIED, "after 20 s (2 kg payload): differ in"),
+    "puma560_mrac": (EXIT_OK, None),
     # operational space on planar3 (x, y, phi): the same lemmas (rrarm.stability.certificates.LEMMAS)
     "opspace_planar3": (EXIT_OK, None),
     "force_wall_planar3": (EXIT_OK, None),
