@@ -133,7 +133,7 @@ class _Stage:
         then it may still get an event's parameters)."""
         j = self.j
         if j:
-            _check(self.Z[1:1 + j, : self.loop.nx], (self.i0 + 1 + np.arange(j)) * output_dt, state_bound)
+            _check(self.Z[1:1 + j], (self.i0 + 1 + np.arange(j)) * output_dt, state_bound, self.loop.nx)
         store.put(self.i0, self.Z[:j + 1] if last else self.Z[:j])
         self.Z[0] = self.Z[j]
         self.i0 += j
@@ -219,11 +219,14 @@ def _functions(loop: ClosedLoop, compiled: bool):
     return loop.functions()
 
 
-def _check(X: np.ndarray, t: np.ndarray, bound: float) -> None:
-    """X: (k, nx) states at the times t; raise at the first sample that is not finite or not
-    inside the bound."""
-    if X.size == 0 or (X.max() <= bound and X.min() >= -bound):   # the common case: no temporary (NaN compares False)
+def _check(X: np.ndarray, t: np.ndarray, bound: float, nx: int | None = None) -> None:
+    """X: (k, nx) states at the times t (or whole rows of z, of which the first nx are the
+    states); raise at the first sample that is not finite or not inside the bound."""
+    # The common case first: min and max of the contiguous rows (the step counter and the plant
+    # parameters inside the bound too), no temporary; NaN compares False.
+    if X.size == 0 or (X.max() <= bound and X.min() >= -bound):
         return
+    X = X[:, :nx]
     finite = np.isfinite(X).all(axis=1)
     inside = finite & (np.abs(np.where(np.isfinite(X), X, 0)).max(axis=1) <= bound)
     if not inside.all():
