@@ -1,6 +1,7 @@
 """N runs of one closed-loop structure at once: the compiled chunk mapped over the runs
-(CasADi ``Function.map(N, "thread", n_threads)``), so N runs cost about N times one run's
-compiled work and one run's Python.
+(CasADi ``Function.map(N, "thread", n_threads)``: its threads are CasADi's, outside Python's
+lock), so N runs cost about N times one run's compiled work, divided among the threads, and one
+run's Python per chunk.
 
     results = simulate_batch(plant, [SlotineLi(K_D=..., ...), ...], reference, t_final=400.0)
     results[i]     SimResult, or the SimulationDiverged of run i (the others are not affected)

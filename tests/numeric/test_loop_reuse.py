@@ -400,3 +400,11 @@ def test_an_object_without_a_key_is_built_for_its_run():
     assert loop_cache.build_count() == before + 1
     assert_same_run(b, run(plant, BakedPD(300.0), ref), rtol=1e-11)
     assert not np.allclose(a.q, b.q)
+
+
+def test_batch_of_one_structure_without_numbers():
+    """Identical baked controllers share one key (and no w): one batch, the run's own numbers."""
+    plant, ref = ArmPlant(), Sinusoid()
+    batch = simulate_batch(plant, [BakedPD(200.0)] * 3, ref, t_final=T, n_threads=2)
+    for b in batch:
+        assert_same_run(b, run(plant, BakedPD(200.0), ref), rtol=0)
