@@ -71,9 +71,9 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
 
     # Z holds the samples not stored yet: row 0 is z at sample i0, rows 1..j the j samples after
     # it, each chunk written in place (a block of M rows is the (nz, M) column-major output of a
-    # chunk).  Every STAGE_ROWS samples (and at the end) the block is checked and goes into the
-    # result (_Store): Python runs once per block, not per chunk, and beyond STAGE_ROWS samples
-    # all of z is never held beside the result.
+    # chunk).  When the block is full (STAGE_BYTES) and at the end, it is checked and goes into
+    # the result (_Store): Python runs once per block, not per chunk, and all of z is never held
+    # beside the result.
     M = loop.samples_per_chunk
     stage = _Stage(loop, M, n_samples)
     stage.Z[0] = loop.initial()
@@ -106,14 +106,17 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     return result
 
 
-# Samples checked and stored per Python pass: 65536 x 40 columns is 21 MB, and a run of up to
-# that many samples (the paper's 400 s at 100 Hz: 40 001) goes into its result in one piece.
-STAGE_ROWS = 65536
+# What the samples computed but not stored yet may take (z and the logged signals): Python runs
+# once per block of that size instead of once per chunk (at least one chunk; PD on rr: 2), and
+# the memory of a run stays its result plus one such block (tests/scenarios/test_scenario_limits.py).
+STAGE_BYTES = 256 * 1024
 
 
-def stage_rows(M: int, n_samples: int) -> int:
-    """Rows after row 0 of the stage: whole chunks, at most STAGE_ROWS, no more than the run needs."""
-    return min(max(1, STAGE_ROWS // M), -(-n_samples // M)) * M
+def stage_rows(M: int, n_samples: int, columns: int) -> int:
+    """Rows after row 0 of the stage: whole chunks (at least one) of `columns` float64 values
+    within STAGE_BYTES, no more than the run needs."""
+    fit = STAGE_BYTES // (8 * max(1, columns)) // M
+    return min(max(1, fit), -(-n_samples // M)) * M
 
 
 class _Stage:
@@ -122,7 +125,7 @@ class _Stage:
 
     def __init__(self, loop, M: int, n_samples: int):
         self.loop, self.M = loop, M
-        self.Z = np.empty((stage_rows(M, n_samples) + 1, loop.nz))
+        self.Z = np.empty((stage_rows(M, n_samples, loop.stored_columns) + 1, loop.nz))
         self.i0, self.j = 0, 0
 
     def full(self, M: int) -> bool:
@@ -156,7 +159,7 @@ class _Store:
     def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple, w: np.ndarray):
         self.loop, self.n, self.name, self.events, self.w = loop, n, name, events, w
         self.block, self.single = buffered(fns.signal_chunk), buffered(fns.signal_vector)
-        rows = stage_rows(loop.samples_per_chunk, n - 1) + 1
+        rows = stage_rows(loop.samples_per_chunk, n - 1, loop.stored_columns) + 1
         self.S = np.empty((rows, sum(size for _, size in loop.signal_layout)))
         self.first, self.full, self.whole = None, {}, False
 
@@ -167,8 +170,8 @@ class _Store:
         _signals(self.loop, self.block, self.single, Z, self.w, S)
         part = SimResult.from_states(self.loop, Z, S, name=self.name, events=self.events)
         if i == 0 and Z.shape[0] == self.n:
-            # The whole run in one block: its arrays are the result's (from_states copied them
-            # out of Z; the signals are views of S, which nothing writes again).
+            # A short run in one block: its arrays are the result's (from_states copied them out
+            # of Z; the signals are views of S, which nothing writes again).
             self.first, self.whole = part, True
             return
         if self.first is None:
