@@ -38,7 +38,7 @@ class Chain:
         """The chain of a rrarm.Robot; ``p`` (the plant's parameter vector, in the order of
         robot.parameter_names) overrides the lengths when given -- a run's true plant may differ
         from the robot's defaults."""
-        if robot.manifest.get("kind") == "spatial":
+        if getattr(robot, "manifest", {}).get("kind") == "spatial":
             return SpatialChain.of(robot)
         values = robot.parameters if p is None else dict(zip(robot.parameter_names, map(float, p)))
         return cls(joint_types=tuple(robot.joint_types),

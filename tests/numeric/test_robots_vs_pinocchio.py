@@ -17,12 +17,12 @@ import pytest
 import yaml
 
 import rrarm
-from rrarm.model.generated import robot_folder, shipped_robots
+from rrarm.model.generated import manifest, robot_folder, shipped_robots
 from rrarm.model.robot import Robot
 
 pin = pytest.importorskip("pinocchio")
 
-ROBOTS = shipped_robots()
+ROBOTS = [r for r in shipped_robots() if manifest(r).get("kind") != "spatial"]   # spatial ones: tests/spatial/
 DRAWS, STATES = 4, 50
 RTOL = 1e-10
 
