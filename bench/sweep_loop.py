@@ -67,6 +67,7 @@ def run(args):
     from rrarm.sim import loop_cache
 
     t_final = QUICK_T_FINAL if args.quick else 400.0
+    load0 = os.getloadavg()[0]
     data, plant, c, ref, sim = _setup(t_final)
     kw = dict(t_final=sim.t_final, dt=sim.dt, output_dt=sim.output_dt)
     counter = iter(range(1, 10**9))
@@ -119,7 +120,9 @@ def run(args):
     notes = [f"scenarios/mrac.yaml, {t_final:g} s of RK4 at dt = {sim.dt:g} s ({round(t_final / sim.dt):,} steps), "
              f"a new K_D every run; medians of {args.repeats} repetitions (baked: {n_baked} runs); "
              f"loops set up during the timed repetitions: {rebuilt} (0: no gain recompiled).",
-             f"{os.cpu_count()} cores, 1-min load average {os.getloadavg()[0]:.2f} after the runs."]
+             f"{os.cpu_count()} cores, 1-min load average {load0:.2f} before and {os.getloadavg()[0]:.2f} after the "
+             "runs: the 2-thread rows gain only from a core nobody else is using.",
+             "scenario - reused loop: validating the scenario data and building plant, controller and reference."]
     sections = [Section("Runs per second of a gain sweep", table, notes)]
     sections.append(_fixed_cost(sim_module, plant, c, ref, kw, args.repeats, np))
     return sections
