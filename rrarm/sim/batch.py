@@ -1,7 +1,8 @@
-"""N runs of one closed-loop structure at once: the compiled chunk mapped over the runs
-(CasADi ``Function.map(N, "thread", n_threads)``: its threads are CasADi's, outside Python's
-lock), so N runs cost about N times one run's compiled work, divided among the threads, and one
-run's Python per chunk.
+"""N runs of one closed-loop structure at once: each chunk of all N runs in one pass over the
+compiled library (its functions called through ctypes, rrarm.sim.native_loop; without a compiler
+CasADi's ``Function.map(N, "thread", n_threads)``), the runs split among ``n_threads`` threads,
+so N runs cost about N times one run's compiled work, divided among the threads, and one run's
+Python per chunk.
 
     results = simulate_batch(plant, [SlotineLi(K_D=..., ...), ...], reference, t_final=400.0)
     results[i]     SimResult, or the SimulationDiverged of run i (the others are not affected)
@@ -20,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
-from rrarm.sim import grid, limits
+from rrarm.sim import grid, limits, loop_cache
 from rrarm.sim.closed_loop import ClosedLoop, buffered
 from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Stage, _Store, simulate
 
@@ -96,9 +97,9 @@ def simulate_batch(plant, controllers, reference, t_final: float, dt: float = 1e
         # The law failed on symbols while building: its runs now have a structure per number set.
         return _one_at_a_time(plants, ctrls, refs, event_sets, t_final, dt, output_dt, tau_max, state_bound,
                               compiled, samples_per_chunk, name, max_memory_mb)
-    chunk_map, sample_map = _mapped(loops[0].structure.digest, is_compiled, fns, N, n_threads)
-    return _run(loops, fns, chunk_map, sample_map, event_sets, stops, n_samples, output_dt, state_bound, name,
-                t_final)
+    lib = loop_cache.library(loops[0]) if is_compiled else None
+    with _Calls(loops[0], fns, lib, N, n_threads) as calls:
+        return _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound, name, t_final)
 
 
 def _stops(event_sets, output_dt, t_final) -> list:
@@ -132,11 +133,67 @@ def _mapped(digest, is_compiled, fns, N: int, n_threads: int):
     return found
 
 
-def _run(loops, fns, chunk_map, sample_map, event_sets, stops, n_samples, output_dt, state_bound, name, t_final):
+class _Calls:
+    """chunk(Z0, W, OUT) and sample(Z0, W, S_out) over the N runs (rows).  Compiled: the library's
+    functions through ctypes (rrarm.sim.native_loop), the runs split into n_threads groups, one
+    Python thread each (the lock is released inside the C).  Uncompiled: CasADi's map of the
+    loop's functions over the N runs ("thread" map with n_threads)."""
+
+    def __init__(self, loop, fns, lib, N: int, n_threads: int):
+        self.N, self.pool = N, None
+        if lib is None:
+            self.native = None
+            chunk_map, sample_map = _mapped(loop.structure.digest, False, fns, N, n_threads)
+            self.chunk_map, self.sample_map = buffered(chunk_map), buffered(sample_map)
+            return
+        from rrarm.sim.native_loop import NativeCall
+        n = min(n_threads, N)
+        bounds = [round(k * N / n) for k in range(n + 1)]
+        self.groups = list(zip(bounds[:-1], bounds[1:]))
+        self.native = [(NativeCall(lib, "rrarm_cl_chunk", 2, 1), NativeCall(lib, "rrarm_cl_sample", 2, 1))
+                       for _ in self.groups]
+
+    def __enter__(self):
+        if self.native is not None and len(self.groups) > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            self.pool = ThreadPoolExecutor(len(self.groups), thread_name_prefix="rrarm-batch")
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown()
+        return False
+
+    def _each(self, which: int, Z0, W, OUT) -> None:
+        def group(g):
+            f = self.native[g][which]
+            for r in range(*self.groups[g]):
+                f(Z0[r], W[r], OUT[r])
+        if self.pool is None:
+            for g in range(len(self.groups)):
+                group(g)
+        else:
+            for done in [self.pool.submit(group, g) for g in range(len(self.groups))]:
+                done.result()
+
+    def chunk(self, Z0, W, OUT) -> None:
+        if self.native is None:
+            self.chunk_map(Z0, W, OUT)
+        else:
+            self._each(0, Z0, W, OUT)
+
+    def sample(self, Z0, W, S_out) -> None:
+        if self.native is None:
+            self.sample_map(Z0, W, S_out)
+        else:
+            self._each(1, Z0, W, S_out)
+
+
+def _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound, name, t_final):
     N, loop0 = len(loops), loops[0]
     M, nz, nx = loop0.samples_per_chunk, loop0.nz, loop0.nx
     W = np.ascontiguousarray(np.stack([loop.w for loop in loops])) if loop0.nw else np.zeros((N, 0))
-    chunk, sample = buffered(chunk_map), buffered(sample_map)
+    chunk, sample = calls.chunk, calls.sample
     # One stage per run, as simulate() keeps it; the mapped calls read and write contiguous
     # (N, nz) and (N, M, nz) buffers, copied from and into the stages.
     stages = [_Stage(loop, M, n_samples) for loop in loops]

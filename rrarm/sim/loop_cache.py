@@ -29,6 +29,7 @@ LOOPS_KEPT = 64                  # compiled loops kept loaded (a sweep of fallba
 _loops: OrderedDict = OrderedDict()            # (digest, compiled) -> LoopFunctions
 _layouts: dict = {}                            # signal digest -> (signal layout, extra names)
 _unparametric: set = set()                     # digests whose law did not build on symbols
+_libraries: dict = {}                          # digest -> the compiled library's path
 _stats: Counter = Counter()
 _lock = threading.RLock()
 
@@ -55,6 +56,7 @@ def clear() -> None:
     with _lock:
         _loops.clear()
         _layouts.clear()
+        _libraries.clear()
         _unparametric.clear()
 
 
@@ -156,7 +158,13 @@ def _build(loop, compiled: bool):
             digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
         lib = ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
                                       written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS)
+    _libraries[digest] = lib
     return LoopFunctions(*(ca.external(name, str(lib)) for name in names))
+
+
+def library(loop):
+    """The path of the compiled library of loop's structure once set up (compiled()), else None."""
+    return _libraries.get(resolved(loop).structure.digest)
 
 
 def layout(loop) -> tuple:

@@ -408,3 +408,13 @@ def test_batch_of_one_structure_without_numbers():
     batch = simulate_batch(plant, [BakedPD(200.0)] * 3, ref, t_final=T, n_threads=2)
     for b in batch:
         assert_same_run(b, run(plant, BakedPD(200.0), ref), rtol=0)
+
+
+def test_uncompiled_batch_equals_uncompiled_runs(mrac):
+    """Without the compiled library the batch maps CasADi's own functions over the runs."""
+    plant, c, ref = mrac
+    cs = [with_inner(c, K_D=c.inner.K_D * f) for f in (0.5, 2.0)]
+    for threads in (1, 2):
+        batch = simulate_batch(plant, cs, ref, t_final=0.05, compiled=False, n_threads=threads)
+        for ci, b in zip(cs, batch):
+            assert_same_run(b, run(plant, ci, ref, t_final=0.05, compiled=False), rtol=1e-15)
