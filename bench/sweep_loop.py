@@ -8,7 +8,9 @@ Candidates, measured in the same process, repetitions interleaved, medians:
 - scenario: the rrarm-sim path, ``rrarm.simulate(parse_scenario(data))`` with the gain changed in
   the scenario's data (validation, building plant, controller and reference, the run);
 - reused loop: ``rrarm.sim.simulate.simulate(plant, controller, reference)`` with a new controller;
-- batched: ``rrarm.sim.simulate_batch`` of N = 8 and 32 gain sets on 1 and 2 threads.
+- batched: ``rrarm.sim.simulate_batch`` of N = 8 and 32 gain sets on 1 and 2 threads (each chunk
+  of all N runs in one pass, the library's functions called through ctypes, the runs split among
+  the threads).
 
 Then the fixed cost of one run with its loop set up: wall time minus the time inside the compiled
 calls (chunk, sample, signals), for a one-chunk horizon (5 s) and the whole 400 s.
