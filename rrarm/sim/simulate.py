@@ -107,9 +107,9 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
 
 
 # What the samples computed but not stored yet may take (z and the logged signals): Python runs
-# once per block of that size instead of once per chunk (at least one chunk; PD on rr: 2), and
+# once per block of that size instead of once per chunk (at least one chunk; MRAC on rr: 2, PD: 3), and
 # the memory of a run stays its result plus one such block (tests/scenarios/test_scenario_limits.py).
-STAGE_BYTES = 256 * 1024
+STAGE_BYTES = 320 * 1024
 
 
 def stage_rows(M: int, n_samples: int, columns: int) -> int:
