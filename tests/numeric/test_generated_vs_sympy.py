@@ -45,6 +45,8 @@ OUTPUT_SHAPES = {
 NAMES = [k.removeprefix(PREFIX) for k in EXPECTED_SIGNATURES]
 # The operational-space functions (eq. 13) are checked against SymPy in tests/numeric/test_opspace.py.
 OPSPACE_FUNCTIONS = {"rrarm_rr_Mx", "rrarm_rr_Vx", "rrarm_rr_Gx", "rrarm_rr_Yx"}
+# The task coordinates (derive/task.py) are checked in tests/numeric/test_task_space.py.
+TASK_SIGNATURES = {"rrarm_rr_task_x": ["q", "p"], "rrarm_rr_task_J": ["q", "p"], "rrarm_rr_task_Jdot": ["q", "qd", "p"]}
 TWINNED = {"H", "C", "G", "Y", "Y_friction", "Y_b", "fk", "J", "Jdot", "inverse_dynamics", "forward_dynamics"}
 DRAWS, STATES_PER_DRAW = 40, 30          # 1200 states
 RTOL = 1e-12
@@ -56,7 +58,10 @@ def test_generated_function_set_and_signatures():
     # Trig-free twins F_sc(q, s, c, ...) of the batched path (derive/trigfree.py): the same inputs
     # with sin q and cos q after q (tests/numeric/test_batch_fast_path.py checks their values).
     twins = {f"{k}_sc" for k in EXPECTED_SIGNATURES if k.removeprefix(PREFIX) in TWINNED}
-    assert sorted(set(info) - OPSPACE_FUNCTIONS - twins) == sorted(EXPECTED_SIGNATURES), f"generated functions: {sorted(info)}"
+    assert sorted(set(info) - OPSPACE_FUNCTIONS - twins - set(TASK_SIGNATURES)) == sorted(EXPECTED_SIGNATURES), \
+        f"generated functions: {sorted(info)}"
+    for name, inputs in TASK_SIGNATURES.items():
+        assert [i["name"] for i in info[name]["inputs"]] == inputs, name
     assert twins <= set(info)
     for twin in twins:
         got = [i["name"] for i in info[twin]["inputs"]]
