@@ -94,6 +94,10 @@ def test_changed_numbers_reuse_the_loop(mrac):
     assert loop_cache.stats()["graphs"] == graphs
     for label, r in results.items():      # and each change did change the run
         assert not (np.array_equal(r.q, base.q) and np.array_equal(r.xc, base.xc)), label
+    # The plant's numbers reach the loop through p and z0 only (rrarm.sim.twin's plant table):
+    # the shared loop equals one built for that plant.
+    p2, c2, r2 = variants["plant"]
+    assert_same_run(results["plant"], run(p2, c2, r2, parametric=False))
 
 
 def test_changed_belief_reuses_the_loop():
@@ -108,6 +112,24 @@ def test_changed_belief_reuses_the_loop():
     assert not np.allclose(wrong.q, base.q) and not np.allclose(gains.q, base.q)
     assert_same_run(wrong, run(plant, dataclasses.replace(ct, model=rrarm.Robot.load("rr", L1=1.2, m2=4.0)), sin,
                                parametric=False))
+
+
+def test_plant_numbers_through_p_and_z0():
+    """The plant table of rrarm.sim.twin: a linear plant's a1, a0, b (its p) and q0 (z0) are not
+    in the key, and the shared loop equals the baked one; a mass-spring k_e, which its logged
+    contact force reads directly, is in the key."""
+    from rrarm.sim.plants import LinearPlant, MassSpringPlant
+    a, b = LinearPlant(3.0, 25.0, 1.0, q0=(0.1, 0.0)), LinearPlant(4.0, 20.0, 2.0, q0=(0.0, 0.3))
+    law = PD(50.0 * np.eye(2), 5.0 * np.eye(2))
+    assert ClosedLoop(a, law, Sinusoid()).structure.digest == ClosedLoop(b, law, Sinusoid()).structure.digest
+    run(a, law, Sinusoid())
+    loops = loop_cache.build_count()
+    shared = run(b, law, Sinusoid())
+    assert loop_cache.build_count() == loops
+    assert_same_run(shared, run(b, law, Sinusoid(), parametric=False))
+    digest = lambda plant: ClosedLoop(plant, law, Sinusoid()).structure.digest  # noqa: E731
+    assert digest(MassSpringPlant(1.0, 1000.0, 0.01)) == digest(MassSpringPlant(2.0, 1000.0, 0.02))
+    assert digest(MassSpringPlant(1.0, 1000.0)) != digest(MassSpringPlant(1.0, 2000.0))
 
 
 def test_saturation_limits_are_numbers(mrac):
