@@ -187,7 +187,8 @@ def task_law(c, q, qd, theta_hat, x_d, xd_d, xdd_d):
     x_e, xd_e = r.task_x(q) - x_d, J @ qd - xd_d
     s = xd_e + lam @ x_e
     xrd, xrdd = xd_d - lam @ x_e, xdd_d - lam @ xd_e
-    scale = np.prod([r.parameters[k] for k in r.manifest["task"]["det_scale"]])
+    scale = r.manifest["task"]["det_scale"]          # a number (spatial robots) or lengths whose product it is
+    scale = scale if isinstance(scale, (int, float)) else np.prod([r.parameters[k] for k in scale])
     w = abs(np.linalg.det(J)) / scale
     d = c.damping
     mu2 = d.mu_max**2 * (1 - (w / d.w0) ** 2) if w < d.w0 else 0.0

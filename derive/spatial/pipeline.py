@@ -6,7 +6,8 @@ Functions (p = per link m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, then d1..dn
     H(q, p), C(q, qd, p), G(q, p), D(p), Y / Y_friction / Y_b(q, qd, qrd, qrdd, p),
     theta / theta_friction / theta_b(p), fk(q, p) -> x (3,) tip position, pose(q, p) -> T (4x4),
     J(q, p) -> (6, n) [linear; angular] in the base frame, Jdot(q, qd, p), inverse_dynamics(q, qd, qdd, p)
-    (RNEA + D qd), forward_dynamics(q, qd, tau, p) (LDL^T solve, derive/functions.py).
+    (RNEA + D qd), forward_dynamics(q, qd, tau, p) (LDL^T solve, derive/functions.py);
+    with square task coordinates (derive/spatial/task.py) task_x(q, p), task_J(q, p), task_Jdot(q, qd, p).
 """
 from __future__ import annotations
 
@@ -19,9 +20,8 @@ from ..functions import _forward_dynamics, robot_prefix
 from .base import BaseParameters, base_parameters
 from .dynamics import THETA_TEXT, SpatialDynamics, derive_spatial, theta_of_parameters
 from .model import SpatialRobot, parameter_names, theta_names
+from .task import task_entry, task_rows
 
-TASK_REFUSAL = ("operational-space and force control are not derived for spatial robots yet "
-                "(no square task coordinates: the tip pose has 6 coordinates)")
 LEMMA_POINTS, LEMMA_TOL = 20, 1e-10
 
 
@@ -86,6 +86,11 @@ class SpatialDerivation:
                      {"tau": self._of_p(d.tau) + ca.mtimes(D, qd)}),
         ]
         funcs.append(_forward_dynamics(H, C, G, Df, self.prefix))
+        rows = task_rows(self.robot)
+        if rows is not None:
+            funcs += [self._fn("task_x", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
+                      self._fn("task_J", {"q": q, "p": p}, {"J": d.J[rows, :]}),
+                      self._fn("task_Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": d.Jdot[rows, :]})]
         return funcs
 
     def lemmas(self, funcs) -> dict:
@@ -136,7 +141,7 @@ class SpatialDerivation:
             "lemmas": self.lemmas(funcs),
             "lemmas_method": (f"numeric: the emitted Functions at {LEMMA_POINTS} random states and parameters, "
                               f"relative tolerance {LEMMA_TOL:g} (derive/spatial/pipeline.py)"),
-            "task": {"refused": TASK_REFUSAL},
+            "task": task_entry(self.robot, {fn.name().removeprefix(self.prefix): fn for fn in funcs}),
             "payload": {"model": "point mass at the origin of the last link's frame (the tip frame)",
                         "link": n, "mass": f"m{n}", "com": [f"cx{n}", f"cy{n}", f"cz{n}"],
                         "inertia": [f"I{k}{n}" for k in ("xx", "xy", "xz", "yy", "yz", "zz")]},

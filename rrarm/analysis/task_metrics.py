@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from rrarm.analysis.run_robot import plant_parameters, robot_of
+from rrarm.model.workspace import det_scale_of
 
 
 def _integral(t, y):
@@ -91,5 +92,4 @@ def _det_scale(result) -> float | None:
     p = plant_parameters(result, robot) if robot is not None else None
     if "det_scale" not in task or p is None:
         return None
-    names = robot.parameter_names
-    return float(np.prod([p[-1, names.index(k)] for k in task["det_scale"]]))
+    return det_scale_of(task, dict(zip(robot.parameter_names, p[-1])))

@@ -102,8 +102,7 @@ class OperationalSpace(ModelBelief):
         if self.elbow not in (1, -1):
             raise ValueError(f"elbow must be +1 or -1 (the sign of sin q2), got {self.elbow}")
         if task.has_orientation != (self.phi_d is not None):
-            raise ValueError(f"phi_d: required on robot {robot.name} (task coordinates x, y, phi)" if task.has_orientation
-                             else f"phi_d: robot {robot.name}'s task coordinates are x, y (no orientation)")
+            raise ValueError(phi_d_problem(robot, task.info["coordinates"]))
 
     @property
     def task(self) -> TaskFunctions:
@@ -242,12 +241,16 @@ def check_task_path(spec, scenario, label: str) -> None:
     sampled densely over [0, t_final] (rrarm.model.workspace)."""
     robot = scenario.robot_model
     try:
-        has_phi = "phi" in task_of(robot)["coordinates"]
+        coordinates = task_of(robot)["coordinates"]
     except ValueError as exc:
         raise ValueError(f"{label}: {exc}") from None
-    if has_phi != (spec.phi_d is not None):
-        raise ValueError(f"{label}.phi_d: required on robot {robot.name} (task coordinates x, y, phi)" if has_phi
-                         else f"{label}.phi_d: robot {robot.name}'s task coordinates are x, y (no orientation)")
+    if ("phi" in coordinates) != (spec.phi_d is not None):
+        raise ValueError(f"{label}.{phi_d_problem(robot, coordinates)}")
+    position = [c for c in coordinates if c in ("x", "y", "z")]
+    center = getattr(scenario.reference, "center", None)
+    if center is not None and len(center) != len(position):
+        raise ValueError(f"reference.center: robot {robot.name}'s tip position is ({', '.join(position)}): "
+                         f"{len(position)} entries, got {len(center)}")
     try:
         controller = spec.build(scenario.plant.kind, robot)
     except ValueError as exc:
@@ -267,6 +270,13 @@ def check_task_path(spec, scenario, label: str) -> None:
                                  law.damping.w0)
     if problem:
         raise ValueError(f"reference: {problem}")
+
+
+def phi_d_problem(robot, coordinates) -> str:
+    """One line: phi_d given where the task has no planar angle, or missing where it has one."""
+    if "phi" in coordinates:
+        return f"phi_d: required on robot {robot.name} (task coordinates {', '.join(coordinates)})"
+    return f"phi_d: robot {robot.name}'s task coordinates are {', '.join(coordinates)} (no planar angle phi)"
 
 
 register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, plants=("arm", "arm_wall"),

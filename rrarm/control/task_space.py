@@ -7,8 +7,13 @@ joints, the tip position and the last link's angle (x, y, phi) for 3; the genera
 task_Jdot give x(q), J(q) (square) and Jdot(q, qd).  A robot without them (the manifest's
 task.refused says why) is refused by `task_of`.
 
-Singularity measure (docs/design.md §6): w = |det J| / scale, scale the product of the manifest's
-det_scale lengths (the first revolute links' lengths; rr and planar3: L1 L2, so w = |sin q2|).
+Spatial robots (derive/spatial/task.py): the tip position (x, y, z) for 3 joints, task_J the linear
+rows of the geometric Jacobian.
+
+Singularity measure (docs/design.md §6): w = |det J| / scale.  The manifest's det_scale is a list of
+parameter names whose product is the scale (planar robots: the first revolute links' lengths; rr and
+planar3: L1 L2, so w = |sin q2|), or a number (spatial robots, whose lengths are fixed by the file and
+not parameters: the largest |det J| over seeded configurations, a characteristic length^k).
 """
 from __future__ import annotations
 
@@ -64,11 +69,18 @@ class TaskFunctions:
         self.m = len(self.info["coordinates"])
         self._fn = functions
         names = robot.parameter_names
-        self._scale = [names.index(k) for k in self.info["det_scale"]]
+        scale = self.info["det_scale"]
+        self._scale = float(scale) if isinstance(scale, (int, float)) else [names.index(k) for k in scale]
 
     @property
     def has_orientation(self) -> bool:
+        """Whether the task holds the last link's planar angle phi (planar3: the controller's phi_d)."""
         return "phi" in self.info["coordinates"]
+
+    @property
+    def position_size(self) -> int:
+        """Entries of the tip position in the task coordinates (2 planar, 3 spatial)."""
+        return sum(1 for c in self.info["coordinates"] if c in ("x", "y", "z"))
 
     def x(self, q, p):
         return self._fn.task_x(q, p)
@@ -81,6 +93,8 @@ class TaskFunctions:
 
     def measure(self, det_J, p):
         """w = |det J| / scale (module docstring)."""
+        if isinstance(self._scale, float):
+            return ca.fabs(det_J) / self._scale
         scale = 1
         for k in self._scale:
             scale = scale * p[k]

@@ -2,8 +2,8 @@
 desired task path before a run (operational-space and force control).
 
 Two-link annulus (the manifest's task.workspace: rr, rr_standard, and planar3 through its wrist
-x_w = x - L3 (cos phi, sin phi), derive/task.py): checked exactly, as below.  Other robots (rp): the
-path is followed by inverse kinematics from plant.q0 (Newton steps, continuation along the path) and
+x_w = x - L3 (cos phi, sin phi), derive/task.py): checked exactly, as below.  Other robots (rp, the
+spatial robots: the same code in 3-D): the path is followed by inverse kinematics from plant.q0 (Newton steps, continuation along the path) and
 refused where it is out of reach or where the singularity measure w drops below the damping band w0
 (rrarm.control.task_space).
 
@@ -65,6 +65,15 @@ def check_path(t: np.ndarray, x: np.ndarray, L1: float, L2: float, min_distance:
     return None
 
 
+def det_scale_of(task: dict, parameters: dict) -> float:
+    """The scale of the singularity measure w = |det J| / scale: the manifest's det_scale, a number
+    (spatial robots) or parameter names whose product it is (planar robots; docs/design.md §6)."""
+    scale = task["det_scale"]
+    if isinstance(scale, (int, float)):
+        return float(scale)
+    return float(np.prod([parameters[k] for k in scale]))
+
+
 NUMERIC_SAMPLES = 4000      # path samples followed by inverse kinematics (robots without the annulus)
 
 
@@ -79,7 +88,7 @@ def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: flo
         L3 = par[ws["wrist_offset"]]
         wrist = x[:, :2] - L3 * np.column_stack([np.cos(x[:, 2]), np.sin(x[:, 2])])
         return check_path(t, wrist, L1, L2, min_distance, what=f"wrist (tip - {L3:g} m along phi_d)")
-    scale = float(np.prod([par[k] for k in task["det_scale"]]))
+    scale = det_scale_of(task, par)
     keep = np.unique(np.linspace(0, len(t) - 1, min(len(t), NUMERIC_SAMPLES)).round().astype(int))
     q = np.asarray(q0, float)
     for k in keep:

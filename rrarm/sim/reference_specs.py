@@ -100,10 +100,19 @@ PulsesSpec = create_model("PulsesSpec", __base__=_Pulses,
 
 class CircleSpec(Spec):
     type: Literal["circle"]
-    center: Pair = Field(description="[m]")
+    center: Union[Pair, tuple[Number, Number, Number]] = Field(
+        description="[m]; 2 entries (planar robots) or 3 (spatial robots: the circle's plane through it is `plane`)")
     radius: Number = Field(gt=0, description="[m]")
     period: Number = Field(description="time per turn [s]; negative runs clockwise")
-    phase: Number = Field(0.0, description="angle on the circle at t = 0 [rad], from +x")
+    phase: Number = Field(0.0, description="angle on the circle at t = 0 [rad], from the plane's first axis")
+    plane: Literal["xy", "xz", "yz"] = Field("xy", description="the plane the circle is parallel to "
+                                            "(3-entry center only; counter-clockwise about its normal)")
+
+    @model_validator(mode="after")
+    def _plane(self):
+        if len(self.center) == 2 and self.plane != "xy":
+            raise ValueError(f"plane: a circle with a 2-entry center lies in the x-y plane, got {self.plane!r}")
+        return self
 
     @field_validator("period")
     @classmethod
@@ -113,7 +122,7 @@ class CircleSpec(Spec):
         return v
 
     def build(self):
-        return Circle(tuple(self.center), self.radius, self.period, self.phase)
+        return Circle(tuple(self.center), self.radius, self.period, self.phase, self.plane)
 
 
 class ForceStepSpec(Spec):

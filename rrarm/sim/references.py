@@ -126,22 +126,36 @@ class PulseTrains:
 # -- task space and force (paper V.B, V.C) ----------------------------------------------------
 @dataclass(frozen=True)
 class Circle:
-    """End-effector path x_d(t) = center + radius (cos phi, sin phi), phi = phase + 2 pi t / period
-    (counter-clockwise; a negative period runs clockwise).  signals: x_d, xd_d, xdd_d (task space)."""
+    """End-effector path x_d(t) = center + radius (cos phi u + sin phi v), phi = phase + 2 pi t / period
+    (counter-clockwise seen from the plane's normal u x v; a negative period runs clockwise).  A
+    center of 2 entries is a planar robot's path (u, v = x, y); one of 3 entries a spatial robot's,
+    in the plane through it parallel to `plane` (u, v its two axes: "xy" horizontal, "xz", "yz").
+    signals: x_d, xd_d, xdd_d (task space, as many entries as the center)."""
 
     center: tuple = (0.9, 0.3)
     radius: float = 0.2
     period: float = 5.0
     phase: float = 0.0
+    plane: str = "xy"
     parametric = True
+
+    def __post_init__(self):
+        if len(self.center) not in (2, 3):
+            raise ValueError(f"center: must have 2 entries (planar) or 3 (spatial), got {len(self.center)}")
+        if self.plane not in ("xy", "xz", "yz"):
+            raise ValueError(f"plane: must be xy, xz or yz, got {self.plane!r}")
+        if len(self.center) == 2 and self.plane != "xy":
+            raise ValueError(f"plane: a circle with a 2-entry center lies in the x-y plane, got {self.plane!r}")
 
     def signals(self, t) -> dict:
         w = 2 * np.pi / self.period
         phi = self.phase + w * t
         c, s = ca.cos(phi), ca.sin(phi)
         r = self.radius
-        return {"x_d": as_ca(self.center) + r * ca.vertcat(c, s), "xd_d": r * w * ca.vertcat(-s, c),
-                "xdd_d": -r * w**2 * ca.vertcat(c, s)}
+        E = np.eye(len(self.center))
+        u, v = (ca.DM(E[:, "xyz".index(a)]) for a in self.plane)
+        return {"x_d": as_ca(self.center) + r * (c * u + s * v), "xd_d": r * w * (-s * u + c * v),
+                "xdd_d": -r * w**2 * (c * u + s * v)}
 
     def time_scales(self) -> list:
         return [("period", abs(self.period), "period")]

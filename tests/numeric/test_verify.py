@@ -53,6 +53,8 @@ EXPECTED = {
     # operational space on planar3 (x, y, phi): the same lemmas (rrarm.stability.certificates.LEMMAS)
     "opspace_planar3": (EXIT_OK, None),
     "force_wall_planar3": (EXIT_OK, None),
+    # operational space on the spatial elbow arm (x, y, z): the lemmas of its manifest, friction set to 0
+    "opspace_elbow3": (EXIT_OK, None),
 }
 
 
