@@ -2,6 +2,11 @@
 as many coordinates as joints, so that the task Jacobian is square.
 
     n = 3:  x = p_tip (3,)                      task_J = J[0:3, :]  (the linear rows of the geometric J)
+    n = 6:  the tip pose (p_tip, R_tip)         task_J = J           ([linear; angular], 6 x 6)
+
+For the pose the orientation has no coordinates of its own: task_x is still p_tip, R_tip comes from
+the `pose` function, and the law's orientation error is the vector part of the error quaternion of
+R R_d^T (rrarm.control.pose; the manifest says so in `orientation`).
 
 Other n have no square task here: `task_entry` returns the reason (`refused`), and the runtime refuses
 operational-space scenarios on such robots with it.
@@ -21,20 +26,22 @@ from __future__ import annotations
 
 import numpy as np
 
-COORDINATES = {3: ("x", "y", "z")}
+COORDINATES = {3: ("x", "y", "z"), 6: ("x", "y", "z", "wx", "wy", "wz")}
+ORIENTATION = ("the tip frame's rotation R (pose); error e_o = vector part of the quaternion of R R_d^T with "
+               "eta >= 0, rates omega = J[3:6] qd (rrarm.control.pose)")
 SCALE_SAMPLES = 4096
 SINGULAR = 1e-9          # a chain whose largest sampled |det J| is below this has no usable task
 
 
 def task_rows(robot) -> list | None:
     """The rows of the geometric Jacobian [linear; angular] that form the square task Jacobian."""
-    return [0, 1, 2] if robot.n in COORDINATES else None
+    return {3: [0, 1, 2], 6: [0, 1, 2, 3, 4, 5]}.get(robot.n)
 
 
 def refusal(robot) -> str | None:
     if robot.n not in COORDINATES:
-        return (f"the task coordinates of a spatial robot are the tip position (3 joints); this robot has "
-                f"{robot.n} joint{'' if robot.n == 1 else 's'}")
+        return (f"the task coordinates of a spatial robot are the tip position (3 joints) or the tip pose (6); "
+                f"this robot has {robot.n} joint{'' if robot.n == 1 else 's'}")
     return None
 
 
@@ -62,4 +69,4 @@ def task_entry(robot, functions: dict) -> dict:
     return {"coordinates": list(COORDINATES[robot.n]), "det_J": None, "det_scale": scale,
             "det_scale_method": (f"the largest |det J| over {SCALE_SAMPLES} seeded configurations "
                                  "(derive/spatial/task.py)"),
-            "workspace": None}
+            "workspace": None, **({"orientation": ORIENTATION} if robot.n == 6 else {})}

@@ -59,7 +59,10 @@ robots (rp) there is no closed form here and the joint-space desired values are 
 task-space metrics are complete).
 
 On planar3 the third task coordinate is phi, the last link's absolute angle; its desired value is
-the controller's ``phi_d`` (held constant).
+the controller's ``phi_d`` (held constant).  On a 3-joint spatial robot the task is the tip position
+(x, y, z); on a 6-joint one the tip pose: x = [p; e_o], e_o the orientation error relative to the
+controller's ``orientation_d`` (held), and xrdd uses d e_o/dt = E omega (rrarm.control.pose, which
+states the Lyapunov argument for that case).
 """
 from __future__ import annotations
 
@@ -76,6 +79,7 @@ from rrarm.model.spec_types import Elbow, Gain, Number, Spec
 from rrarm.model.workspace import check_task_path_of, sample_path
 from rrarm.control.base import ModelBelief, check_shape, gain_matrix, robot_functions
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
+from rrarm.control.pose import pose_coordinates, rotation_matrix
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 from rrarm.control.task_space import SingularityDamping, TaskFunctions, damped_inverse, task_of
 
@@ -90,6 +94,7 @@ class OperationalSpace(ModelBelief):
     damping: SingularityDamping = field(default_factory=SingularityDamping)
     elbow: int = 1           # branch of the logged joint-space q_d: sign of sin q2
     phi_d: float | None = None   # desired last-link angle [rad] when the task has orientation
+    orientation_d: tuple | None = None   # desired tip orientation (rotation vector [rad]) when the task is the pose
     name: ClassVar[str] = "opspace"
 
     def __post_init__(self):
@@ -103,6 +108,10 @@ class OperationalSpace(ModelBelief):
             raise ValueError(f"elbow must be +1 or -1 (the sign of sin q2), got {self.elbow}")
         if task.has_orientation != (self.phi_d is not None):
             raise ValueError(phi_d_problem(robot, task.info["coordinates"]))
+        if task.has_pose != (self.orientation_d is not None):
+            raise ValueError(orientation_d_problem(robot, task.has_pose))
+        if self.orientation_d is not None:
+            check_shape("orientation_d", np.asarray(self.orientation_d, float), (3,), robot)
 
     @property
     def task(self) -> TaskFunctions:
@@ -122,9 +131,12 @@ class OperationalSpace(ModelBelief):
     def task_reference(self, ref) -> tuple:
         """(x_d, xd_d, xdd_d) from the reference signals (the tip path, and phi_d held)."""
         x_d, xd_d, xdd_d = ref["x_d"], ref["xd_d"], ref["xdd_d"]
+        zero = 0 * x_d[0]
+        if self.orientation_d is not None:           # the pose: [p_d; e_o = 0], [v_d; omega_d = 0], [a_d; 0]
+            z3 = ca.vertcat(zero, zero, zero)
+            return ca.vertcat(x_d, z3), ca.vertcat(xd_d, z3), ca.vertcat(xdd_d, z3)
         if self.phi_d is None:
             return x_d, xd_d, xdd_d
-        zero = 0 * x_d[0]
         return ca.vertcat(x_d, self.phi_d + zero), ca.vertcat(xd_d, zero), ca.vertcat(xdd_d, zero)
 
     def task_law(self, q, qd, theta_hat, x_d, xd_d, xdd_d) -> tuple:
@@ -135,10 +147,17 @@ class OperationalSpace(ModelBelief):
         lam = ca.DM(self.lam)
         x, J, Jdot = task.x(q, p), task.J(q, p), task.Jdot(q, qd, p)
         xd = ca.mtimes(J, qd)
-        x_e, xd_e = x - x_d, xd - xd_d
+        xd_e = xd - xd_d
+        e_dot = xd_e
+        if self.orientation_d is not None:
+            # the pose (rrarm.control.pose): x = [p; e_o], d e_o/dt = E omega, so that xrdd is the exact
+            # derivative of xrd along the motion
+            x, E = pose_coordinates(robot_functions(robot), q, p, self.R_d)
+            e_dot = ca.vertcat(xd_e[:3], ca.mtimes(E, xd_e[3:]))
+        x_e = x - x_d
         s = xd_e + ca.mtimes(lam, x_e)
         xrd = xd_d - ca.mtimes(lam, x_e)
-        xrdd = xdd_d - ca.mtimes(lam, xd_e)
+        xrdd = xdd_d - ca.mtimes(lam, e_dot)
         det_J = ca.det(J)
         mu2 = self.damping.mu2(task.measure(det_J, p))
         # J# = J^-1 outside the band (mu2 = 0), the damped inverse inside it.
@@ -150,7 +169,13 @@ class OperationalSpace(ModelBelief):
         # Adaptation is held inside the band: there Y_x ~ |J#|^2 is large and the estimates would
         # be driven by an inertia the law does not model (see the module docstring).
         theta_hat_dot = ca.if_else(mu2 > 0, ca.DM.zeros(self.n_states), -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Yx.T, s)))
-        return F, theta_hat_dot, {"J": J, "x": x, "xd": xd, "s": s, "det_J": det_J, "mu2": mu2, "Yx": Yx}
+        return F, theta_hat_dot, {"J": J, "x": x, "xd": xd, "s": s, "det_J": det_J, "mu2": mu2, "Yx": Yx,
+                                    "qrd": qrd, "qrdd": qrdd}
+
+    @property
+    def R_d(self) -> np.ndarray:
+        """The desired tip orientation as a rotation matrix (the pose task)."""
+        return rotation_matrix(self.orientation_d)
 
     def law(self, t, q, qd, xc, ref):
         F, theta_hat_dot, aux = self.task_law(q, qd, xc, *self.task_reference(ref))
@@ -219,6 +244,9 @@ class TaskLawSpec(Spec):
 
 class OpSpaceSpec(TaskLawSpec):
     type: Literal["opspace"]
+    orientation_d: tuple[Number, Number, Number] | None = Field(
+        None, description="desired tip orientation, a rotation vector in the base frame [rad], held; required "
+        "where the task is the tip pose (6-joint spatial robots: rrarm.control.pose)")
     K_D: Gain = Field(200.0, description="task-space damping [N s/m], m x m (m = the robot's n)")
     lam: Gain = Field(10.0, description="lambda [1/s], m x m")
     Gamma: Gain = Field(300.0, description="adaptation gain, len(theta) square (rr: 9x9); scalar = x I")
@@ -232,7 +260,7 @@ class OpSpaceSpec(TaskLawSpec):
         return sized(v, n_theta(robot, False), info, robot)
 
     def build(self, plant_kind, robot=None):
-        return OperationalSpace(**self.task_law_fields(robot or default_robot()))
+        return OperationalSpace(**self.task_law_fields(robot or default_robot()), orientation_d=self.orientation_d)
 
 
 def check_task_path(spec, scenario, label: str) -> None:
@@ -246,6 +274,9 @@ def check_task_path(spec, scenario, label: str) -> None:
         raise ValueError(f"{label}: {exc}") from None
     if ("phi" in coordinates) != (spec.phi_d is not None):
         raise ValueError(f"{label}.{phi_d_problem(robot, coordinates)}")
+    pose = "orientation" in task_of(robot)
+    if pose != (getattr(spec, "orientation_d", None) is not None):
+        raise ValueError(f"{label}.{orientation_d_problem(robot, pose)}")
     position = [c for c in coordinates if c in ("x", "y", "z")]
     center = getattr(scenario.reference, "center", None)
     if center is not None and len(center) != len(position):
@@ -267,7 +298,7 @@ def check_task_path(spec, scenario, label: str) -> None:
         spacing = min(spacing, abs(reference.period) / 2000)
     t, x = sample_path(lambda ts: controller.task_reference(reference.signals(ts))[0], sim.t_final, spacing)
     problem = check_task_path_of(plant.robot, task.info, t, x, plant.q0, spec.singularity.min_distance,
-                                 law.damping.w0)
+                                 law.damping.w0, R_d=law.R_d if law.orientation_d is not None else None)
     if problem:
         raise ValueError(f"reference: {problem}")
 
@@ -277,6 +308,13 @@ def phi_d_problem(robot, coordinates) -> str:
     if "phi" in coordinates:
         return f"phi_d: required on robot {robot.name} (task coordinates {', '.join(coordinates)})"
     return f"phi_d: robot {robot.name}'s task coordinates are {', '.join(coordinates)} (no planar angle phi)"
+
+
+def orientation_d_problem(robot, pose: bool) -> str:
+    """One line: orientation_d missing where the task is the tip pose, or given where it is not."""
+    if pose:
+        return f"orientation_d: required on robot {robot.name} (the task is the tip pose: position and orientation)"
+    return f"orientation_d: robot {robot.name}'s task has no spatial orientation"
 
 
 register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, plants=("arm", "arm_wall"),

@@ -8,7 +8,8 @@ task_Jdot give x(q), J(q) (square) and Jdot(q, qd).  A robot without them (the m
 task.refused says why) is refused by `task_of`.
 
 Spatial robots (derive/spatial/task.py): the tip position (x, y, z) for 3 joints, task_J the linear
-rows of the geometric Jacobian.
+rows of the geometric Jacobian; the tip pose for 6 joints, task_J the whole 6 x 6 geometric Jacobian
+and the orientation error from rotation matrices (rrarm.control.pose).
 
 Singularity measure (docs/design.md §6): w = |det J| / scale.  The manifest's det_scale is a list of
 parameter names whose product is the scale (planar robots: the first revolute links' lengths; rr and
@@ -76,6 +77,12 @@ class TaskFunctions:
     def has_orientation(self) -> bool:
         """Whether the task holds the last link's planar angle phi (planar3: the controller's phi_d)."""
         return "phi" in self.info["coordinates"]
+
+    @property
+    def has_pose(self) -> bool:
+        """Whether the task is the tip pose of a 6-joint spatial robot (orientation error of
+        rrarm.control.pose; the controller's orientation_d)."""
+        return "orientation" in self.info
 
     @property
     def position_size(self) -> int:

@@ -77,8 +77,10 @@ def det_scale_of(task: dict, parameters: dict) -> float:
 NUMERIC_SAMPLES = 4000      # path samples followed by inverse kinematics (robots without the annulus)
 
 
-def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: float) -> str | None:
-    """None if the desired task path x (N, m) is fine for the robot (module docstring), else one line."""
+def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: float, R_d=None) -> str | None:
+    """None if the desired task path x (N, m) is fine for the robot (module docstring), else one line.
+    For the tip pose (6-joint spatial robots) x holds the position path first and R_d is the desired
+    orientation held: inverse kinematics then solves for both."""
     ws = task.get("workspace")
     par = robot.parameters
     if ws:
@@ -92,8 +94,9 @@ def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: flo
     keep = np.unique(np.linspace(0, len(t) - 1, min(len(t), NUMERIC_SAMPLES)).round().astype(int))
     q = np.asarray(q0, float)
     for k in keep:
-        q, residual = _newton(robot, q, x[k])
-        where = f"t = {t[k]:.4g} s: x_d = ({', '.join(f'{v:.4g}' for v in x[k])})"
+        q, residual = _newton(robot, q, x[k]) if R_d is None else _newton_pose(robot, q, x[k, :3], R_d)
+        shown = x[k] if R_d is None else x[k, :3]
+        where = f"t = {t[k]:.4g} s: x_d = ({', '.join(f'{v:.4g}' for v in shown)})"
         if residual > 1e-6:
             return f"the desired task path is out of reach at {where} (inverse kinematics residual {residual:.3g})"
         w = abs(np.linalg.det(robot.task_J(q))) / scale
@@ -111,3 +114,23 @@ def _newton(robot, q, x_d, iterations: int = 30):
             break
         q = q + np.linalg.lstsq(robot.task_J(q), r, rcond=None)[0]
     return q, float(np.linalg.norm(x_d - robot.task_x(q)))
+
+
+def _pose_residual(robot, q, p_d, R_d) -> np.ndarray:
+    """[p_d - p(q); r], r the rotation vector of R_d R(q)^T (the rotation still to do, base frame)."""
+    T = robot.pose(q)
+    R_e = R_d @ T[:3, :3].T
+    angle = float(np.arccos(np.clip((np.trace(R_e) - 1) / 2, -1, 1)))
+    w = np.array([R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]])
+    r = w / 2 if angle < 1e-9 else angle / (2 * np.sin(angle)) * w
+    return np.concatenate([p_d - T[:3, 3], r])
+
+
+def _newton_pose(robot, q, p_d, R_d, iterations: int = 30):
+    """q near q with the tip at p_d in the orientation R_d (Newton steps on the 6 x 6 geometric J)."""
+    for _ in range(iterations):
+        r = _pose_residual(robot, q, p_d, R_d)
+        if np.linalg.norm(r) < 1e-12:
+            break
+        q = q + np.linalg.lstsq(robot.task_J(q), r, rcond=None)[0]
+    return q, float(np.linalg.norm(_pose_residual(robot, q, p_d, R_d)))

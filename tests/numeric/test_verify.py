@@ -55,6 +55,7 @@ EXPECTED = {
     "force_wall_planar3": (EXIT_OK, None),
     # operational space on the spatial elbow arm (x, y, z): the lemmas of its manifest, friction set to 0
     "opspace_elbow3": (EXIT_OK, None),
+    "opspace_puma560": (EXIT_OK, None),
 }
 
 

@@ -86,8 +86,8 @@ def test_stick_figure_ends_at_the_tip(name):
     assert chain.reach(Q) >= np.abs(tips).max()
 
 
-def test_manifest_refuses_the_task_and_records_the_lemmas():
+def test_manifest_has_the_pose_task_and_records_the_lemmas():
     info = rrarm.Robot.load("puma560").manifest
-    assert "refused" in info["task"]
+    assert info["task"]["coordinates"] == ["x", "y", "z", "wx", "wy", "wz"] and "orientation" in info["task"]
     assert info["lemmas"] == {"regressor_identity": True, "regressor_identity_friction": True,
                               "skew_symmetry": True, "inertia_symmetric": True}
