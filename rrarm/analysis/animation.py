@@ -1,6 +1,8 @@
-"""An animated GIF of a run of a planar arm (`rrarm-sim SCENARIO.yaml --animate`): the stick figure
+"""An animated GIF of a run of an arm (`rrarm-sim SCENARIO.yaml --animate`): the stick figure
 of the chain at each frame (rrarm.analysis.kinematics), the tip's path so far, the desired tip
-path, and the simulation time.
+path, and the simulation time.  A planar arm is drawn in its plane; a spatial one (manifest kind
+'spatial') as a 3-D stick figure (mpl_toolkits.mplot3d, a fixed view), the polyline of its joint
+and link frame origins (SpatialChain.stick).
 
 Frames: at most MAX_FRAMES (200), subsampled evenly over the stored samples (the first and the
 last sample always among them), played at FPS (20 frames/s): a GIF is a picture of the motion, not
@@ -18,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from rrarm.analysis.kinematics import Chain
+from rrarm.analysis.kinematics import Chain, SpatialChain
 from rrarm.analysis.run_robot import plant_parameters, robot_of
 
 MAX_FRAMES = 200
@@ -62,6 +64,9 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
         raise ValueError(f"run {result.name!r}: plant {result.meta.get('plant')!r} is not an arm; nothing to animate")
     chain = chain_of(result, robot)
     idx = frame_indices(len(result.t), max_frames)
+    if isinstance(chain, SpatialChain):
+        fig, canvas, render, _ = spatial_figure(result, robot, chain, idx)
+        return _save(fig, render, idx, path, fps)
     origins, tips = chain.points(np.asarray(result.q)[idx])
     desired = _desired_tip_path(result, chain)
 
@@ -112,6 +117,12 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
             ax.draw_artist(artist)
         return Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
 
+    return _save(fig, render, idx, path, fps)
+
+
+def _save(fig, render, idx, path, fps) -> Path:
+    """The GIF of the frames render(f, k, upto) -> RGB image."""
+    from PIL import Image
     # One palette for every frame, from a frame with the whole tip path drawn (so it holds every
     # colour of the figure): an adaptive palette per frame flickers and costs 10x the time.
     palette = render(len(idx) - 1, idx[-1], len(idx)).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
@@ -121,6 +132,61 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
                    loop=0, optimize=False, disposal=1)
     fig.clear()
     return path
+
+
+def spatial_figure(result, robot, chain: SpatialChain, idx):
+    """(fig, canvas, render, artists) of a spatial run's 3-D stick figure: render(f, k, upto) draws
+    frame f (sample k, the tip's path up to frame upto) and returns the RGB image; artists["chain"]
+    is the Line3D of the polyline SpatialChain.stick, artists["joints"] its joint frame origins."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+    stick = chain.stick(np.asarray(result.q)[idx])                 # (F, 2n + 1, 3)
+    desired = getattr(result, "desired", {}) or {}
+    x_d = np.asarray(desired["x_d"], float)[:, :3] if "x_d" in desired else None
+    if x_d is None and "q_d" in desired and np.isfinite(desired["q_d"]).all():
+        x_d = chain.stick(np.asarray(desired["q_d"], float))[:, -1]
+    fig = Figure(figsize=(SIZE_IN, SIZE_IN), dpi=DPI)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.92)
+    ax = fig.add_subplot(projection="3d")
+    ax.set_title(f"{result.name or 'run'} ({robot.name})", fontsize="medium")
+    pts = np.concatenate([stick.reshape(-1, 3)] + ([x_d] if x_d is not None else []))
+    center = (pts.min(axis=0) + pts.max(axis=0)) / 2
+    half = max(float((pts.max(axis=0) - pts.min(axis=0)).max()) / 2, 0.05) * 1.08
+    for axis, c in zip("xyz", center):
+        getattr(ax, f"set_{axis}lim")(c - half, c + half)
+        getattr(ax, f"set_{axis}label")(f"{axis} (m)")
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=25, azim=-60)
+    if x_d is not None:
+        ax.plot(x_d[:, 0], x_d[:, 1], x_d[:, 2], "k--", linewidth=1.0, alpha=0.6, label="desired tip path")
+    trace, = ax.plot([], [], [], color="C1", linewidth=1.2, label="tip path")
+    line, = ax.plot([], [], [], color="C0", linewidth=4, solid_capstyle="round")
+    joints, = ax.plot([], [], [], "o", color="k", markersize=4)
+    ax.plot([0.0], [0.0], [0.0], "s", color="k", markersize=7)                   # the base
+    stamp = ax.text2D(0.03, 0.95, "", transform=ax.transAxes, va="top", family="monospace")
+    ax.legend(loc="lower right", fontsize="x-small")
+    moving = (trace, line, joints, stamp)
+    for artist in moving:
+        artist.set_animated(True)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    size = canvas.get_width_height()
+    t = np.asarray(result.t)
+
+    def render(f: int, k: int, upto: int):
+        P = stick[f]
+        line.set_data_3d(P[:, 0], P[:, 1], P[:, 2])
+        joints.set_data_3d(P[1::2, 0], P[1::2, 1], P[1::2, 2])
+        trace.set_data_3d(stick[:upto, -1, 0], stick[:upto, -1, 1], stick[:upto, -1, 2])
+        stamp.set_text(f"t = {t[k]:7.3f} s")
+        canvas.restore_region(background)
+        for artist in moving:
+            ax.draw_artist(artist)
+        return Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+
+    return fig, canvas, render, {"chain": line, "joints": joints, "trace": trace, "axes": ax}
 
 
 def _frame_limits(ax, origins, tips, desired) -> None:

@@ -10,9 +10,11 @@ link, and the runtime never re-derives, so the chain is walked here:
 
 The tests check tip_n against Robot.fk on every shipped robot (tests/numeric/test_animation.py).
 
-A spatial robot (manifest kind 'spatial', docs/spatial.md) is drawn by SpatialChain, with the same
-interface: its links walked by the manifest's constant transforms, T_i = T_{i-1} A_i M_i(q_i) B_i,
-and projected on the base frame's x-z plane (a side view; z is up for gravity (0, 0, -g)).
+A spatial robot (manifest kind 'spatial', docs/spatial.md) is walked by SpatialChain: its links by
+the manifest's constant transforms, T_i = T_{i-1} A_i M_i(q_i) B_i.  ``stick`` gives the 3-D polyline
+base -> joint 1 -> link frame 1 -> ... -> link frame n (the tip) that the animation draws in 3-D;
+``points`` keeps the interface of Chain, projected on the base frame's x-z plane (a side view; z is
+up for gravity (0, 0, -g)).
 """
 from __future__ import annotations
 
@@ -134,6 +136,15 @@ class SpatialChain:
             T = T @ _motion(kind, self.axes[i], Q[:, i]) @ self.B[i]
             links[:, i] = T[:, :3, 3]
         return joints, links
+
+    def stick(self, q) -> np.ndarray:
+        """(N, 2n + 1, 3) ((2n + 1, 3) for q : (n,)): the base origin, then per joint its joint frame's
+        origin (T_{i-1} A_i) and its link frame's origin (T_i); the last point is the tip."""
+        joints, links = self.frames(q)
+        N = joints.shape[0]
+        out = np.zeros((N, 2 * self.n + 1, 3))
+        out[:, 1::2], out[:, 2::2] = joints, links
+        return out[0] if np.ndim(q) == 1 else out
 
     def points(self, q) -> tuple[np.ndarray, np.ndarray]:
         """(origins, tips) projected on (x, z), each (N, n, 2) ((n, 2) for q : (n,))."""
