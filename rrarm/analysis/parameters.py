@@ -72,12 +72,15 @@ def true_theta(result, n: int = 9) -> np.ndarray | None:
     robot, _ = arm_of(result)
     if robot is None or n not in (len(robot.theta_names), len(robot.theta_names) + robot.n):
         return None
-    rows, inverse = np.unique(result.p, axis=0, return_inverse=True)
-    per_row = []
-    for row in rows:
-        arm = robot.with_parameters(**dict(zip(robot.parameter_names, map(float, row))))
-        per_row.append(arm.theta_friction if n > len(robot.theta_names) else arm.theta)
-    return np.asarray(per_row)[np.ravel(inverse)]
+    # p is piecewise constant (it changes at payload events only): one theta per run of equal rows,
+    # found by comparing neighbours (np.unique's sort of 40 000 rows took 0.14 s of a run).
+    p = np.asarray(result.p)
+    starts = np.flatnonzero(np.r_[True, np.any(p[1:] != p[:-1], axis=1)])
+    per_run = []
+    for k in starts:
+        arm = robot.with_parameters(**dict(zip(robot.parameter_names, map(float, p[k]))))
+        per_run.append(arm.theta_friction if n > len(robot.theta_names) else arm.theta)
+    return np.repeat(np.asarray(per_run), np.diff(np.r_[starts, len(p)]), axis=0)
 
 
 def _friction_names(n: int, robot) -> list[str]:
