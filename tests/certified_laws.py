@@ -200,8 +200,53 @@ def task_law(c, q, qd, theta_hat, x_d, xd_d, xdd_d):
 
 def operational_space(c, t, q, qd, xc, sig):
     # certificate adaptive_operational_space: tau = J^T F
+    if getattr(c, "orientation_d", None) is not None:
+        return pose_law(c, q, qd, xc, _m(sig["x_d"]), _m(sig["xd_d"]), _m(sig["xdd_d"]))
     F, theta_hat_dot, J = task_law(c, q, qd, xc, *task_reference(c, sig))
     return J.T @ F, theta_hat_dot
+
+
+def _quaternion(R):
+    # unit quaternion (eta, eps) of a rotation matrix with eta >= 0 (Siciliano et al., eq. 2.30):
+    #   eta = 1/2 sqrt(1 + r11 + r22 + r33), eps_x = 1/2 sgn(r32 - r23) sqrt(r11 - r22 - r33 + 1), ...
+    eta = 0.5 * np.sqrt(max(1 + np.trace(R), 0.0))
+    d = np.diag(R)
+    mag = 0.5 * np.sqrt(np.maximum([d[0] - d[1] - d[2] + 1, d[1] - d[0] - d[2] + 1, d[2] - d[0] - d[1] + 1], 0))
+    sgn = np.sign([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return eta, sgn * mag
+
+
+def pose_law(c, q, qd, theta_hat, p_d, v_d, a_d):
+    # the tip pose of a 6-joint spatial robot (rrarm.control.pose): R_d = exp(S(orientation_d)) held,
+    #   e_p = p - p_d, (eta, e_o) = quaternion of R R_d^T, v, omega = J qd,
+    #   s = [v - v_d + lam_p.. ; omega + ..] = J qd - xr, xr = [v_d; 0] - lam [e_p; e_o],
+    #   a_r = [a_d; 0] - lam [v - v_d; 1/2 (eta I - S(e_o)) omega],
+    #   qrd = J^-1 xr, qrdd = J^-1 (a_r - Jdot qrd), tau = Y(q, qd, qrd, qrdd) theta_hat - J^T K_D s,
+    #   theta_hat_dot = -Gamma Y^T J^-T s; damped inverse and adaptation held inside w < w0 as task_law
+    r = _robot(c)
+    lam = _m(c.lam)
+    T, J, Jdot = r.pose(q), r.task_J(q), r.task_Jdot(q, qd)
+    r_d = _m(c.orientation_d)
+    angle = np.linalg.norm(r_d)
+    K = np.array([[0, -r_d[2], r_d[1]], [r_d[2], 0, -r_d[0]], [-r_d[1], r_d[0], 0]]) / (angle or 1.0)
+    R_d = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    eta, e_o = _quaternion(T[:3, :3] @ R_d.T)
+    xd = J @ qd
+    e = np.concatenate([T[:3, 3] - p_d, e_o])
+    S = np.array([[0, -e_o[2], e_o[1]], [e_o[2], 0, -e_o[0]], [-e_o[1], e_o[0], 0]])
+    edot = np.concatenate([xd[:3] - v_d, 0.5 * (eta * np.eye(3) - S) @ xd[3:]])
+    xr = np.concatenate([v_d, np.zeros(3)]) - lam @ e
+    a_r = np.concatenate([a_d, np.zeros(3)]) - lam @ edot
+    s = xd - xr
+    w = abs(np.linalg.det(J)) / float(r.manifest["task"]["det_scale"])
+    d = c.damping
+    mu2 = d.mu_max**2 * (1 - (w / d.w0) ** 2) if w < d.w0 else 0.0
+    Jinv = J.T @ np.linalg.inv(J @ J.T + mu2 * np.eye(6)) if mu2 > 0 else np.linalg.inv(J)
+    qrd = Jinv @ xr
+    Y = r.Y(q, qd, qrd, Jinv @ (a_r - Jdot @ qrd))
+    # tau = J^T F, F = J#^T Y theta_hat - K_D s: = Y theta_hat - J^T K_D s where J# = J^-1
+    tau = J.T @ (Jinv.T @ Y @ theta_hat - _m(c.K_D) @ s)
+    return tau, (np.zeros(len(theta_hat)) if mu2 > 0 else adaptation(_m(c.Gamma), Jinv.T @ Y, s))
 
 
 def force(c, t, q, qd, xc, sig):

@@ -6,7 +6,8 @@ and equals the certificate's formulation in NumPy from the robot's numeric H, C,
 certified_law where it gives one, and the independent formulations of tests/certified_laws.py for
 every built-in kind (PD, computed torque, Slotine-Li with and without friction in theta, MRAC on
 the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference model's states;
-operational-space and force control on rr and planar3 (x, y, phi)), also at non-default gains and for the simulator's twin law (its numbers an input
+operational-space and force control on rr and planar3 (x, y, phi); opspace on the spatial elbow3 (x, y, z)
+and puma560 (the tip pose, its own NumPy pose law), regular and in the damping band), also at non-default gains and for the simulator's twin law (its numbers an input
 w); broken variants of those laws are caught; the PID blocks realise eq. 27 (Table II on rr) and the
 reference model eq. 24 in the frequency domain.  Plants' dynamics and outputs follow their declared
 layout; references give one entry per joint.  A toy controller registered by this module (one
@@ -430,3 +431,58 @@ def test_a_broken_task_regressor_is_caught(robot, ctype, plant, monkeypatch):
                         lambda r, q, qd, xrd, xrdd, Jinv: r.Y(q, qd, Jinv @ xrd, Jinv @ xrdd))
     with pytest.raises(AssertionError, match="Not equal to tolerance"):
         _task_law_matches(robot, ctype, plant)
+
+
+# -- spatial robots: the tip position (elbow3) and the tip pose (puma560), regular and in the damping band --
+SPATIAL = {
+    "elbow3": {"robot": "elbow3", "plant": {"type": "arm", "q0": [0.24498, 0.77962, -1.63333]},
+               "reference": {"type": "circle", "center": [0.6, 0.0, 0.45], "radius": 0.15, "period": 4.0,
+                             "plane": "yz"},
+               "controller": {"type": "opspace", "K_D": [60.0, 80.0, 100.0], "lam": [8.0, 10.0, 12.0], "Gamma": 20.0}},
+    "puma560": {"robot": "puma560", "plant": {"type": "arm", "q0": [-1.49865, 0.799, 0.40201, 1.29972, 1.29852, -0.20066]},
+                "reference": {"type": "circle", "center": [0.1, -0.685, -0.134], "radius": 0.1, "period": 4.0,
+                              "plane": "xz"},
+                "controller": {"type": "opspace", "orientation_d": [0.996, 1.4251, 0.4837],
+                               "K_D": [200.0, 150.0, 100.0, 0.05, 0.04, 0.03], "lam": [10.0, 9.0, 8.0, 7.0, 6.0, 5.0],
+                               "Gamma": 2.0}},
+}
+
+
+def _spatial_law(robot: str):
+    s = parse_scenario({"name": "c", **SPATIAL[robot], "simulation": {"t_final": 0.1}})
+    (c,) = s.build_controllers().values()
+    ref, n = s.build_reference(), c.n
+    t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", c.n_states)
+    return c, ref, ca.Function("law", [t, q, qd, xc], list(c.law(t, q, qd, xc, ref.signals(t))))
+
+
+def _spatial_matches(robot: str) -> None:
+    c, ref, f = _spatial_law(robot)
+    n, q0 = c.n, np.array(SPATIAL[robot]["plant"]["q0"])
+    rng = np.random.default_rng(13)
+    singular = q0.copy()
+    singular[2 if n == 3 else 4] = 1e-3          # elbow3: the elbow stretched; PUMA: the wrist (q5 = 0)
+    for k in range(4):
+        qv = singular if k == 3 else q0 + rng.normal(0, 0.1, n)
+        tv, qdv, xv = rng.uniform(0, 5), rng.normal(0, 0.5, n), rng.normal(size=c.n_states)
+        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv)]
+        certified = certified_laws.KINDS["opspace"](c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
+        for a, b in zip(compiled, certified):
+            np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
+        if k == 3:
+            assert not compiled[1].any()          # in the band: the adaptation is held
+
+
+@pytest.mark.parametrize("robot", SPATIAL)
+def test_spatial_opspace_is_the_certified_law(robot):
+    _spatial_matches(robot)
+
+
+def test_a_broken_certified_pose_law_is_caught(monkeypatch):
+    """The certified pose law with a wrong rate of e_o (eta replaced by 2 in E = 1/2 (eta I - S(e_o))) must
+    disagree: the compiled qrdd is the exact derivative of qrd, that one is not."""
+    _spatial_matches("puma560")
+    real = certified_laws._quaternion
+    monkeypatch.setattr(certified_laws, "_quaternion", lambda R: (2.0, real(R)[1]))   # E = 1/2 (2 I - S(e_o))
+    with pytest.raises(AssertionError, match="Not equal to tolerance"):
+        _spatial_matches("puma560")
