@@ -274,6 +274,9 @@ def check_task_path(spec, scenario, label: str) -> None:
         raise ValueError(f"{label}: {exc}") from None
     if ("phi" in coordinates) != (spec.phi_d is not None):
         raise ValueError(f"{label}.{phi_d_problem(robot, coordinates)}")
+    if spec.type != "opspace" and "z" in coordinates:
+        raise ValueError(f"{label}.type: {spec.type} (a wall in the x-y plane) is planar; robot {robot.name}'s "
+                         f"task coordinates are {', '.join(coordinates)} (opspace only)")
     pose = "orientation" in task_of(robot)
     if pose != (getattr(spec, "orientation_d", None) is not None):
         raise ValueError(f"{label}.{orientation_d_problem(robot, pose)}")

@@ -118,6 +118,10 @@ def test_spatial_scenarios_are_checked_in_one_line():
     plane = copy.deepcopy(planar)
     plane["reference"]["plane"] = "yz"
     assert "plane: a circle with a 2-entry center lies in the x-y plane" in _refused(plane)
+    wall = {**SCENARIO, "plant": {"type": "arm_wall", "wall_x": 0.7, "k_e": 5000.0, "q0": SCENARIO["plant"]["q0"]},
+            "reference": {"type": "force_profile", "y_d": 0.3},
+            "controller": {"type": "force", "k_e": 5000.0, "wall_x": 0.7}}
+    assert "controller.type: force (a wall in the x-y plane) is planar; robot elbow3's" in _refused(wall)
     far = copy.deepcopy(SCENARIO)
     far["reference"]["center"] = [0.9, 0.0, 0.45]
     assert "reference: the desired task path is out of reach" in _refused(far)
