@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from rrarm.analysis.decimate import envelope
 from rrarm.analysis.metrics import arm_of, base_labels, base_of, theta_hat_of, theta_names, true_theta
 from rrarm.analysis.run_robot import joint_types_of, unit
 
@@ -53,8 +54,8 @@ def tracking_errors(result) -> Figure:
     e, edot = result.e, result.edot
     labels = []
     for i in range(n):
-        axes[2 * i].plot(result.t, e[:, i], linewidth=1.0)
-        axes[2 * i + 1].plot(result.t, edot[:, i], linewidth=1.0)
+        axes[2 * i].plot(*envelope(result.t, e[:, i]), linewidth=1.0)
+        axes[2 * i + 1].plot(*envelope(result.t, edot[:, i]), linewidth=1.0)
         j = i + 1
         labels += [f"e{j} = q{j} - q_d{j} ({unit(result, i)})", f"edot{j} ({unit(result, i, 'qd')})"]
     _finish(axes, result, labels, cols=2)
@@ -70,8 +71,8 @@ def joint_angles(result) -> Figure:
     n = result.q.shape[1]
     fig, axes = _figure(n, 1, _joints_title(result, "Joint angles", "Joint positions"), width=8.0)
     for i, ax in enumerate(axes):
-        ax.plot(result.t, result.desired["q_d"][:, i], "k--", linewidth=1.0, label=f"q_d{i + 1}")
-        ax.plot(result.t, result.q[:, i], linewidth=1.2, label=f"q{i + 1}")
+        ax.plot(*envelope(result.t, result.desired["q_d"][:, i]), "k--", linewidth=1.0, label=f"q_d{i + 1}")
+        ax.plot(*envelope(result.t, result.q[:, i]), linewidth=1.2, label=f"q{i + 1}")
         ax.legend(loc="upper right", fontsize="small")
     _finish(axes, result, [f"q{i + 1} ({unit(result, i)})" for i in range(n)])
     return fig
@@ -82,7 +83,7 @@ def torques(result) -> Figure:
     n = result.q.shape[1]
     fig, axes = _figure(n, 1, _joints_title(result, "Joint torques", "Joint torques and forces"), width=8.0)
     for i, ax in enumerate(axes):
-        ax.plot(result.t, result.tau[:, i], linewidth=1.0)
+        ax.plot(*envelope(result.t, result.tau[:, i]), linewidth=1.0)
     _finish(axes, result, [f"tau{i + 1} ({unit(result, i, 'tau')})" for i in range(n)])
     return fig
 
@@ -96,9 +97,9 @@ def _estimate_grid(result, est: np.ndarray, true: np.ndarray | None, labels: lis
         if k >= n:
             ax.set_visible(False)
             continue
-        line, = ax.plot(result.t, est[:, k], linewidth=1.2, label="estimate")
+        line, = ax.plot(*envelope(result.t, est[:, k]), linewidth=1.2, label="estimate")
         if true is not None:
-            ax.plot(result.t, true[:, k], "--", color=line.get_color(), alpha=0.7, linewidth=1.0, label="true")
+            ax.plot(*envelope(result.t, true[:, k]), "--", color=line.get_color(), alpha=0.7, linewidth=1.0, label="true")
         ax.set_title(labels[k], fontsize="small")
         ax.grid(True, alpha=0.3)
         _events(ax, result)
@@ -163,10 +164,10 @@ def compare_q1(results: dict, zoom=(195.0, 230.0), joint: int = 0) -> Figure:
     q_curves, e_curves = [(first.t, first.desired["q_d"][:, joint])], []
     for col, zoomed in enumerate((False, True)):
         ax_q, ax_e = axes[0, col], axes[1, col]
-        ax_q.plot(first.t, first.desired["q_d"][:, joint], "k--", linewidth=1.0, label=f"q_d{j}")
+        ax_q.plot(*envelope(first.t, first.desired["q_d"][:, joint]), "k--", linewidth=1.0, label=f"q_d{j}")
         for name, r in results.items():
-            ax_q.plot(r.t, r.q[:, joint], linewidth=1.2, label=name)
-            ax_e.plot(r.t, r.e[:, joint], linewidth=1.2, label=name)
+            ax_q.plot(*envelope(r.t, r.q[:, joint]), linewidth=1.2, label=name)
+            ax_e.plot(*envelope(r.t, r.e[:, joint]), linewidth=1.2, label=name)
             if not zoomed:
                 q_curves.append((r.t, r.q[:, joint]))
                 e_curves.append((r.t, r.e[:, joint]))
@@ -201,17 +202,19 @@ def figures_for(result) -> dict[str, Figure]:
 
 
 def save_figures(figs: dict, folder) -> list[Path]:
-    """Write every Figure as folder/NAME (PNG, dpi 120; '.png' added when missing), then close it
-    (clear it, and release it from pyplot if pyplot made it).  Returns the paths written."""
+    """Write every Figure as folder/NAME (PNG, dpi 120; '.png' added when missing), on all cores
+    (rrarm.analysis.parallel_save), then close them (clear, and release from pyplot if pyplot made
+    them).  Returns the paths written."""
+    from rrarm.analysis.parallel_save import png_path, save_in_parallel
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, fig in figs.items():
-        path = folder / (name if str(name).lower().endswith(".png") else f"{name}.png")
-        fig.savefig(path, dpi=DPI, format="png")
-        _close(fig)
-        paths.append(path)
-    return paths
+    jobs = [(png_path(folder, name), fig) for name, fig in figs.items()]
+    try:
+        save_in_parallel(jobs, lambda job: job[1].savefig(job[0], dpi=DPI, format="png"))
+    finally:
+        for _, fig in jobs:
+            _close(fig)
+    return [path for path, _ in jobs]
 
 
 def _close(fig: Figure) -> None:
@@ -255,8 +258,8 @@ def task_errors(result) -> Figure:
     """Task-space errors x - x_d and y - y_d (m), and |x_e| on a log scale."""
     x_e = result.x_e
     fig, axes = _figure(3, 1, _title(result, "Task-space errors"), width=8.0)
-    axes[0].plot(result.t, x_e[:, 0], linewidth=1.0)
-    axes[1].plot(result.t, x_e[:, 1], linewidth=1.0)
+    axes[0].plot(*envelope(result.t, x_e[:, 0]), linewidth=1.0)
+    axes[1].plot(*envelope(result.t, x_e[:, 1]), linewidth=1.0)
     axes[2].semilogy(result.t, np.maximum(np.linalg.norm(x_e, axis=1), 1e-16), linewidth=1.0)
     _finish(axes, result, ["x - x_d (m)", "y - y_d (m)", "|x_e| (m)"])
     return fig
@@ -265,10 +268,10 @@ def task_errors(result) -> Figure:
 def force_tracking(result) -> Figure:
     """Contact force f_e against the desired f_d (N), and the error f_e - f_d."""
     fig, axes = _figure(2, 1, _title(result, "Contact force"), width=8.0)
-    axes[0].plot(result.t, result.desired["f_d"], "k--", linewidth=1.0, label="f_d")
-    axes[0].plot(result.t, result.signals["f_e"], linewidth=1.2, label="f_e")
+    axes[0].plot(*envelope(result.t, result.desired["f_d"]), "k--", linewidth=1.0, label="f_d")
+    axes[0].plot(*envelope(result.t, result.signals["f_e"]), linewidth=1.2, label="f_e")
     axes[0].legend(loc="best", fontsize="small")
-    axes[1].plot(result.t, result.force_error, linewidth=1.0)
+    axes[1].plot(*envelope(result.t, result.force_error), linewidth=1.0)
     _finish(axes, result, ["force (N)", "f_e - f_d (N)"])
     return fig
 
@@ -280,10 +283,10 @@ def mass_estimate(result) -> Figure:
     name = "a_hat" if ratio else "m_hat"
     fig, axes = _figure(1, 1, _title(result, "Estimate a_hat = (m / k_e)_hat" if ratio else "Mass estimate m_hat"),
                         width=8.0)
-    axes[0].plot(result.t, result.state(name), linewidth=1.2, label=name)
+    axes[0].plot(*envelope(result.t, result.state(name)), linewidth=1.2, label=name)
     if result.meta.get("plant") == "mass_spring":
         p = np.asarray(result.p)
-        axes[0].plot(result.t, p[:, 0] / p[:, 1] if ratio else p[:, 0], "--", linewidth=1.0,
+        axes[0].plot(*envelope(result.t, p[:, 0] / p[:, 1] if ratio else p[:, 0]), "--", linewidth=1.0,
                      label="m / k_e (true)" if ratio else "m (true)")
     axes[0].legend(loc="best", fontsize="small")
     _finish(axes, result, ["m / k_e (s^2)" if ratio else "m (kg)"])
@@ -293,8 +296,8 @@ def mass_estimate(result) -> Figure:
 def singularity_margin(result) -> Figure:
     """|det J| of the controller's model and the damping mu used near singular configurations."""
     fig, axes = _figure(2, 1, _title(result, "Distance to singular configurations"), width=8.0)
-    axes[0].plot(result.t, np.abs(result.signals["det_J"]), linewidth=1.0)
-    axes[1].plot(result.t, np.sqrt(np.maximum(result.signals["mu2"], 0)), linewidth=1.0)
+    axes[0].plot(*envelope(result.t, np.abs(result.signals["det_J"])), linewidth=1.0)
+    axes[1].plot(*envelope(result.t, np.sqrt(np.maximum(result.signals["mu2"], 0))), linewidth=1.0)
     _finish(axes, result, ["|det J| (m^2)", "damping mu (m)"])
     return fig
 
