@@ -298,7 +298,7 @@ def singularity_margin(result) -> Figure:
     fig, axes = _figure(2, 1, _title(result, "Distance to singular configurations"), width=8.0)
     axes[0].plot(*envelope(result.t, np.abs(result.signals["det_J"])), linewidth=1.0)
     axes[1].plot(*envelope(result.t, np.sqrt(np.maximum(result.signals["mu2"], 0))), linewidth=1.0)
-    _finish(axes, result, ["|det J| (m^2)", "damping mu (m)"])
+    _finish(axes, result, ["|det J| (units of the task)", "damping mu"])
     return fig
 
 

@@ -116,8 +116,8 @@ def summary(scenario, report: dict) -> str:
             lines.append(f"  [{label}] mass estimate: m_hat = {_fmt(e['final'])} kg (m = {_fmt(e['true'])} kg)")
         if "singularity" in m:
             g = m["singularity"]
-            lines.append(f"  [{label}] singularity: min |det J| = {_fmt(g['min_abs_det_J'])} m^2 at t = "
-                         f"{_fmt(g['min_abs_det_J_time'])} s, damped for {_fmt(g['damped_time'])} s (max mu {_fmt(g['max_mu'])} m)")
+            lines.append(f"  [{label}] singularity: min |det J| = {_fmt(g['min_abs_det_J'])} at t = "
+                         f"{_fmt(g['min_abs_det_J_time'])} s, damped for {_fmt(g['damped_time'])} s (max mu {_fmt(g['max_mu'])})")
     if "comparison" in report:
         from rrarm.analysis.metrics import comparison_rows, format_table
         lines += ["", "Comparison of paper VII.C (joint 1):", format_table(comparison_rows(report["comparison"])), ""]
