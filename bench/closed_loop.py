@@ -331,9 +331,13 @@ def simulate_timed(case):
 
 @contextlib.contextmanager
 def cold_cache():
-    """XDG_CACHE_HOME pointed at a fresh temporary folder (rrarm's compile cache is empty)."""
+    """XDG_CACHE_HOME pointed at a fresh temporary folder (rrarm's compile cache is empty), and the
+    loops this process holds forgotten (rrarm.sim.loop_cache keeps them in memory by structure)."""
+    from rrarm.sim import loop_cache
+    loop_cache.clear()
     with tempfile.TemporaryDirectory(prefix="rrarm-bench-cold-") as tmp, mock.patch.dict(os.environ, XDG_CACHE_HOME=tmp):
         yield
+    loop_cache.clear()
 
 
 # -- the command line ---------------------------------------------------------------------------
@@ -403,7 +407,7 @@ def _phases_main(argv: list[str]) -> None:
                (rrarm.scenario.schema, "load_scenario", "load_scenario (YAML + pydantic)"),
                (rrarm.stability.verify, "verify_warning", "stability certificates (verify_warning)"),
                (rrarm.analysis.report, "build_report", "metrics (build_report)"),
-               (rrarm.analysis.report, "write_timeseries", "timeseries.csv (write_timeseries, np.savetxt)"),
+               (rrarm.analysis.report, "write_timeseries", "timeseries.csv (write_timeseries, C formatter)"),
                (rrarm.analysis.report, "summary", "summary table (rich)")]
     if figures:
         t0 = _pc()
@@ -421,7 +425,7 @@ def _phases_main(argv: list[str]) -> None:
     for k in ("_graph", "_functions", "_signals", "_from_states"):
         T.pop(k, None)
     inside = ("load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", "metrics (build_report)",
-              "timeseries.csv (write_timeseries, np.savetxt)", "figures: draw", "figures: save PNG", "summary table (rich)")
+              "timeseries.csv (write_timeseries, C formatter)", "figures: draw", "figures: save PNG", "summary table (rich)")
     T["rest of cli.main (metrics.json, argument parsing, output folder move)"] = (
         cli_main - run - sum(T.get(k, 0.0) for k in inside))
     print(json.dumps(T))
@@ -429,7 +433,7 @@ def _phases_main(argv: list[str]) -> None:
 
 PHASE_ORDER = ("import rrarm", "import rrarm.cli, rrarm.analysis.report, rrarm.stability.verify", "import matplotlib (rrarm.analysis.plots)",
                "load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", *SIM_PARTS,
-               "metrics (build_report)", "timeseries.csv (write_timeseries, np.savetxt)", "figures: draw",
+               "metrics (build_report)", "timeseries.csv (write_timeseries, C formatter)", "figures: draw",
                "figures: save PNG", "summary table (rich)",
                "rest of cli.main (metrics.json, argument parsing, output folder move)")
 
@@ -656,6 +660,6 @@ def run(args):
                   [f"Median of {min(cli_runs, 3)} fresh processes running rrarm.cli.sim.main with timers wrapped around its "
                    "phases (bench/closed_loop.py::_phases_main), the simulation split as in the table above (its chunk "
                    "loop, by difference, also holds building the plant, controller and reference).  No pandas on this "
-                   "path any more (timeseries.csv is np.savetxt).  The sum and the whole command come from separate "
+                   "path (timeseries.csv: rrarm.analysis.csv_text, '%.10g' in C on all cores).  The sum and the whole command come from separate "
                    "runs: their difference is process exit, the import of bench's wrapper and the machine's noise."
                    + ("  --quick: the --no-figures column only." if quick else "")])
