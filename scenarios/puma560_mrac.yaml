@@ -3,9 +3,12 @@
 # qd_d, qdd_d, tracked by the adaptive law of eqs. 6-7 over the standard theta (60 entries, 36 base).
 # The trains are ours (r = 12.5 commands 0.5 rad through W_m's DC gain 1/25), staggered so that the
 # joints do not all move at once; the gains are those of scenarios/puma560_adaptive.yaml (per joint,
-# scaled to the very light wrist of a model without motor armature).
+# scaled to the very light wrist of a model without motor armature).  At 17.5 s the arm grasps a
+# 2 kg point mass at the wrist centre, as in scenarios/puma560_adaptive.yaml: every joint has been
+# back at its low level since 15 s (W_m, poles -4 +- 3j, settles in ~1 s), so the grasp happens
+# at rest, and the second round of pulses (20-35 s) moves the load while theta_hat re-adapts.
 name: puma560_mrac
-description: MRAC of the PUMA 560 driven by one pulse train per joint
+description: MRAC of the PUMA 560 driven by one pulse train per joint, 2 kg payload grasped at 17.5 s
 robot: puma560
 plant:
   type: arm
@@ -30,8 +33,12 @@ controller:
             0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01,
             0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001]
     theta_hat0: zeros
+events:
+  - {type: payload, time: 17.5, mass: 2.0}
 simulation:
   t_final: 40.0
   dt: 0.001
 expect:
-  max_abs_e_after: [30.0, 0.03]      # [rad] measured 0.012 on 30-40 s (0.14 in the first pulses)
+  # [rad] measured 0.028 on 30-40 s (joint 5; 0.012 without the payload), 0.032 just after the
+  # grasp (joint 2 sags, 17.8 s), 0.14 in the first pulses
+  max_abs_e_after: [30.0, 0.06]
