@@ -2,7 +2,7 @@
 controllers of the paper running on it.  See docs/design.md §4 for the public contract.
 
 Layers (docs/design.md §1), imports pointing down only: model < control < sim < analysis <
-scenario < stability < cli.
+scenario < stability < sweep < cli.
 
 The public names below are imported on first use (PEP 562), so that `import rrarm` -- which
 every command line runs before its main() -- costs little: rrarm-sim installs its signal

@@ -1,7 +1,7 @@
 """The runtime's layers (docs/design.md §1): every import inside rrarm/ -- at module level or
 inside a function -- points to the same layer or one below it, and no module is over 400 lines.
 
-    model < control < sim < analysis < scenario < stability < cli
+    model < control < sim < analysis < scenario < stability < sweep < cli
 
 (rrarm/__init__.py and rrarm/__main__.py are the package's front door and may import any layer.)
 """
