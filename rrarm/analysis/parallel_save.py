@@ -22,7 +22,11 @@ def save_in_parallel(jobs: list, save, workers: int | None = None) -> None:
     children = {}
     try:
         for share in shares[1:]:
-            pid = os.fork()
+            try:
+                pid = os.fork()
+            except OSError:                                  # no process to spare: the parent writes it
+                shares[0] = shares[0] + share
+                continue
             if pid == 0:                                     # the child: its share, then leave at once
                 code = 0
                 try:

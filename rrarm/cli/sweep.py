@@ -68,6 +68,7 @@ def _error(line: str) -> int:
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
     from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrarm.cli.sim import _reason
     from rrarm.sweep.folder import SweepFolder
     from rrarm.sweep.plan import make_plan
     from rrarm.sweep.spec import SweepError
@@ -107,6 +108,8 @@ def _main(argv, state: dict) -> int:
             state["folder"] = folder
         _marker(folder, args)
         failed = _execute(plan, folder, client, progress=not args.no_progress and sys.stderr.isatty())
+    except (OutDirError, OSError) as exc:         # an unwritable --out, a full disk: one line
+        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
     finally:
         client.close()
         if cluster is not None:
@@ -117,7 +120,10 @@ def _main(argv, state: dict) -> int:
         print(f"error: {len(failed)} of {len(plan.chunks)} chunks missing; rrarm-sweep {args.sweep} --resume "
               "computes them", file=sys.stderr)
         return EXIT_FAILED
-    return _finish(plan, folder, args, shown)
+    try:
+        return _finish(plan, folder, args, shown)
+    except OSError as exc:
+        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
 
 
 def _start(folder, target: Path, shown: str, args) -> None:

@@ -48,3 +48,12 @@ def test_an_error_in_the_parent_is_raised_after_the_children_finish(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         save_in_parallel(list(range(4)), save, 2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["1.txt", "3.txt"]   # the child's share, complete
+
+
+def test_when_fork_fails_the_parent_writes_everything(tmp_path, monkeypatch):
+    def no_fork():
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    save_in_parallel(list(range(5)), writer(tmp_path), 3)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{k}.txt" for k in range(5))

@@ -140,3 +140,27 @@ def test_a_folder_of_the_users_is_not_used(tmp_path, sweep_file, cli):
     assert code == 2
     assert re.search(r"--out: .*holds files rrarm did not write \(notes\.txt\)", err), err
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("where", ["stage", "chunk"])
+def test_a_full_disk_is_one_line(where, tmp_path, monkeypatch, sweep_file, cli):
+    """An --out that cannot be written (the stage folder) or a disk that fills up while chunks are
+    written: one line naming --out and the OS's reason, exit 2, no traceback."""
+    import errno
+
+    import rrarm.cli.outdir as outdir
+    from rrarm.sweep.folder import SweepFolder
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    if where == "stage":
+        monkeypatch.setattr(outdir, "Stage", full)
+    else:
+        monkeypatch.setattr(SweepFolder, "write_chunk", full)
+    path = sweep_file(tmp_path, ADAPTIVE + GRID + METRICS)
+    code, out, err = cli(path, "--out", tmp_path / "out", "--no-progress", "--workers", "1")
+    assert code == 2, (out, err)
+    (line,) = err.strip().splitlines()
+    assert line.startswith(f"error: {path}: --out: cannot write ") and "No space left on device" in line, line
+    assert "Traceback" not in err
