@@ -220,7 +220,7 @@ def _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound
     i = 0
     while i < n_samples:
         if i in stops:
-            j_ev = stops.index(i)
+            j_ev = len(stops) - 1 - stops[::-1].index(i)     # the last event on this sample, as simulate()
             for r, stage in enumerate(stages):
                 stage.Z[stage.j, p_slice] = event_sets[r][j_ev].p
         later = [s for s in stop_at if s > i]

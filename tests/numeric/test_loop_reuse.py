@@ -311,6 +311,16 @@ def test_batch_equals_runs_one_at_a_time(mrac):
             assert_same_run(b, run(p, ci, ref, events=ev), rtol=1e-15)
 
 
+def test_two_events_on_one_sample_take_the_last_as_one_run_does(mrac):
+    plant, c, ref = mrac
+    p0 = plant.parameter_vector()
+    one, two = plant.payload_vector(p0, 1.0), plant.payload_vector(p0, 3.0)
+    events = (ParameterEvent(0.1, tuple(one)), ParameterEvent(0.1, tuple(two)))
+    (b,) = simulate_batch(plant, [c], ref, t_final=T, events=[events])
+    assert_same_run(b, run(plant, c, ref, events=events), rtol=1e-15)
+    np.testing.assert_array_equal(b.p[-1], two)
+
+
 def test_a_diverging_run_keeps_its_time(mrac):
     plant, c, ref = mrac
     pd = PD(100.0 * np.eye(2), 20.0 * np.eye(2))
