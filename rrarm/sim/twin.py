@@ -20,7 +20,8 @@ What is a number of a class that opts in (``parametric = True``, rrarm.control.b
 A dataclass that does not opt in is a constant of the graph: all its numbers go into the key
 exactly (float.hex), so a different value is a different structure -- never a wrong reuse.  A
 value the walk cannot describe exactly (an object that is not a dataclass) raises Unkeyable:
-such a loop is built for its run only and never cached.
+such a loop is not kept in the process's cache; its library is found on disk by the hash of its
+generated C (the key loops had before structures had keys).
 """
 from __future__ import annotations
 
