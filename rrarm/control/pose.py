@@ -40,7 +40,8 @@ along the true plant and qrdd = d/dt qrd by finite differences along a simulated
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
+
+from rrarm.model.rotations import rotation_matrix, rotation_vector  # noqa: F401  (the law's API)
 
 ETA_FLOOR = 1e-9       # eta -> 0 is a 180-degree error, where e_o is not defined: kept finite there
 
@@ -62,27 +63,6 @@ def orientation_error(R, R_d):
 def error_rate_matrix(e_o, eta):
     """E = 1/2 (eta I - S(e_o)): d e_o / dt = E (omega - omega_d)."""
     return 0.5 * (eta * ca.DM.eye(3) - skew(e_o))
-
-
-def rotation_matrix(r) -> np.ndarray:
-    """R = exp(S(r)) of a rotation vector r [rad] (Rodrigues)."""
-    r = np.asarray(r, float)
-    angle = float(np.linalg.norm(r))
-    if angle == 0.0:
-        return np.eye(3)
-    k = r / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-def rotation_vector(R) -> np.ndarray:
-    """The rotation vector of R (angle < pi), the inverse of rotation_matrix."""
-    R = np.asarray(R, float)
-    angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-12:
-        return w / 2
-    return angle / (2 * np.sin(angle)) * w
 
 
 def pose_coordinates(functions, q, p, R_d):

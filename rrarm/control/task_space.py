@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from rrarm.model.workspace import det_scale_of
+
 
 @dataclass(frozen=True)
 class SingularityDamping:
@@ -69,9 +71,6 @@ class TaskFunctions:
         self.robot, self.info = robot, task_of(robot)
         self.m = len(self.info["coordinates"])
         self._fn = functions
-        names = robot.parameter_names
-        scale = self.info["det_scale"]
-        self._scale = float(scale) if isinstance(scale, (int, float)) else [names.index(k) for k in scale]
 
     @property
     def has_orientation(self) -> bool:
@@ -99,13 +98,9 @@ class TaskFunctions:
         return self._fn.task_Jdot(q, qd, p)
 
     def measure(self, det_J, p):
-        """w = |det J| / scale (module docstring)."""
-        if isinstance(self._scale, float):
-            return ca.fabs(det_J) / self._scale
-        scale = 1
-        for k in self._scale:
-            scale = scale * p[k]
-        return ca.fabs(det_J) / scale
+        """w = |det J| / scale (module docstring; the scale as rrarm.model.workspace.det_scale_of)."""
+        names = self.robot.parameter_names
+        return ca.fabs(det_J) / det_scale_of(self.info, {k: p[i] for i, k in enumerate(names)})
 
     def inverse_kinematics(self, x_d, p, elbow: int):
         """q_d of the task point x_d on the elbow branch (sign of sin q2), in closed form for the

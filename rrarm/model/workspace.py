@@ -24,6 +24,8 @@ import math
 import casadi as ca
 import numpy as np
 
+from rrarm.model.rotations import rotation_vector
+
 
 def sample_path(path, t_final: float, spacing: float, max_samples: int = 400_001) -> tuple[np.ndarray, np.ndarray]:
     """(t, x_d) of a CasADi path t -> x_d (2,) sampled every `spacing` s on [0, t_final]
@@ -71,7 +73,10 @@ def det_scale_of(task: dict, parameters: dict) -> float:
     scale = task["det_scale"]
     if isinstance(scale, (int, float)):
         return float(scale)
-    return float(np.prod([parameters[k] for k in scale]))
+    product = 1.0
+    for k in scale:                   # a plain product: parameters may be CasADi symbols (the law's belief)
+        product = product * parameters[k]
+    return product
 
 
 NUMERIC_SAMPLES = 4000      # path samples followed by inverse kinematics (robots without the annulus)
@@ -119,11 +124,7 @@ def _newton(robot, q, x_d, iterations: int = 30):
 def _pose_residual(robot, q, p_d, R_d) -> np.ndarray:
     """[p_d - p(q); r], r the rotation vector of R_d R(q)^T (the rotation still to do, base frame)."""
     T = robot.pose(q)
-    R_e = R_d @ T[:3, :3].T
-    angle = float(np.arccos(np.clip((np.trace(R_e) - 1) / 2, -1, 1)))
-    w = np.array([R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]])
-    r = w / 2 if angle < 1e-9 else angle / (2 * np.sin(angle)) * w
-    return np.concatenate([p_d - T[:3, 3], r])
+    return np.concatenate([p_d - T[:3, 3], rotation_vector(R_d @ T[:3, :3].T)])
 
 
 def _newton_pose(robot, q, p_d, R_d, iterations: int = 30):
