@@ -18,8 +18,11 @@ install: $(STAMP)
 sim: $(STAMP)
 	$(VENV)/bin/rrarm-sim scenarios/mrac.yaml
 
+# On every core (pytest-xdist); a module's tests stay on one worker, so that its module-scoped
+# fixtures (a derivation, a long run several tests look at) are computed once.  The compile cache
+# is shared by the workers: each library is compiled once (rrarm.model.ccompile's build lock).
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadscope
 
 derive: $(STAMP)
 	$(PY) -m derive

@@ -23,7 +23,12 @@ BAD_PARAMETERS = [
 ]
 
 
-@pytest.mark.parametrize("name, value", BAD_PARAMETERS, ids=[f"{n}={v!r}" for n, v in BAD_PARAMETERS])
+def _value_id(v) -> str:
+    """A test id that is the same in every process (an object's repr carries its address)."""
+    return f"<{type(v).__name__}>" if type(v) is object else repr(v)
+
+
+@pytest.mark.parametrize("name, value", BAD_PARAMETERS, ids=[f"{n}={_value_id(v)}" for n, v in BAD_PARAMETERS])
 def test_bad_parameter_names_it(arm_backend, name, value):
     with pytest.raises(ValueError, match=rf"\b{name}\b"):
         rrarm.RRArm(**{name: value})

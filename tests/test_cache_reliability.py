@@ -84,7 +84,7 @@ def run(tmp_path: Path, cache: Path, scenario: str = "pd", prelude: str = "", **
     cwd = tmp_path / "cwd"
     cwd.mkdir(exist_ok=True)
     proc = subprocess.run([sys.executable, "-c", prelude + PROBE, str(SCENARIOS[scenario])], cwd=cwd,
-                          env=environment(cache, **env_changes), capture_output=True, text=True, timeout=300)
+                          env=environment(cache, **env_changes), capture_output=True, text=True, timeout=600)
     return finish(proc.returncode, proc.stdout, proc.stderr)
 
 
@@ -275,7 +275,7 @@ def test_concurrent_first_runs(tmp_path, clean):
                               env=environment(cache), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
     for proc in procs:
-        stdout, stderr = proc.communicate(timeout=300)
+        stdout, stderr = proc.communicate(timeout=600)
         out, warnings = finish(proc.returncode, stdout, stderr)
         assert warnings == [], warnings
         assert_same_numbers(out, clean.pd)

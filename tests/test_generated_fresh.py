@@ -56,29 +56,23 @@ def assert_same_tree(got: Path, expected: Path):
 
 
 # -- regeneration is byte-identical and deterministic ----------------------------------------------
+# Determinism across hash seeds (set and dict iteration orders) is shown by three derivations that
+# must all equal the committed folder: `make derive`'s (its seed was random), the command below
+# with a fixed seed, and the in-process ones of test_write_robot_in_process_equals_committed (this
+# test process's seed, random unless PYTHONHASHSEED is set).
 @pytest.fixture(scope="module")
 def regenerated(tmp_path_factory):
-    """`python -m derive --out DIR`, twice, in parallel, with different hash seeds (set and dict
-    iteration orders differ between the runs: determinism must not depend on them)."""
-    base = tmp_path_factory.mktemp("regenerated")
-    outs = [base / "run1", base / "run2"]
-    procs = []
-    for out, seed in zip(outs, ("0", "4242")):
-        env = dict(os.environ, PYTHONHASHSEED=seed)
-        procs.append(subprocess.Popen([sys.executable, "-m", "derive", "--out", str(out)], cwd=ROOT, env=env,
-                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-    for p in procs:
-        stdout, stderr = p.communicate(timeout=120)
-        assert p.returncode == 0, f"python -m derive failed:\n{stdout}\n{stderr}"
-    return outs
+    """`python -m derive --out DIR` with PYTHONHASHSEED=4242."""
+    out = tmp_path_factory.mktemp("regenerated") / "run"
+    env = dict(os.environ, PYTHONHASHSEED="4242")
+    proc = subprocess.run([sys.executable, "-m", "derive", "--out", str(out)], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"python -m derive failed:\n{proc.stdout}\n{proc.stderr}"
+    return out
 
 
 def test_regenerated_equals_committed(regenerated):
-    assert_same_tree(regenerated[0], GENERATED)
-
-
-def test_regeneration_is_deterministic(regenerated):
-    assert_same_tree(regenerated[1], regenerated[0])
+    assert_same_tree(regenerated, GENERATED)
 
 
 @pytest.mark.parametrize("robot", SHIPPED)

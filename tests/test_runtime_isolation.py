@@ -63,7 +63,7 @@ def run_probe(tmp_path: Path, code: str = PROBE, **env_changes) -> dict:
             env[k] = str(v)
     cwd = tmp_path / "cwd"
     cwd.mkdir(exist_ok=True)
-    proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, timeout=180)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"probe failed:\nstdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
     return json.loads(proc.stdout.strip().splitlines()[-1])
 

@@ -20,6 +20,7 @@ a temporary folder of the process, removed at exit, with one warning.
 from __future__ import annotations
 
 import atexit
+import fcntl
 import hashlib
 import json
 import os
@@ -27,11 +28,13 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 # -O3 without -ffast-math: results stay bit-comparable with CasADi's own evaluation.
 CFLAGS = ("-O3", "-fPIC", "-shared", "-Wall", "-Werror")
 RECORD = "build.json"
+LOCK = ".lock"
 
 
 class CompilerError(RuntimeError):
@@ -134,7 +137,11 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
     job = dict(name=name, key=key, sources_hash=sources_hash, cc=shutil.which(compiler()), sources=sources,
                written=written or {}, include_dirs=include_dirs, flags=flags)
     try:
-        return _build(lib.parent, **job)
+        with _build_lock(lib.parent):
+            # Another process (a second rrarm-sim, a test worker) may have built it while we waited.
+            if verified(lib, key, sources_hash):
+                return lib
+            return _build(lib.parent, **job)
     except OSError as exc:
         folder = _process_folder(exc) / kind / key
     if verified(folder / name, key, sources_hash):
@@ -143,6 +150,21 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
         return _build(folder, **job)
     except OSError as exc:
         raise CompilerError(f"building in {folder} failed ({exc})") from exc
+
+
+@contextmanager
+def _build_lock(folder: Path):
+    """An exclusive flock on ``folder/.lock`` while one process builds the folder's library: the
+    others wait and then find it built, so each library is compiled once however many processes
+    want it at the same time.  The lock file stays (empty; unlinking it would let a waiter lock a
+    file that no longer has the path)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)              # releases the lock
 
 
 def _build(folder: Path, name, key, sources_hash, cc, sources, written, include_dirs, flags) -> Path:

@@ -74,7 +74,10 @@ def fresh_cache():
 
 # -- every scenario file ----------------------------------------------------------------------------
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
-def test_every_scenario(path, capsys):
+def test_every_scenario(path, capsys, monkeypatch):
+    # A wide console: the table wraps at the terminal's width (80 columns when there is none, as under
+    # a parallel test worker), and the failure's text is looked for in one line of it.
+    monkeypatch.setenv("COLUMNS", "400")
     code, out, err = run_main(capsys, path)
     checks = verify_scenario(rrarm.load_scenario(path))
     assert code == (EXIT_OK if all(c.ok for c in checks) else EXIT_NOT_CERTIFIED), out + err
@@ -121,7 +124,7 @@ def test_linear_mrac_error_block_is_spr():
 def test_cli_in_a_subprocess():
     """The console entry point's module, as rrarm-verify runs it."""
     proc = subprocess.run([sys.executable, "-m", "rrarm.cli.verify", str(ROOT / "scenarios" / "hybrid.yaml")],
-                          capture_output=True, text=True, cwd=ROOT, timeout=120, env={"COLUMNS": "200",
+                          capture_output=True, text=True, cwd=ROOT, timeout=600, env={"COLUMNS": "200",
                                                                                      **_env()})
     assert proc.returncode == EXIT_NOT_CERTIFIED, proc.stderr
     assert "positive real" in proc.stdout and "NOT certified" in proc.stdout
@@ -324,7 +327,7 @@ def test_import_does_not_import_sympy(tmp_path):
     code = ("import sys, rrarm.stability.verify as v; v.load_certificates(); "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('sympy', 'derive')]; "
             "print(bad); sys.exit(1 if bad else 0)")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 

@@ -353,7 +353,7 @@ def test_console_script_bad_input(tmp_path):
     path = write_case(tmp_path, "m1", CASES["negative_mass"][0])
     out = tmp_path / "results" / "x"
     proc = subprocess.run([str(exe), str(path), "--out", str(out)], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=120, stdin=subprocess.DEVNULL)
+                          cwd=tmp_path, timeout=600, stdin=subprocess.DEVNULL)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and "plant.params" in lines[0] and "m1" in lines[0], lines

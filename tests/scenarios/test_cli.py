@@ -158,7 +158,7 @@ def test_stdout_summary_names_the_output_folder(tmp_path, capsys, paths):
 
 def test_python_dash_m_rrarm_runs(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "rrarm"], capture_output=True, text=True, cwd=tmp_path,
-                          timeout=120, stdin=subprocess.DEVNULL)
+                          timeout=600, stdin=subprocess.DEVNULL)
     assert proc.returncode == 0, proc.stderr
     assert "theta" in proc.stdout and "Traceback" not in proc.stderr
 
@@ -168,7 +168,7 @@ def test_console_script_runs_a_scenario(tmp_path, paths):
     exe = Path(sys.executable).with_name("rrarm-sim")
     out = tmp_path / "cs"
     proc = subprocess.run([str(exe), str(paths.scenarios / "pd.yaml"), "--out", str(out), "--t-final", "0.5",
-                           "--no-figures"], capture_output=True, text=True, cwd=tmp_path, timeout=120,
+                           "--no-figures"], capture_output=True, text=True, cwd=tmp_path, timeout=600,
                           stdin=subprocess.DEVNULL)
     assert proc.returncode == 0, proc.stderr
     assert (out / "timeseries.csv").is_file() and (out / "metrics.json").is_file()

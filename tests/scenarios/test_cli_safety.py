@@ -193,7 +193,7 @@ def start(args, cwd) -> subprocess.Popen:
                             text=True, preexec_fn=_default_signals)
 
 
-def wait_for(condition, proc, timeout=60.0):
+def wait_for(condition, proc, timeout=600.0):
     deadline = time.monotonic() + timeout
     while not condition():
         assert proc.poll() is None, f"rrarm-sim ended early ({proc.returncode}): {proc.communicate()}"
@@ -209,7 +209,7 @@ def stages(parent: Path, name: str) -> list[Path]:
 def test_signal_removes_the_temporary_folder_and_keeps_the_previous_run(tmp_path, paths, sig, code):
     out = tmp_path / "r"
     first = subprocess.run([str(RRARM_SIM), str(paths.scenarios / "pd.yaml"), "--out", str(out), *QUICK],
-                           capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+                           capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
     assert first.returncode == 0, first.stderr
     before = snapshot(out)
     # mrac over 4000 s runs ~15 s here; it is stopped a moment after its temporary folder appears.
@@ -218,7 +218,7 @@ def test_signal_removes_the_temporary_folder_and_keeps_the_previous_run(tmp_path
         wait_for(lambda: stages(tmp_path, "r"), proc)
         time.sleep(0.3)                                   # into the simulation
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == code, err
@@ -282,7 +282,7 @@ def test_second_run_waits_for_the_lock_then_replaces(tmp_path, paths):
         except BaseException:
             proc.kill()
             raise
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
     assert json.loads((out / ".rrarm-run").read_text())["scenario"] == "pd"
     assert hidden(tmp_path) == [], "lock file or temporary folder left behind"
@@ -293,7 +293,7 @@ def test_concurrent_runs_leave_one_complete_folder(tmp_path, paths):
     for _ in range(2):
         procs = [start([paths.scenarios / name, "--out", out, "--t-final", "0.1"], tmp_path)
                  for name in ("pd.yaml", "computed_torque.yaml", "pd.yaml")]
-        errs = [p.communicate(timeout=120)[1] for p in procs]
+        errs = [p.communicate(timeout=600)[1] for p in procs]
         assert [p.returncode for p in procs] == [0, 0, 0], errs
         assert outdir.foreign_files(out) == [] and (out / "timeseries.csv").is_file()
         assert hidden(tmp_path) == [], "old folders, temporary folders or lock files left behind"

@@ -1,31 +1,51 @@
 """A signal soon after start -- while Python is still importing -- ends rrarm-sim and rrarm-verify
 with one line and the shell's exit code, never a traceback or a silent kill: `import rrarm` is
-light (public names load on first use), so the handlers are installed within milliseconds."""
+light (public names load on first use), so the handlers are installed before the heavy imports.
+
+The signal is sent as soon as the kernel reports the process's handler installed (the SigCgt mask
+of /proc/PID/status), not after a fixed delay: on a loaded machine a fixed delay can fire before
+the interpreter has started, which no program can handle, and on a fast one after the run."""
 from __future__ import annotations
 
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
 EXPECTED = {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGHUP: 129}
 
 
-def _run_and_signal(argv, sig, after, cwd):
+def _caught(pid: int) -> int:
+    """The mask of signals the process has handlers for (0 once it has ended)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:"):
+                return int(line.split()[1], 16)
+    except OSError:
+        pass
+    return 0
+
+
+def _run_and_signal(argv, sig, cwd):
     proc = subprocess.Popen([sys.executable, *argv], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    time.sleep(after)
+    # Python itself catches SIGINT at start-up (KeyboardInterrupt); the others only once rrarm's
+    # handlers are in.  Every handled signal is in the mask once they are.
+    wanted = sum(1 << (s - 1) for s in EXPECTED)
+    while proc.poll() is None and _caught(proc.pid) & wanted != wanted:
+        time.sleep(0.001)
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=600)
     return proc.returncode, err
 
 
 @pytest.mark.parametrize("sig", list(EXPECTED), ids=lambda s: s.name)
 def test_rrarm_sim_signal_during_start_up(tmp_path, paths, sig):
     code, err = _run_and_signal(["-m", "rrarm.cli.sim", str(paths.scenarios / "mrac.yaml"), "--out",
-                                 str(tmp_path / "out"), "--no-progress", "--no-figures"], sig, 0.3, tmp_path)
+                                 str(tmp_path / "out"), "--no-progress", "--no-figures"], sig, tmp_path)
     assert code == EXPECTED[sig], (code, err)
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert not list(tmp_path.glob(".*")) and not (tmp_path / "out").exists()
@@ -33,6 +53,6 @@ def test_rrarm_sim_signal_during_start_up(tmp_path, paths, sig):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 def test_rrarm_verify_signal(tmp_path, paths, sig):
-    code, err = _run_and_signal(["-m", "rrarm.cli.verify", str(paths.scenarios / "hybrid.yaml")], sig, 0.3, tmp_path)
+    code, err = _run_and_signal(["-m", "rrarm.cli.verify", str(paths.scenarios / "hybrid.yaml")], sig, tmp_path)
     assert code == EXPECTED[sig], (code, err)
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err

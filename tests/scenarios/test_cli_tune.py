@@ -183,7 +183,7 @@ def test_the_entry_point_refuses_in_one_line(paths):
     """`rrarm-tune` is declared in pyproject.toml; python -m runs the same main()."""
     assert 'rrarm-tune = "rrarm.cli.tune:main"' in (paths.root / "pyproject.toml").read_text()
     proc = subprocess.run([sys.executable, "-m", "rrarm.cli.tune", "--phase-margin", "95"],
-                          capture_output=True, text=True, timeout=120, cwd=paths.root)
+                          capture_output=True, text=True, timeout=600, cwd=paths.root)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ["error: --phase-margin: must be between 0 and 90 degrees "
                                                 "(exclusive), got 95"]
@@ -193,6 +193,6 @@ def test_a_closed_stdout_is_not_an_error(tmp_path, paths):
     """`rrarm-tune ... >&-`: no table to show, the --json file is written, exit 0."""
     path = tmp_path / "n.json"
     proc = subprocess.run(["bash", "-c", f'"{sys.executable}" -m rrarm.cli.tune --json "{path}" >&-'],
-                          capture_output=True, text=True, timeout=120, cwd=paths.root)
+                          capture_output=True, text=True, timeout=600, cwd=paths.root)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == "" and json.loads(path.read_text())["joints"][0]["loop"]["stable"] is True

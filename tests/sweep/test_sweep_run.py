@@ -128,8 +128,10 @@ def _wait_idle(address: str) -> None:
     client that were queued are released and those running (a worker cannot stop them) finish,
     so that every run id logged after this is the next sweep's."""
     from distributed import Client
-    with Client(address, timeout=10) as c:
-        for _ in range(600):
+    # Bounds generous enough for a loaded machine: they only stop a test that would hang.
+    with Client(address, timeout=600) as c:
+        deadline = time.monotonic() + 600
+        while time.monotonic() < deadline:
             on_workers = c.run(lambda dask_worker: len(dask_worker.state.tasks))   # cancelled but running too
             if c.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) == 0 and not any(on_workers.values()):
                 return
@@ -185,7 +187,8 @@ def test_resume_after_sigkill(tmp_path, cluster, run_log, sweep_file, cli):
     proc = subprocess.Popen([*cmd, "--out", str(out)], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        for _ in range(6000):
+        deadline = time.monotonic() + 600          # only against a hang; the chunk is what is waited for
+        while time.monotonic() < deadline:
             if (out / "chunks").is_dir() and any((out / "chunks").glob("*.parquet")) or proc.poll() is not None:
                 break
             time.sleep(0.005)

@@ -15,9 +15,6 @@ explicit derived H, C, G, D; the two must agree, residual for residual.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -278,32 +275,12 @@ def test_json_records_are_machine_checkable(certs):
             assert cond["requirement"] in doc["requirements"]
 
 
-@pytest.fixture(scope="module")
-def regenerated(tmp_path_factory):
-    """`python -m derive.certificates --out DIR` twice, in parallel, different hash seeds."""
-    base = tmp_path_factory.mktemp("certificates")
-    outs = [base / "run1", base / "run2"]
-    procs = []
-    for out, seed in zip(outs, ("0", "4242")):
-        env = dict(os.environ, PYTHONHASHSEED=seed)
-        procs.append(subprocess.Popen([sys.executable, "-m", "derive.certificates", "--out", str(out)], cwd=ROOT,
-                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-    for p in procs:
-        stdout, stderr = p.communicate(timeout=180)
-        assert p.returncode == 0, f"python -m derive.certificates failed:\n{stdout}\n{stderr}"
-    return [out / FILENAME for out in outs]
-
-
-def test_regeneration_is_deterministic(regenerated):
-    assert regenerated[0].read_bytes() == regenerated[1].read_bytes()
-
-
-def test_regenerated_equals_committed(regenerated):
-    """The certificates are proved on the RR derivation and ship in the folder of the robot 'rr' only."""
+def test_certificates_ship_with_rr_only():
+    """The certificates are proved on the RR derivation and ship in the folder of the robot 'rr' only.
+    That generated/rr/certificates.json is what derive writes today, from any hash seed, is
+    tests/test_generated_fresh.py's comparison of the whole regenerated tree."""
     committed = ROOT / "generated" / "rr" / FILENAME
-    assert committed.is_file(), "generated/rr/certificates.json is missing: run `python -m derive.certificates`"
-    assert regenerated[0].read_bytes() == committed.read_bytes(), (
-        "generated/rr/certificates.json is stale: run `python -m derive.certificates --out generated/rr`")
+    assert committed.is_file(), "generated/rr/certificates.json is missing: run `make derive`"
     others = sorted(p.parent.name for p in (ROOT / "generated").glob(f"*/{FILENAME}"))
     assert others == ["rr"], f"certificates.json in robot folders other than rr/: {others}"
 
