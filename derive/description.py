@@ -168,10 +168,15 @@ def load_description(path, tip: str | None = None):
         raise DescriptionError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     except RecursionError:
         raise DescriptionError(f"{path}: nested too deeply") from None
-    from .spatial.dh import is_spatial, load_dh
     if is_spatial(data):
+        from .spatial.dh import load_dh       # a planar description never loads the spatial reader
         return load_dh(data, str(path))
     return parse_description(data, str(path))
+
+
+def is_spatial(data) -> bool:
+    """The dispatch rule: a DH table or `kind: spatial` is a spatial description (derive/spatial/dh.py)."""
+    return isinstance(data, dict) and ("dh" in data or data.get("kind") == "spatial")
 
 
 def description_hash(path) -> str:

@@ -9,17 +9,9 @@ from .base_params import BaseParameters
 from .lagrange import Dynamics
 from .opspace import derive_opspace
 from .regressor import Regressor
+from .shared import PREFIX, forward_dynamics, forward_dynamics_sc
 from .to_casadi import check_free_symbols, to_sx
 from .trigfree import sin_cos_symbols, trig_free, wants_twins
-
-PREFIX = "rrarm_"
-
-
-def robot_prefix(robot: str) -> str:
-    """Function names are prefixed per robot (rrarm_rr_H, rrarm_planar3_H): two robots' C symbols
-    never clash, so both load into one process."""
-    return f"{PREFIX}{robot}_"
-
 
 def _one_function(name: str, args: dict[str, list], outputs: dict[str, sp.Matrix], prefix: str = PREFIX) -> ca.Function:
     """One Function from sympy matrices: ``args`` maps input names to symbol lists."""
@@ -81,10 +73,10 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
         _function("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
                   {"tau": dyn.H * sp.Matrix(qdd) + (dyn.C + dyn.D) * c.qd + dyn.G}),
     ]
-    funcs.append(_forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix))
+    funcs.append(forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix))
     by_name = {f.name().removeprefix(prefix): f for f in sc_funcs}
     if {"H_sc", "C_sc", "G_sc"} <= set(by_name):
-        sc_funcs.append(_forward_dynamics_sc(by_name["H_sc"], by_name["C_sc"], by_name["G_sc"], funcs[3], prefix))
+        sc_funcs.append(forward_dynamics_sc(by_name["H_sc"], by_name["C_sc"], by_name["G_sc"], funcs[3], prefix))
     # Operational space (eq. 13, derive/opspace.py) needs a square tip Jacobian with
     # det J = L1 L2 sin q2: two revolute joints without fixed angles.
     if c.n == 2 and all(c.revolute(i) and c.angles[i] == 0 for i in range(2)):
@@ -108,27 +100,3 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
 
 # Functions with a trig-free twin <name>_sc(q, s, c, ...) for the batched path (derive/trigfree.py).
 BATCH_TWINS = ("H", "C", "G", "Y", "Y_friction", "Y_b", "fk", "J", "Jdot", "inverse_dynamics")
-
-
-def _forward_dynamics_sc(H, C, G, D, prefix: str) -> ca.Function:
-    """forward_dynamics_sc(q, s, c, qd, tau, p): _forward_dynamics over the trig-free twins."""
-    n = H.size1_in(0)
-    q, s, c = ca.SX.sym("q", n), ca.SX.sym("s", n), ca.SX.sym("c", n)
-    qd, tau, p = ca.SX.sym("qd", n), ca.SX.sym("tau", n), ca.SX.sym("p", H.size1_in(3))
-    rhs = tau - ca.mtimes(C(q, s, c, qd, p) + D(p), qd) - G(q, s, c, p)
-    Dl, LT, perm = ca.ldl(H(q, s, c, p))
-    qdd = ca.ldl_solve(rhs, Dl, LT, perm)
-    return ca.Function(prefix + "forward_dynamics_sc", [q, s, c, qd, tau, p], [qdd],
-                       ["q", "s", "c", "qd", "tau", "p"], ["qdd"])
-
-
-def _forward_dynamics(H, C, G, D, prefix: str) -> ca.Function:
-    """qdd = H^-1 (tau - C qd - D qd - G), by an LDL^T solve of the symmetric positive definite
-    H (no explicit inverse)."""
-    n = H.size1_in(0)
-    q, qd, tau = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("tau", n)
-    p = ca.SX.sym("p", H.size1_in(1))
-    rhs = tau - ca.mtimes(C(q, qd, p) + D(p), qd) - G(q, p)
-    Dl, LT, perm = ca.ldl(H(q, p))
-    qdd = ca.ldl_solve(rhs, Dl, LT, perm)
-    return ca.Function(prefix + "forward_dynamics", [q, qd, tau, p], [qdd], ["q", "qd", "tau", "p"], ["qdd"])

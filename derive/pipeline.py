@@ -8,7 +8,8 @@ from functools import cached_property
 
 from .base_params import BaseParameters, derive_base_parameters
 from .chain import PlanarChain, chain_of, planar_chain
-from .functions import PREFIX, build_functions, robot_prefix
+from .functions import build_functions
+from .shared import PREFIX, robot_prefix
 from .lagrange import Dynamics, derive_dynamics
 from .lemmas import robot_lemmas
 from .regressor import Regressor, derive_regressor, derive_standard_regressor, with_friction
@@ -53,6 +54,11 @@ class Derivation:
             "parameters": list(c.parameter_names),
             "parameter_constraints": {name: "positive" if name in positive else "nonnegative"
                                       for name in c.parameter_names},
+            # Per link: which parameters are its mass, centre of mass (lc_i along the link) and
+            # inertia (I_i about the centre of mass, normal to the plane): the runtime's
+            # physical-consistency check reads them (rrarm/model/physical.py).
+            "bodies": [{"link": i + 1, "mass": str(c.m[i]), "com": [str(c.lc[i])], "inertia": [str(c.I[i])]}
+                       for i in range(c.n)],
             "theta_kind": reg.kind,
             "theta": [str(e) for e in reg.theta_expr],
             "theta_names": list(reg.names),

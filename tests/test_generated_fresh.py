@@ -1,12 +1,14 @@
 """generated/ -- every shipped robot's folder generated/<robot>/ -- is exactly what `make derive`
 writes from the current derive/ and robots/*.yaml, deterministically, and the runtime refuses a
-robot folder that was edited by hand or made from another derive/ or another description."""
+robot folder that was edited by hand (its manifest.json included) or made from other derive/ files
+than the ones it records, or from another description -- robot by robot."""
 from __future__ import annotations
 
 import filecmp
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -15,6 +17,7 @@ from pathlib import Path
 import pytest
 
 import rrarm.model.generated as gf
+import rrarm.model.locate as locate
 from rrarm import GeneratedCodeError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -106,8 +109,9 @@ def test_write_generated_in_process_equals_committed(tmp_path):
     (out / "description.yaml").write_bytes(path.read_bytes())
     (out / "rrarm_rr_Old.casadi").write_text("left by an earlier derivation\n")
     (out / "certificates.json").write_text("{}\n")
+    from derive.sources import robot_sources
     write_generated(der.functions(), out, der.manifest_extra(), "rr", der.prefix, path.read_bytes(),
-                    certificates=True)
+                    sources=robot_sources("planar", "planar", certificates=True), certificates=True)
     assert_same_tree(out, GENERATED / "rr")
 
 
@@ -160,15 +164,19 @@ def test_manifest_records_the_description(robot):
     assert data["description_hash"] == hashlib.sha256(source).hexdigest()
     assert data["input_hash"] == input_hash(data["derive_hash"], data["description_hash"])
     assert "description.yaml" in data["files"] and "manifest.json" not in data["files"]
+    # The manifest's self-hash: sha256 of the canonical JSON of every other field (derive/emit.py).
+    rest = {k: v for k, v in data.items() if k != "manifest_sha256"}
+    text = json.dumps(rest, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    assert data["manifest_sha256"] == hashlib.sha256(text.encode()).hexdigest()
 
 
 # -- the runtime's checks of the robot folders -----------------------------------------------------
 @pytest.fixture
 def use_generated(monkeypatch):
-    """Point rrarm.model.generated at another generated/ (the parent of the robot folders);
+    """Point rrarm.model.locate (and so rrarm.model.generated) at another generated/ (the parent of the robot folders);
     manifest()'s per-process cache is cleared before and after."""
     def use(folder: Path):
-        monkeypatch.setattr(gf, "generated_dir", lambda: folder)
+        monkeypatch.setattr(locate, "generated_dir", lambda: folder)
         gf.manifest.cache_clear()
     yield use
     monkeypatch.undo()
@@ -260,26 +268,99 @@ def test_missing_manifest_is_detected(tmp_path, use_generated, robot):
         gf.manifest(robot)
 
 
-@pytest.mark.parametrize("robot", SHIPPED)
-@pytest.mark.parametrize("change", ["edit", "new_file", "template", "certificates"])
-def test_stale_derive_is_detected(tmp_path, use_generated, change, robot):
-    """A change to the derivation code makes every robot folder stale."""
+def is_spatial(robot: str) -> bool:
+    """From the description itself: a DH table or `kind: spatial` (docs/spatial.md)."""
+    text = (ROBOTS / f"{robot}.yaml").read_text()
+    return "\ndh:" in text or "\nkind: spatial" in text
+
+
+def has_certificates(robot: str) -> bool:
+    return (GENERATED / robot / "certificates.json").is_file()
+
+
+# (a change to derive/, which robots it makes stale): judged from the descriptions and the folders'
+# contents, not from derive/sources.py.
+CHANGES = {
+    "planar_module": ("lagrange.py", lambda r: not is_spatial(r)),
+    "spatial_module": ("spatial/dynamics.py", is_spatial),
+    "dh_reader": ("spatial/dh.py", is_spatial),
+    "certificates": ("certificates/core.py", has_certificates),
+    "template": ("templates/rrarm_module.c", lambda r: True),
+    "writer": ("emit.py", lambda r: True),
+    "urdf_reader": ("spatial/urdf.py", lambda r: False),      # no shipped robot is read from a URDF
+    "cli_driver": ("cli.py", lambda r: False),                # argument parsing and the folder swap
+}
+
+
+@pytest.mark.parametrize("change", sorted(CHANGES))
+def test_stale_derive_is_detected_per_robot(tmp_path, use_generated, change):
+    """A change to a derive/ file makes stale exactly the robots derived with it, naming the file;
+    the others stay loadable."""
+    folder = copy_checkout(tmp_path)
+    name, affected = CHANGES[change]
+    path = tmp_path / "derive" / name
+    path.write_text(path.read_text() + "\n# a change to the derivation\n")
+    use_generated(folder)
+    stale = set()
+    for robot in SHIPPED:
+        try:
+            gf.manifest(robot)
+        except GeneratedCodeError as exc:
+            assert re.search(rf"stale: derive/{re.escape(name)} changed.*make derive", str(exc)), str(exc)
+            stale.add(robot)
+    assert stale == {r for r in SHIPPED if affected(r)}, change
+    if change in ("planar_module", "spatial_module", "certificates"):
+        assert stale and stale != set(SHIPPED)        # the point: not every robot
+
+
+def test_unused_new_derive_file_leaves_every_robot_fresh(tmp_path, use_generated):
+    """A new file in derive/ that nothing imports changes no robot; once a module a robot uses
+    imports it, that module changed and the robot is stale."""
     folder = copy_checkout(tmp_path)
     derive = tmp_path / "derive"
-    if change == "edit":
-        path = derive / "lagrange.py"
-        path.write_text(path.read_text() + "\n# a change to the derivation\n")
-    elif change == "new_file":
-        (derive / "extra_link_model.py").write_text("X = 1\n")
-    elif change == "template":
-        path = derive / "templates" / "rrarm_module.c"
-        path.write_text(path.read_text() + "\n/* template change */\n")
-    else:
-        path = derive / "certificates" / "core.py"
-        path.write_text(path.read_text() + "\n# a change to the certificates\n")
+    (derive / "extra_link_model.py").write_text("X = 1\n")
     use_generated(folder)
-    with pytest.raises(GeneratedCodeError, match=r"(?s)stale.*make derive"):
-        gf.manifest(robot)
+    assert all(gf.manifest(r)["robot"] == r for r in SHIPPED)
+    path = derive / "regressor.py"
+    path.write_text(path.read_text() + "\nfrom .extra_link_model import X  # noqa\n")
+    gf.manifest.cache_clear()
+    with pytest.raises(GeneratedCodeError, match="derive/regressor.py changed"):
+        gf.manifest("planar3")
+
+
+def test_removed_derive_file_is_detected(tmp_path, use_generated):
+    folder = copy_checkout(tmp_path)
+    (tmp_path / "derive" / "trigfree.py").unlink()
+    use_generated(folder)
+    with pytest.raises(GeneratedCodeError, match=r"derive/trigfree.py, which it was derived with, is gone"):
+        gf.manifest("rr")
+    assert gf.manifest("puma560")["robot"] == "puma560"
+
+
+def test_every_derive_import_of_a_robot_is_recorded():
+    """Independent of derive/sources.py's closure: every derive module imported (at any depth) by a
+    planar derivation in a fresh interpreter is among planar3's recorded sources, and the spatial
+    derivation's among puma560's (the dispatch modules aside, which import both)."""
+    code = ("import sys, json; from derive.description import load_description; "
+            "from derive.{mod} import {fn}; d = load_description('robots/{robot}.yaml'); {call}; "
+            "print(json.dumps(sorted(m for m in sys.modules if m.startswith('derive'))))")
+    runs = {"planar3": dict(mod="pipeline", fn="derive_robot", call="derive_robot(d).functions()"),
+            "puma560": dict(mod="spatial.pipeline", fn="SpatialDerivation", call="SpatialDerivation(d).functions()")}
+    for robot, kw in runs.items():
+        out = subprocess.run([sys.executable, "-c", code.format(robot=robot, **kw)], cwd=ROOT, capture_output=True,
+                             text=True, timeout=300, check=True).stdout
+        recorded = set(committed_manifest(robot)["derive_sources"])
+        for module in json.loads(out.splitlines()[-1]):
+            rel = module.split(".")[1:]
+            file = "/".join(rel) + ".py" if (DERIVE / ("/".join(rel) + ".py")).is_file() else "/".join(rel + ["__init__.py"])
+            assert file in recorded, f"{robot}: derive/{file} was imported by its derivation but is not recorded"
+
+
+def test_dispatch_imports_are_roots():
+    """derive/sources.py follows no import of the dispatching modules (write.py, description.py,
+    emit.py): each of those imports must be covered by some robot's roots."""
+    from derive.sources import check_dispatch
+    assert check_dispatch() == []
 
 
 @pytest.mark.parametrize("robot", SHIPPED)
@@ -298,21 +379,29 @@ def test_stale_description_is_detected(tmp_path, use_generated, robot):
 
 @pytest.mark.parametrize("robot", SHIPPED)
 def test_other_casadi_version_is_detected(tmp_path, use_generated, robot):
-    """A manifest written by another CasADi version (with its file hashes intact) is refused."""
+    """A manifest written by another CasADi version (with its file hashes and its self-hash
+    intact, as that version's derive writes it) is refused."""
+    from derive.emit import with_self_hash
     folder = copy_checkout(tmp_path, with_derive=False)
     path = folder / robot / "manifest.json"
     data = json.loads(path.read_text())
     data["casadi_version"] = "0.0.1"
-    path.write_text(json.dumps(data))
+    path.write_text(json.dumps(with_self_hash(data)))
     use_generated(folder)
     with pytest.raises(GeneratedCodeError, match="CasADi"):
         gf.manifest(robot)
 
 
-def test_input_hash_rule_matches_derive():
-    """rrarm recomputes the derivation code's hash by the same rule as derive/emit.py."""
-    from derive.emit import derive_hash
-    assert gf.derivation_input_hash(DERIVE) == derive_hash()
+@pytest.mark.parametrize("robot", SHIPPED)
+def test_input_hash_rule_matches_derive(robot):
+    """rrarm recomputes a robot's derive_hash from its derive_sources by the rule of derive/sources.py,
+    and its manifest's self-hash by the rule of derive/emit.py."""
+    from derive.emit import with_self_hash
+    from derive.sources import sources_hash
+    data = committed_manifest(robot)
+    assert gf.sources_hash(data["derive_sources"]) == sources_hash(data["derive_sources"], data["casadi_version"])
+    assert gf.sources_hash(data["derive_sources"]) == data["derive_hash"]
+    assert gf.self_hash(data) == with_self_hash(data)["manifest_sha256"] == data["manifest_sha256"]
 
 
 @pytest.mark.parametrize("robot", SHIPPED)
@@ -321,7 +410,8 @@ def test_committed_generated_is_fresh(robot):
     records the current derive/ and robots/<robot>.yaml (so the freshness check really runs)."""
     gf.manifest.cache_clear()
     data = gf.manifest(robot)
-    assert data["derive_hash"] == gf.derivation_input_hash(DERIVE)
+    for name, digest in data["derive_sources"].items():
+        assert hashlib.sha256((DERIVE / name).read_bytes()).hexdigest() == digest, name
     assert data["description_hash"] == hashlib.sha256((ROBOTS / f"{robot}.yaml").read_bytes()).hexdigest()
     assert gf.generated_dir().resolve() == GENERATED.resolve()
     assert gf.robot_folder(robot).resolve() == (GENERATED / robot).resolve()

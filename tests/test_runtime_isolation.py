@@ -154,8 +154,8 @@ def test_compiled_cache_location_and_reuse(tmp_path, compiled_run):
 POISON_PROBE = r"""
 import json, sys, pathlib
 folder = pathlib.Path(sys.argv[1])
-import rrarm.model.generated as gf, rrarm.model.native as rn
-gf.generated_dir = lambda: folder
+import rrarm.model.generated as gf, rrarm.model.locate as locate, rrarm.model.native as rn
+locate.generated_dir = lambda: folder
 assert gf.robot_folder() == folder / "rr"
 p = [1.0] * 9 + [0.25, 0.5]
 try:

@@ -133,11 +133,6 @@ def chain_of(desc: SpatialDescription) -> SpatialRobot:
                         np.array(desc.gravity), f"dh {desc.convention}")
 
 
-def is_spatial(data) -> bool:
-    """The dispatch rule of derive/description.py: a DH table or `kind: spatial`."""
-    return isinstance(data, dict) and ("dh" in data or data.get("kind") == "spatial")
-
-
 def load_dh(data, source: str) -> SpatialRobot:
     from ..description import DescriptionError, _location
     try:

@@ -16,7 +16,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..functions import _forward_dynamics, robot_prefix
+from ..shared import forward_dynamics, robot_prefix
 from .base import BaseParameters, base_parameters
 from .dynamics import THETA_TEXT, SpatialDynamics, derive_spatial, theta_of_parameters
 from .model import SpatialRobot, parameter_names, theta_names
@@ -85,7 +85,7 @@ class SpatialDerivation:
             self._fn("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
                      {"tau": self._of_p(d.tau) + ca.mtimes(D, qd)}),
         ]
-        funcs.append(_forward_dynamics(H, C, G, Df, self.prefix))
+        funcs.append(forward_dynamics(H, C, G, Df, self.prefix))
         rows = task_rows(self.robot)
         if rows is not None:
             funcs += [self._fn("task_x", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
@@ -134,6 +134,12 @@ class SpatialDerivation:
         return {
             "n": n, "links": n, "kind": "spatial", "joint_types": list(r.joint_types),
             "parameters": names, "parameter_constraints": constraints,
+            # Per link: its mass, centre of mass (in the link frame) and inertia tensor about the
+            # centre of mass (xx xy xz yy yz zz, link axes), for the runtime's physical-consistency
+            # check (rrarm/model/physical.py).
+            "bodies": [{"link": i, "mass": f"m{i}", "com": [f"c{a}{i}" for a in "xyz"],
+                        "inertia": [f"I{k}{i}" for k in ("xx", "xy", "xz", "yy", "yz", "zz")]}
+                       for i in range(1, n + 1)],
             "theta_kind": "standard", "theta": theta, "theta_names": theta_names(n),
             "theta_friction": theta + [f"d{i}" for i in range(1, n + 1)],
             "theta_friction_names": theta_names(n) + [f"d{i}" for i in range(1, n + 1)],

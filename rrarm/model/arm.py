@@ -82,7 +82,7 @@ class RRArm(Robot):
         if unknown:
             raise ValueError(f"unknown parameter {unknown[0]!r} (known: {' '.join(ArmParameters.names())})")
         self.params = replace(params, **kwargs) if params is not None else ArmParameters(**kwargs)
-        super().__init__("rr", **{k: getattr(self.params, k) for k in ArmParameters.names()})
+        super().__init__(None, **{k: getattr(self.params, k) for k in ArmParameters.names()})   # the shipped rr
 
     def __repr__(self) -> str:
         return "RRArm(" + ", ".join(f"{n}={getattr(self.params, n):g}" for n in ArmParameters.names()) + ")"

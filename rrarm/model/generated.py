@@ -1,138 +1,149 @@
 """Locate and verify a robot's generated folder (docs/design.md §1, docs/robots.md).
 
-A robot is named by:
-- a shipped name ('rr', 'planar3', ...): the folder generated/<name>/, shipped as package data of
-  rrarm.generated;
-- a generated folder (one holding a manifest.json that names a robot), e.g. rrarm-derive --out;
-- a description file already derived by rrarm-derive: its cache entry
-  $XDG_CACHE_HOME/rrarm/robots/<sha256 of the file, 16 hex digits>/.
-
-Checks, all loud (GeneratedCodeError):
+A robot is named by a robot reference (rrarm.model.locate: a shipped name, a generated folder,
+or a description file already derived by rrarm-derive).  Checks, all loud (GeneratedCodeError,
+one line saying which file and what to run):
+- manifest.json is readable JSON whose manifest_sha256 matches its contents (the rule of
+  derive/emit.py: an edited value, a removed key or a changed type is caught), with the shape the
+  runtime reads (rrarm.model.manifest_schema);
 - every file listed in manifest.json has the recorded sha256 (generated code is never edited by hand);
 - the CasADi version is the one that wrote the serialized files;
-- in a source checkout (derive/ and robots/ beside generated/), the derivation code and the
-  robot's description still hash to the manifest's -- the rule of derive/emit.py -- otherwise
-  the folder is stale and `make derive` must be run.
+- in a source checkout (derive/ and robots/ beside generated/), each derive/ file the robot was
+  derived with (its manifest's derive_sources, derive/sources.py) and the robot's description
+  still hash to the manifest's -- otherwise that robot's folder is stale and `make derive` must be
+  run.  Only that robot's: a change to the spatial pipeline leaves the planar robots fresh.
 """
 from __future__ import annotations
 
 import hashlib
 import json
-import os
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 
 import casadi as ca
 
-DEFAULT_ROBOT = "rr"
+from rrarm.model import locate
+from rrarm.model.locate import (DEFAULT_ROBOT, GeneratedCodeError, remedy_for, resolve,  # noqa: F401 -- re-exported
+                                user_cache_folder)
+from rrarm.model.manifest_schema import manifest_problem
 
-
-class GeneratedCodeError(RuntimeError):
-    """A generated folder is missing, edited by hand, stale, or written by another CasADi version."""
+SELF_HASH = "manifest_sha256"
 
 
 def generated_dir() -> Path:
-    """The folder of the shipped robots (the package rrarm.generated)."""
-    return Path(str(resources.files("rrarm.generated")))
+    """The folder of the shipped robots (rrarm.model.locate.generated_dir, which tests redirect)."""
+    return locate.generated_dir()
 
 
 def shipped_robots() -> list[str]:
-    return sorted(p.name for p in generated_dir().iterdir() if (p / "manifest.json").is_file())
-
-
-def user_cache_folder(description: Path) -> Path:
-    """Where rrarm-derive puts a description's robot by default (derive/cli.py::cache_folder, which
-    cannot import rrarm: the same rule, under rrarm.model.ccompile.cache_root)."""
-    from rrarm.model.ccompile import cache_root
-    return cache_root() / "robots" / hashlib.sha256(description.read_bytes()).hexdigest()[:16]
+    return locate.shipped_robots()
 
 
 def robot_folder(robot=DEFAULT_ROBOT) -> Path:
-    """The generated folder of ``robot`` (a shipped name, a generated folder or a derived
-    description file); GeneratedCodeError says what to do when there is none."""
-    if isinstance(robot, Path) or (isinstance(robot, str) and (os.sep in robot or robot.endswith((".yaml", ".yml")))):
-        path = Path(robot)
-        if path.is_dir():
-            if not (path / "manifest.json").is_file():
-                raise GeneratedCodeError(f"{path}: not a generated robot folder (no manifest.json)")
-            return path.resolve()
-        if path.is_file():
-            folder = user_cache_folder(path)
-            if not (folder / "manifest.json").is_file():
-                raise GeneratedCodeError(f"{path}: this description has not been derived: run `rrarm-derive {path}`")
-            return folder
-        raise GeneratedCodeError(f"{path}: no such robot folder or description file")
-    if not isinstance(robot, str):
-        raise GeneratedCodeError(f"a robot is a name, a folder or a description file, got {type(robot).__name__}")
-    folder = generated_dir() / robot
-    if not (folder / "manifest.json").is_file() and ((folder / "description.yaml").is_file()
-                                                     or any(folder.glob("rrarm_*"))):
-        # a robot folder without its manifest (deleted or never written): not "no such robot"
-        raise GeneratedCodeError(f"{folder / 'manifest.json'} is missing: run `make derive`")
-    if not (folder / "manifest.json").is_file():
-        raise GeneratedCodeError(f"no shipped robot {robot!r} (shipped: {', '.join(shipped_robots())}); "
-                                 "a description file needs `rrarm-derive FILE` first")
-    # Resolved, as a folder given by path is: one robot, one key of the per-folder caches
-    # (manifest, native binding, symbolic functions), however it was named.
-    return folder.resolve()
+    """The generated folder of ``robot`` (a robot reference, rrarm.model.locate; relative paths from
+    the current folder); GeneratedCodeError says what was tried and what to do when there is none."""
+    return resolve(robot).folder
+
+
+def canonical_json(data: dict) -> str:
+    """The rule of derive/emit.py::canonical_json (the text the self-hash is computed over)."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def self_hash(data: dict) -> str:
+    """sha256 of the manifest without its manifest_sha256 field, written canonically."""
+    return hashlib.sha256(canonical_json({k: v for k, v in data.items() if k != SELF_HASH}).encode()).hexdigest()
+
+
+def _read_manifest(path: Path, remedy: str) -> dict:
+    def damaged(why: str) -> GeneratedCodeError:
+        return GeneratedCodeError(f"{path} is damaged ({why}): {remedy}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise damaged("not UTF-8 text") from None
+    except OSError as exc:
+        raise GeneratedCodeError(f"{path} cannot be read ({exc.strerror}): {remedy}") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise damaged(f"not valid JSON: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise damaged(f"a JSON {type(data).__name__}, not an object")
+    if not isinstance(data.get(SELF_HASH), str):
+        raise damaged(f"no {SELF_HASH}: edited by hand, or written by an older rrarm")
+    try:
+        digest = self_hash(data)
+    except ValueError as exc:                           # NaN or Infinity in the file
+        raise damaged(str(exc)) from None
+    if digest != data[SELF_HASH]:
+        raise damaged(f"its contents do not match its {SELF_HASH}: edited by hand?")
+    problem = manifest_problem(text)
+    if problem is not None:
+        raise damaged(problem)
+    return data
 
 
 @lru_cache(maxsize=None)
-def _verified_manifest(folder: Path) -> dict:
+def _verified_manifest(folder: Path, remedy: str) -> dict:
     path = folder / "manifest.json"
     if not path.is_file():
-        raise GeneratedCodeError(f"{path} is missing: run `make derive`")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise GeneratedCodeError(f"{path} is not a readable manifest ({exc}): run `make derive`") from None
+        raise GeneratedCodeError(f"{path} is missing: {remedy}")
+    data = _read_manifest(path, remedy)
     for name, digest in data["files"].items():
         f = folder / name
         if not f.is_file():
-            raise GeneratedCodeError(f"generated file {f} is missing: run `make derive`")
+            raise GeneratedCodeError(f"generated file {f} is missing: {remedy}")
         if hashlib.sha256(f.read_bytes()).hexdigest() != digest:
             raise GeneratedCodeError(f"generated file {f} differs from its manifest entry "
-                                     "(edited by hand?): run `make derive`")
+                                     f"(edited by hand?): {remedy}")
     if data["casadi_version"] != ca.__version__:
         raise GeneratedCodeError(f"{folder} was written with CasADi {data['casadi_version']}, "
-                                 f"this is CasADi {ca.__version__}: install the pinned version or run `make derive`")
+                                 f"this is CasADi {ca.__version__}: install the pinned version or {remedy}")
     _check_fresh(folder, data)
     return data
 
 
 def _check_fresh(folder: Path, data: dict) -> None:
-    """In a source checkout, a shipped folder must come from the current derive/ and robots/."""
-    root = folder.parent.parent
-    derive, description = root / "derive", root / "robots" / f"{data['robot']}.yaml"
+    """In a source checkout, a shipped folder must come from the current derive/ files it was made
+    from and the current robots/<robot>.yaml."""
     if folder.parent != generated_dir().resolve():
         return
+    root = folder.parent.parent
+    derive = root / "derive"
     if (derive / "emit.py").is_file():
-        current = derivation_input_hash(derive)
-        if current != data["derive_hash"]:
-            raise GeneratedCodeError(f"{folder} is stale: derive/ now hashes to {current[:12]}, the folder was "
-                                     f"made from {data['derive_hash'][:12]}; run `make derive`")
+        for name, digest in sorted(data["derive_sources"].items()):
+            path = derive / name
+            if not path.is_file():
+                raise GeneratedCodeError(f"{folder} is stale: derive/{name}, which it was derived with, is gone; "
+                                         "run `make derive`")
+            if hashlib.sha256(path.read_bytes()).hexdigest() != digest:
+                raise GeneratedCodeError(f"{folder} is stale: derive/{name} changed since it was derived; "
+                                         "run `make derive`")
+    source = data["spatial"]["source"] if isinstance(data.get("spatial"), dict) else ""
+    description = root / "robots" / f"{data['robot']}{'.urdf' if source == 'urdf' else '.yaml'}"
     if description.is_file() and hashlib.sha256(description.read_bytes()).hexdigest() != data["description_hash"]:
         raise GeneratedCodeError(f"{folder} is stale: {description} changed since it was derived; run `make derive`")
 
 
 def manifest(robot=DEFAULT_ROBOT) -> dict:
     """The verified manifest of a robot's generated folder (checked once per process)."""
-    return _verified_manifest(robot_folder(robot))
+    return verified_manifest(resolve(robot))
+
+
+def verified_manifest(ref) -> dict:
+    """The verified manifest of a rrarm.model.locate.RobotRef; its errors name what to run for
+    the reference as it was given (`rrarm-derive my_arm.yaml` for a description)."""
+    return _verified_manifest(ref.folder, ref.remedy)
 
 
 manifest.cache_clear = _verified_manifest.cache_clear   # tests point the runtime at other folders
 
 
-def derivation_input_hash(derive: Path) -> str:
-    """sha256 over derive/*.py, derive/templates/*, derive/certificates/*.py and derive/spatial/*.py, and the CasADi
-    version (the rule of derive/emit.py::derive_hash)."""
-    h = hashlib.sha256()
-    for path in sorted([*derive.glob("*.py"), *derive.glob("templates/*"), *derive.glob("certificates/*.py"),
-                        *derive.glob("spatial/*.py")]):
-        h.update(path.relative_to(derive).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
-    h.update(f"casadi={ca.__version__}".encode())
-    return h.hexdigest()
+def sources_hash(sources: dict, casadi_version: str = ca.__version__) -> str:
+    """A robot's derive_hash from its derive_sources (the rule of derive/sources.py::sources_hash)."""
+    text = "".join(f"{name}\0{digest}\0" for name, digest in sorted(sources.items()))
+    return hashlib.sha256(f"{text}casadi={casadi_version}".encode()).hexdigest()
 
 
 def load_function(name: str, robot=DEFAULT_ROBOT) -> ca.Function:

@@ -9,16 +9,22 @@ defaults, theta, base parameters, which functions exist) comes from the manifest
 
 Every method takes and returns float numpy arrays and calls the compiled C directly (the robot's
 native binding, rrarm/model/native.py); each has a ``*_batch`` twin over N states stacked along a
-leading axis.  Bad input raises ValueError naming the argument.
+leading axis (rrarm/model/robot_functions.py declares them all).  Bad input raises ValueError
+naming the argument; physical parameters that no rigid body has (rrarm/model/physical.py) raise
+PhysicalParameterError, a ValueError naming the link and its parameters.
 """
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
-from rrarm.model.generated import DEFAULT_ROBOT, manifest, robot_folder
+from rrarm.model.generated import verified_manifest
+from rrarm.model.locate import RobotRef, resolve, shipped_folder
 from rrarm.model.native import native
+from rrarm.model.physical import PhysicalParameterError, check_physical  # noqa: F401 -- re-exported
+from rrarm.model.robot_functions import GeneratedFunctions, MissingFunctionError  # noqa: F401 -- re-exported
 
 
 def _number(name: str, value, constraint: str) -> float:
@@ -70,12 +76,31 @@ def _spatial_payload(params: dict, n: int, mass: float) -> dict[str, float]:
     return out
 
 
-class Robot:
-    """A serial robot with its physical parameters.  ``Robot.load(robot, **params)``."""
+class Robot(GeneratedFunctions):
+    """A serial robot with its physical parameters: ``Robot.load(robot, **params)``.
 
-    def __init__(self, robot=DEFAULT_ROBOT, **params):
-        self.folder = robot_folder(robot)
-        self.manifest = info = manifest(self.folder)
+    robot: a robot reference (docs/design.md §4, rrarm.model.locate) -- a shipped name ('rr',
+    'planar3', 'puma560', ...), a generated folder (`./my_arm`, an rrarm-derive --out folder), or
+    a description file derived by rrarm-derive (`my_arm.yaml`, `arm.urdf`); a relative path is
+    taken from the current folder.  None: the paper's arm rr.
+    params: physical parameters by robot.parameter_names, overriding the manifest's defaults.
+
+    Raises GeneratedCodeError (the reference names no usable folder: what was tried and what to
+    run), ValueError for an unknown parameter or a value of the wrong sign, PhysicalParameterError
+    (a ValueError) when a link's mass or inertia is not physical.  The generated functions
+    (H, C, G, D, Y, ..., and those only some robots have: pose, task_x, Mx, ...) are methods,
+    rrarm/model/robot_functions.py."""
+
+    def __init__(self, robot=None, **params):
+        if robot is None:
+            ref = RobotRef(shipped_folder(), "shipped", "rr")
+        elif isinstance(robot, RobotRef):
+            ref = robot
+        else:
+            ref = resolve(robot, base=Path.cwd())
+        self.ref: RobotRef = ref          # how the robot was named (its errors say what to run for that)
+        self.folder: Path = ref.folder
+        self.manifest = info = verified_manifest(ref)
         self.name: str = info["robot"]
         self.n: int = int(info["n"])
         self.joint_types: tuple[str, ...] = tuple(info["joint_types"])
@@ -91,11 +116,20 @@ class Robot:
         constraints = info["parameter_constraints"]
         self._p = np.array([_number(k, values[k], constraints[k]) for k in self.parameter_names])
         self._p.flags.writeable = False
+        check_physical(info, dict(zip(self.parameter_names, self._p)))
         self._fn = native(self.folder)
-        self._install_functions()
 
     @classmethod
-    def load(cls, robot=DEFAULT_ROBOT, **params) -> "Robot":
+    def load(cls, robot=None, **params) -> "Robot":
+        """The robot named by ``robot`` (a shipped name, a generated folder or a derived
+        description file; relative paths from the current folder; None: rr) with the physical
+        parameters ``params`` (by name, overriding its defaults).  Raises GeneratedCodeError when
+        nothing usable is found (the message says where it looked and what to run), ValueError for
+        an unknown parameter, a value of the wrong sign or a non-physical link
+        (PhysicalParameterError: 'link 6 (Ixx6 ... Izz6): inertia not positive semi-definite ...').
+
+            Robot.load("planar3", m3=3.0);  Robot.load("./my_arm");  Robot.load("my_arm.yaml")
+        """
         return cls(robot, **params)
 
     def __repr__(self) -> str:
@@ -113,136 +147,17 @@ class Robot:
         return dict(zip(self.parameter_names, map(float, self._p)))
 
     def with_parameters(self, **params) -> "Robot":
-        """The same robot with some parameters changed."""
-        return Robot(self.folder, **{**self.parameters, **params})
+        """The same robot with some parameters changed (checked like Robot.load's)."""
+        return Robot(self.ref, **{**self.parameters, **params})
 
     def payload_parameters(self, mass: float) -> dict[str, float]:
         """The parameters after a point mass is grasped at the tip of the last link (payload)."""
         return with_payload(self.parameters, self.n, mass)
 
     def with_payload(self, mass: float) -> "Robot":
-        return Robot(self.folder, **self.payload_parameters(mass))
+        return Robot(self.ref, **self.payload_parameters(mass))
 
     def has(self, function: str) -> bool:
-        """Whether the robot has a generated function (e.g. 'Mx': operational space, 2 revolute links)."""
+        """Whether the robot has a generated function (e.g. 'pose': spatial robots; 'Mx': operational
+        space, 2 revolute links)."""
         return self.manifest["prefix"] + function in self.manifest["functions"]
-
-    # -- the generated functions, bound to p -------------------------------------------------
-    def _install_functions(self) -> None:
-        """Bind every generated function whose input p is this robot's parameters, as a method
-        of the instance (single and batch); the regressor family is wrapped below."""
-        prefix = self.manifest["prefix"]
-        for full in self.manifest["functions"]:
-            short = full.removeprefix(prefix)
-            if short in _METHODS or hasattr(type(self), short) or short.endswith("_sc"):
-                continue              # _sc: trig-free twins, used inside the batch calls only
-            for suffix in ("", "_batch"):
-                fn = getattr(self._fn, short + suffix)
-                setattr(self, short + suffix, self._bind(fn))
-
-    def _bind(self, fn):
-        p = self._p
-        return lambda *args: fn(*args, p)
-
-    def H(self, q):
-        """H : (n, n) joint-space inertia at q (n,)."""
-        return self._fn.H(q, self._p)
-
-    def C(self, q, qd):
-        """C : (n, n) Coriolis/centripetal matrix (Christoffel form; Hdot - 2C is skew)."""
-        return self._fn.C(q, qd, self._p)
-
-    def G(self, q):
-        """G : (n,) gravity torque."""
-        return self._fn.G(q, self._p)
-
-    @property
-    def D(self) -> np.ndarray:
-        """D : (n, n) viscous friction diag(d)."""
-        return self._fn.D(self._p)
-
-    def forward_dynamics(self, q, qd, tau):
-        """qdd : (n,) = H^-1 (tau - C qd - D qd - G), by an LDL^T solve."""
-        return self._fn.forward_dynamics(q, qd, tau, self._p)
-
-    def inverse_dynamics(self, q, qd, qdd):
-        """tau : (n,) = H qdd + C qd + D qd + G."""
-        return self._fn.inverse_dynamics(q, qd, qdd, self._p)
-
-    def Y(self, q, qd, qrd, qrdd):
-        """Y : (n, len(theta)) with Y theta = H qrdd + C qrd + G."""
-        return self._fn.Y(q, qd, qrd, qrdd, self._p)
-
-    def Y_friction(self, q, qd, qrd, qrdd):
-        """Y : (n, len(theta) + n) with Y theta_friction = H qrdd + C qrd + G + D qrd."""
-        return self._fn.Y_friction(q, qd, qrd, qrdd, self._p)
-
-    def Y_b(self, q, qd, qrd, qrdd):
-        """Y_b : (n, len(theta_b)) base regressor, full column rank: Y_b theta_b = Y theta."""
-        return self._fn.Y_b(q, qd, qrd, qrdd, self._p)
-
-    @property
-    def theta(self) -> np.ndarray:
-        """theta : the regressor's parameters for this robot's physical parameters."""
-        return self._fn.theta(self._p)
-
-    @property
-    def theta_friction(self) -> np.ndarray:
-        """theta followed by d1..dn."""
-        return self._fn.theta_friction(self._p)
-
-    @property
-    def theta_b(self) -> np.ndarray:
-        """The base (identifiable) parameters, manifest['theta_b']."""
-        return self._fn.theta_b(self._p)
-
-    def fk(self, q):
-        """x : tip position, (2,) in the plane (planar robots) or (3,) in the base frame (spatial)."""
-        return self._fn.fk(q, self._p)
-
-    def J(self, q):
-        """J : (2, n) tip Jacobian dx/dq; spatial robots (6, n), [linear; angular] in the base frame."""
-        return self._fn.J(q, self._p)
-
-    def Jdot(self, q, qd):
-        """Jdot : (2, n) time derivative of J along qd."""
-        return self._fn.Jdot(q, qd, self._p)
-
-    # -- batched forms: N states in one call, leading axis N --------------------------------
-    def H_batch(self, q):
-        return self._fn.H_batch(q, self._p)
-
-    def C_batch(self, q, qd):
-        return self._fn.C_batch(q, qd, self._p)
-
-    def G_batch(self, q):
-        return self._fn.G_batch(q, self._p)
-
-    def forward_dynamics_batch(self, q, qd, tau):
-        return self._fn.forward_dynamics_batch(q, qd, tau, self._p)
-
-    def inverse_dynamics_batch(self, q, qd, qdd):
-        return self._fn.inverse_dynamics_batch(q, qd, qdd, self._p)
-
-    def Y_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_batch(q, qd, qrd, qrdd, self._p)
-
-    def Y_friction_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_friction_batch(q, qd, qrd, qrdd, self._p)
-
-    def Y_b_batch(self, q, qd, qrd, qrdd):
-        return self._fn.Y_b_batch(q, qd, qrd, qrdd, self._p)
-
-    def fk_batch(self, q):
-        return self._fn.fk_batch(q, self._p)
-
-    def J_batch(self, q):
-        return self._fn.J_batch(q, self._p)
-
-    def Jdot_batch(self, q, qd):
-        return self._fn.Jdot_batch(q, qd, self._p)
-
-
-# Methods written out above (with docstrings); _install_functions binds the rest (Mx, Vx, ...).
-_METHODS = {"H", "C", "G", "D", "forward_dynamics", "inverse_dynamics", "Y", "Y_friction", "Y_b", "theta",
-            "theta_friction", "theta_b", "fk", "J", "Jdot"}

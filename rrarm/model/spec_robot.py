@@ -13,42 +13,49 @@ DEFAULT = "rr"
 
 
 @lru_cache(maxsize=64)
-def load_cached(key: str):
+def load_cached(ref):
+    """The Robot (nominal parameters) of a robot reference: a rrarm.model.locate.RobotRef, or None
+    for the shipped default rr."""
     from rrarm.model.robot import Robot
-    return Robot.load(key)
+    return Robot.load(ref)
 
 
 def robot_of(info):
     """The scenario's robot from a validator's ValidationInfo (rr when validated without one)."""
     robot = (getattr(info, "context", None) or {}).get("robot")
-    return robot if robot is not None else load_cached(DEFAULT)
+    return robot if robot is not None else load_cached(None)
 
 
 def default_robot():
-    return load_cached(DEFAULT)
+    return load_cached(None)
 
 
 def check_params(value: dict | None, robot) -> dict:
     """Parameter overrides by robot.parameter_names: an unknown key, or a value the robot refuses
-    (a non-positive mass), is a one-line ValueError."""
+    (a non-positive mass, a link whose inertia no rigid body has: rrarm.model.physical), is a
+    one-line ValueError ('link 6 (Ixx6 ... Izz6): inertia not positive semi-definite ...')."""
+    from rrarm.model.physical import PhysicalParameterError
     known = robot.parameter_names
     for key in value or {}:
         if key not in known:
             raise ValueError(f"unknown parameter '{key}' of robot {robot.name} (known: {' '.join(known)})")
-    robot.with_parameters(**(value or {}))
+    try:
+        robot.with_parameters(**(value or {}))
+    except PhysicalParameterError as exc:
+        raise ValueError(exc.problem) from None
     return value
 
 
 def belief(robot, overrides: dict | None):
     """A robot with parameter overrides of its defaults: a plant's truth, or a controller's belief
     (a separate object: the two never share a parameter vector)."""
-    return _load_with(robot.folder, tuple(sorted((overrides or {}).items())))
+    return _load_with(getattr(robot, "ref", robot.folder), tuple(sorted((overrides or {}).items())))
 
 
 @lru_cache(maxsize=256)
-def _load_with(folder, items: tuple):
+def _load_with(ref, items: tuple):
     from rrarm.model.robot import Robot
-    return Robot.load(folder, **dict(items))
+    return Robot.load(ref, **dict(items))
 
 
 def vector(name: str, value, n: int, robot) -> tuple | None:

@@ -11,6 +11,7 @@ this module's unions, compatibility checks and error-location tags are built fro
 so a controller registered later (one module) is a scenario `type:` like the built-in ones."""
 from __future__ import annotations
 
+import copy
 import re
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
@@ -106,10 +107,25 @@ class ExpectSpec(ExpectBounds):
 
 
 class Scenario(Spec):
+    """A validated scenario: the robot, its plant, the reference, the controller (or several in
+    `compare`), the simulation grid, payload events and regression bounds.
+
+    Made by ``rrarm.load_scenario(path)`` (or ``parse_scenario(data, source)``); frozen: a changed
+    copy is ``scenario.with_overrides({"controller.K_D": 50, "plant.params.m2": 3.0})`` -- the
+    dotted paths of a sweep file (rrarm.scenario.paths), validated as the file is (ScenarioError
+    naming the path).  ``rrarm.simulate(scenario)`` runs it; ``build_plant()``,
+    ``build_controllers()``, ``build_reference()`` give its parts; ``robot_model`` its Robot.
+
+    The robot (``robot:``, a robot reference: docs/design.md §4) is resolved from the file's
+    folder; every parameter set the run uses -- the plant's truth, each controller's belief
+    (``model:``), the plant after each payload event -- is checked for physical consistency
+    (rrarm.model.physical) when the scenario is loaded."""
+
     name: str = Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$", description="names the output folder runs/<name>/")
     description: str = ""
-    robot: str = Field(DEFAULT, description="a shipped robot (rr, rr_standard, planar3, rp), a generated folder or a "
-                       "description derived by rrarm-derive (relative to the scenario file); default rr")
+    robot: str = Field(DEFAULT, description="a shipped robot by name (rr, planar3, puma560, ...), or a path -- "
+                       "anything with a '/', a leading '.' or a suffix -- to a generated folder or to a description "
+                       "derived by rrarm-derive, relative to the scenario file; default rr")
     plant: PlantSpec = Field(default_factory=ArmPlantSpec)
     reference: ReferenceSpec
     controller: ControllerSpec | None = None
@@ -122,6 +138,8 @@ class Scenario(Spec):
     _source: str = PrivateAttr("<scenario>")
     _max_memory_mb: float = PrivateAttr(limits.MAX_MEMORY_MB)
     _robot: object = PrivateAttr(None)
+    _data: object = PrivateAttr(None)          # the plain data it was parsed from (with_overrides)
+    _folder: object = PrivateAttr(None)        # the folder relative robot paths were taken from
 
     @field_validator("compare")
     @classmethod
@@ -167,6 +185,7 @@ class Scenario(Spec):
                 grid.event_sample(ev.time, self.simulation.output_dt, self.simulation.t_final)
             except grid.GridError as exc:
                 raise ValueError(f"events: {exc}") from None
+        self._check_event_parameters()
         n = self.build_plant().n
         tau_max = self.simulation.tau_max
         if tau_max is not None and np.size(tau_max) not in (1, n):
@@ -196,6 +215,20 @@ class Scenario(Spec):
             raise ValueError(f"{label}: type {c.type} runs on plant {' or '.join(entry.plants)}, got {plant}")
         if entry.check is not None:
             entry.check(c, self, label)
+
+    def _check_event_parameters(self) -> None:
+        """The plant's parameters after each payload event are physical (rrarm.model.physical):
+        a grasp cannot make them otherwise, but every parameter set a run uses is checked."""
+        if not self.events:
+            return
+        from rrarm.model.physical import check_vector
+        plant = self.build_plant()
+        robot = getattr(plant, "robot", None)
+        if robot is None:
+            return
+        order = sorted(range(len(self.events)), key=lambda k: self.events[k].time)
+        for k, ev in zip(order, self.events_for(plant)):
+            check_vector(robot.manifest, ev.p, f"events[{k}]: the plant after the payload")
 
     def controllers_spec(self) -> dict:
         return {"controller": self.controller} if self.controller is not None else dict(self.compare)
@@ -229,6 +262,23 @@ class Scenario(Spec):
     def max_memory_mb(self) -> float:
         """The memory budget the scenario was loaded with (rrarm.sim.limits.MAX_MEMORY_MB by default)."""
         return self._max_memory_mb
+
+    def with_overrides(self, overrides: dict) -> "Scenario":
+        """A copy with fields changed by dotted path -- ``{"controller.K_D": 50, "events[0].mass": 2.0,
+        "plant.params.m2": 3.0}``, the paths of a sweep file's overrides (rrarm.scenario.paths) --
+        validated exactly as the file is: a path that does not exist, or a value the schema or
+        the robot refuses, is a ScenarioError 'FILE: path: reason'.  Relative robot paths stay
+        relative to the scenario file's folder; the memory budget stays the one it was loaded with."""
+        from rrarm.scenario.paths import OverrideError, apply_overrides
+        if not isinstance(overrides, dict):
+            raise ScenarioError(f"{self._source}: overrides: give a mapping of dotted paths to values, "
+                                f"got {type(overrides).__name__}")
+        data = self._data if self._data is not None else self.model_dump(mode="json", exclude_unset=True)
+        try:
+            changed = apply_overrides(data, overrides)
+        except OverrideError as exc:
+            raise ScenarioError(f"{self._source}: {exc.path}: {exc.reason}") from None
+        return parse_scenario(changed, self._source, self._max_memory_mb, folder=self._folder)
 
     def with_horizon(self, t_final: float) -> "Scenario":
         """The same scenario on another horizon (events after it are dropped); a longer one must
@@ -281,8 +331,11 @@ def scenario_class() -> type:
     return _built[key]
 
 
-def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None = None) -> Scenario:
-    """A scenario from plain data (a mapping as YAML gives it); ScenarioError naming `source`."""
+def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None = None,
+                   folder=None) -> Scenario:
+    """A scenario from plain data (a mapping as YAML gives it); ScenarioError naming `source`.
+    folder: where a relative `robot:` path is taken from and a bare robot name is checked against
+    (rrarm.model.locate); default the folder of the file `source` names, or the current folder."""
     try:
         budget = limits.MAX_MEMORY_MB if max_memory_mb is None else limits.positive_megabytes(max_memory_mb)
     except ValueError as exc:
@@ -290,10 +343,12 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
     if isinstance(data, dict) and "base" in data and "plant" not in data:
         raise ScenarioError(f"{source}: base: this is a sweep file (a base scenario and what varies); "
                             "run it with rrarm-sweep")
+    if folder is None:
+        folder = Path(source).parent if Path(source).is_file() else Path.cwd()
     robot = None
     if isinstance(data, dict) and "robot" in data:
         try:
-            robot = load_robot(data["robot"], source)
+            robot = load_robot(data["robot"], folder)
         except ValueError as exc:
             raise ScenarioError(f"{source}: robot: {exc}") from None
     try:
@@ -302,6 +357,7 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
         where, msg = one_line(exc, tags())
         raise ScenarioError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
     scenario._source, scenario._max_memory_mb = source, budget
+    scenario._data, scenario._folder = copy.deepcopy(data), folder
     return scenario
 
 

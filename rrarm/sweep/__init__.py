@@ -2,7 +2,8 @@
 plant, executed on Dask (docs/sweeps.md).  Between the stability and the command-line layers:
 
 - rrarm.sweep.spec: the sweep file (pydantic, unknown keys are errors) and SweepError;
-- rrarm.sweep.paths: dotted paths into a scenario's data (``plant.params.m2``, ``events[0].mass``);
+- rrarm.scenario.paths (the layer below): dotted paths into a scenario's data (``plant.params.m2``,
+  ``events[0].mass``) and the overrides applied by them;
 - rrarm.sweep.plan: the runs (expansion, draws from one seeded generator, checks, chunks);
 - rrarm.sweep.execute: one run (run_one), chunks of runs on a Dask cluster, resume;
 - rrarm.sweep.table, rrarm.sweep.figures: the results table and its figures;

@@ -17,11 +17,14 @@ RUN_LOG = "RRARM_SWEEP_RUN_LOG"     # a file run_one appends each run id to (cou
 STATUSES = ("ok", "diverged", "refused", "failed")
 
 
-def run_one(scenario: dict, metrics, source: str = "<sweep run>", run_id: int | None = None) -> dict:
-    """One run: the scenario data validated by the scenario parser and simulated; returns the row
+def run_one(scenario: dict, metrics, source: str = "<sweep run>", run_id: int | None = None,
+            folder: str | None = None) -> dict:
+    """One run: the scenario data validated by the scenario parser and simulated (a relative
+    `robot:` path from ``folder``, the base scenario's folder; rrarm.model.locate); returns the row
     {metric: number (NaN if none), status, diverged_at [s] (NaN unless diverged), reason}:
-    ok; diverged (SimulationDiverged, at its time); refused (ScenarioError or a limit of
-    simulate(), with the one-line reason); failed (any other exception, its first line)."""
+    ok; diverged (SimulationDiverged, at its time); refused (ScenarioError -- a parameter set that is
+    not physical among them -- or a limit of simulate(), with the one-line reason); failed (any
+    other exception, its first line)."""
     import rrarm.analysis  # noqa: F401 -- registers SimResult.metrics()
     from rrarm.scenario.runner import simulate
     from rrarm.scenario.schema import ScenarioError, parse_scenario
@@ -35,7 +38,7 @@ def run_one(scenario: dict, metrics, source: str = "<sweep run>", run_id: int | 
     row = {name: math.nan for name in metrics}
     row.update(status="ok", diverged_at=math.nan, reason="")
     try:
-        result = simulate(parse_scenario(scenario, source))
+        result = simulate(parse_scenario(scenario, source, folder=folder))
         values = result.metrics()
     except ScenarioError as exc:
         return {**row, "status": "refused", "reason": str(exc)}
@@ -54,9 +57,12 @@ def _first_line(exc: BaseException) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
-def run_chunk(runs: list, metrics: tuple, source: str) -> list:
-    """The rows of a chunk: runs is [(run id, scenario data)], in plan order."""
-    return [{"run": rid, **run_one(data, metrics, f"{source} (run {rid})", rid)} for rid, data in runs]
+def run_chunk(runs: list, metrics: tuple, source: str, folder: str | None = None) -> list:
+    """The rows of a chunk: runs is [(run id, scenario data)], in plan order; source the base
+    scenario file (its folder: where relative robot paths are taken from)."""
+    if folder is None:
+        folder = os.path.dirname(os.path.abspath(source))
+    return [{"run": rid, **run_one(data, metrics, f"{source} (run {rid})", rid, folder)} for rid, data in runs]
 
 
 class SchedulerError(Exception):
@@ -98,7 +104,8 @@ def execute(plan, folder, client, advance=lambda n: None) -> list:
     futures = {}
     for c in todo:
         payload = [(r.run, r.scenario) for r in plan.chunk_runs(c)]
-        fut = client.submit(run_chunk, payload, plan.metrics, str(plan.base_path), pure=False,
+        fut = client.submit(run_chunk, payload, plan.metrics, str(plan.base_path), str(plan.base_path.parent.resolve()),
+                            pure=False,
                             key=f"rrarm-sweep-{c.id}-{uuid.uuid4().hex[:8]}")
         futures[fut] = c
     failed = []

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from rrarm.sweep import paths
+from rrarm.scenario import paths
 
 _JOINT = ("iae", "ise", "rms_e", "max_abs_e", "max_abs_e_settled", "rms_edot", "max_abs_tau", "rms_tau")
 _PARAMS = ("error_norm", "relative_error")

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from rrarm.scenario.schema import ScenarioError, parse_scenario
-from rrarm.sweep import paths
+from rrarm.scenario import paths
 from rrarm.sweep.spec import DEFAULT_MAX_RUNS, Axis, Draw, SweepError, load_sweep
 
 TARGET_CHUNK_STEPS = 2.0e6     # RK4 steps per chunk: a few seconds of compiled work on one core
@@ -88,17 +88,13 @@ class _Base:
         self.sweep, self.path = sweep_path, base_path
         data = copy.deepcopy(data)
         data.pop("expect", None)           # a sweep checks no regression bounds
-        for key, value in overrides.items():
-            parts = paths.parse(key)
-            found, got = paths.lookup(data, parts[:-1])
-            parent, missing = (got, ()) if found else (paths.lookup(data, got)[1], parts[len(got):-1])
-            if (any(isinstance(p, int) for p in missing) or not isinstance(parent, (dict, list))
-                    or (isinstance(parts[-1], int) and not paths.lookup(data, parts)[0])):
-                raise SweepError(f"{sweep_path}: overrides.{key}: no such field in the base scenario {base_path} "
-                                 f"(only mapping keys are added, never list items)")
-            paths.assign(data, parts, copy.deepcopy(value))
         try:
-            self.scenario = parse_scenario(data, str(base_path))
+            data = paths.apply_overrides(data, overrides)
+        except paths.OverrideError as exc:
+            raise SweepError(f"{sweep_path}: overrides.{exc.path}: no such field in the base scenario {base_path} "
+                             f"(only mapping keys are added, never list items)") from None
+        try:
+            self.scenario = parse_scenario(data, str(base_path), folder=base_path.parent)
         except ScenarioError as exc:
             what = " (with the sweep's overrides)" if overrides else ""
             raise SweepError(f"{sweep_path}: base{what}: {exc}") from None

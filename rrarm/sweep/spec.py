@@ -25,7 +25,7 @@ from pydantic import Discriminator, Field, StrictInt, Tag, ValidationError, fiel
 
 from rrarm.model.spec_types import Number, Spec, Vector, location, message, most_relevant
 from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
-from rrarm.sweep import paths
+from rrarm.scenario import paths
 from rrarm.sweep.metric_names import check_metric
 
 DEFAULT_MAX_RUNS = 10_000      # more runs than this need --yes (or the file's max_runs)

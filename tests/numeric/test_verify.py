@@ -195,12 +195,13 @@ def test_an_empty_compare_is_bad_input(tmp_path, capsys):
 
 @pytest.fixture
 def generated_copy(tmp_path, monkeypatch):
-    """rrarm.model.generated.generated_dir -> a copy of generated/ (without derive/ beside it, so
+    """rrarm.model.locate.generated_dir -> a copy of generated/ (without derive/ beside it, so
     only the file hashes of manifest.json are checked), caches cleared before and after."""
     import rrarm.model.generated as gf
+    import rrarm.model.locate as locate
     folder = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", folder, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(gf, "generated_dir", lambda: folder)
+    monkeypatch.setattr(locate, "generated_dir", lambda: folder)
     gf.manifest.cache_clear()
     certs.load_certificates.cache_clear()
     yield folder
