@@ -21,9 +21,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
-from rrarm.sim import grid, limits, loop_cache
+from rrarm.sim import arguments, grid, limits, loop_cache
 from rrarm.sim.closed_loop import ClosedLoop, buffered
-from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Stage, _Store, simulate
+from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Stage, _Store, check_options, simulate
 
 _MAPPED: OrderedDict = OrderedDict()      # (digest, compiled, N, threads) -> (chunk map, sample map)
 MAPPED_KEPT = 16
@@ -36,10 +36,17 @@ def _many(value, n_hint=None) -> list | None:
     return None
 
 
+def _per_run(events) -> bool:
+    """Whether events is one tuple of events per run (else one tuple shared by all runs)."""
+    return isinstance(events, (tuple, list)) and bool(events) and isinstance(events[0], (tuple, list))
+
+
 def _event_sets(events, N: int) -> list:
     """One tuple of events per run: a flat tuple of ParameterEvent is shared."""
+    if not isinstance(events, (tuple, list)):
+        raise ValueError(f"events must be a tuple of ParameterEvent (or one tuple per run), got {type(events).__name__}")
     events = tuple(events)
-    if not events or not isinstance(events[0], (tuple, list)):
+    if not _per_run(events):
         return [events] * N
     if len(events) != N:
         raise ValueError(f"events: one tuple of events per run ({N} runs), got {len(events)}")
@@ -52,8 +59,12 @@ def simulate_batch(plant, controllers, reference, t_final: float, dt: float = 1e
                    max_memory_mb: float = limits.MAX_MEMORY_MB) -> list:
     """Simulate N runs as rrarm.sim.simulate.simulate does one: [SimResult | SimulationDiverged].
 
+    plant, controllers, reference: each one object shared by all runs or a sequence of N (at
+    least one of them a sequence); events: one tuple of ParameterEvent for all runs, or one tuple
+    per run (same times, their p may differ); n_threads: threads the runs are split among (>= 1).
     Runs named ``name[i]``.  A run that diverges is reported by its SimulationDiverged (its own
-    time) and the others go on.  The batch refuses, with a ValueError naming the argument, runs of
+    time) and the others go on.  Every argument is checked as simulate() checks it, a ValueError
+    naming it (``controllers[3]: ...``, ``events[1][0].p: ...``); the batch also refuses runs of
     different structures, and events whose times differ between the runs.  Runs of a controller
     whose law keeps its numbers baked in (rrarm.sim.twin) are simulated one at a time."""
     lists = {"plant": _many(plant), "controllers": _many(controllers), "reference": _many(reference)}
@@ -68,18 +79,30 @@ def simulate_batch(plant, controllers, reference, t_final: float, dt: float = 1e
     ctrls = lists["controllers"] or [controllers] * N
     refs = lists["reference"] or [reference] * N
     event_sets = _event_sets(events, N)
-    n_threads = int(n_threads)
-    if n_threads < 1:
-        raise ValueError(f"n_threads must be at least 1, got {n_threads}")
+    n_threads = arguments.count("n_threads", n_threads)
 
     k, n_samples = grid.check_grid(t_final, dt, output_dt)
+    check_options(samples_per_chunk=samples_per_chunk, state_bound=state_bound, progress=False,
+                  compiled=compiled, name=name)
     limits.check_steps(t_final * N, dt)
     for r in refs:
         limits.check_reference(r, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
     lim = None if tau_max is None else _per_joint(tau_max, plants[0].n)
-    loops = [ClosedLoop(p, c, r, dt=dt, steps_per_sample=k, samples_per_chunk=min(samples_per_chunk, n_samples),
-                        tau_max=lim).resolved() for p, c, r in zip(plants, ctrls, refs)]
+    loops = []
+    for i, (p, c, r) in enumerate(zip(plants, ctrls, refs)):
+        try:
+            loops.append(ClosedLoop(p, c, r, dt=dt, steps_per_sample=k, samples_per_chunk=min(samples_per_chunk, n_samples),
+                                    tau_max=lim).resolved())
+        except ValueError as exc:
+            # Which run's part does not fit: 'controllers[3]: it is for 3 joints ...'.
+            which = {"plant": "plant", "controller": "controllers", "reference": "reference"}
+            head, _, rest = str(exc).partition(": ")
+            key = which.get(head)
+            raise ValueError(f"{key}[{i}]: {rest}" if key and lists[key] is not None else str(exc)) from None
+    per_run = _per_run(events)
+    event_sets = [arguments.check_events(evs, p, f"events[{i}]" if per_run else "events")
+                  for i, (evs, p) in enumerate(zip(event_sets, plants))]
     limits.check_memory(N * (n_samples + 1), loops[0].stored_columns, budget, "t_final", "raise max_memory_mb")
     digest = loops[0].structure.digest
     for i, loop in enumerate(loops):

@@ -23,7 +23,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from rrarm.sim import loop_cache, twin
+from rrarm.sim import arguments, loop_cache, twin
 from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters, re-exported)
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
@@ -54,6 +54,17 @@ class ClosedLoop:
     samples_per_chunk: int = 500
     tau_max: tuple | None = None      # symmetric torque saturation per joint
     parametric: bool = True           # False: every number baked into the code (and into the key)
+
+    def __post_init__(self):
+        # The user's arguments, checked before any graph is built (rrarm.sim.arguments): a
+        # ValueError naming the argument, not a CasADi assertion from inside the loop's graph.
+        arguments.check_parts(self.plant, self.controller, self.reference)
+        arguments.positive("dt", self.dt)
+        arguments.count("steps_per_sample", self.steps_per_sample)
+        arguments.count("samples_per_chunk", self.samples_per_chunk)
+        arguments.flag("parametric", self.parametric)
+        if self.tau_max is not None:
+            object.__setattr__(self, "tau_max", arguments.torque_limits(self.tau_max, self.plant.n))
 
     @cached_property
     def nx(self) -> int:

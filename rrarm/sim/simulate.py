@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrarm.sim import grid, limits
+from rrarm.sim import arguments, grid, limits
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
 from rrarm.sim.closed_loop import ClosedLoop, buffered
 from rrarm.sim.result import SimResult
@@ -38,18 +38,32 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
              compiled: bool = True, samples_per_chunk: int = 500, name: str = "run",
              max_memory_mb: float = limits.MAX_MEMORY_MB, parametric: bool = True) -> SimResult:
     """Simulate the closed loop from t = 0 to t_final with fixed-step RK4 of step dt, storing one
-    sample every output_dt.  Event times must be multiples of output_dt.
+    sample every output_dt; returns a SimResult (t, q, qd, tau, xc, desired, to_pandas(), ...).
 
-    Refused up front, with a ValueError naming the argument (rrarm.sim.limits): more than
-    MAX_RK4_STEPS steps, a reference time scale shorter than MIN_STEPS_PER_PERIOD steps, and
-    stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays and one
-    chunk of states and signals, nothing else that grows with the number of samples.
+    plant: rrarm.sim.plants (ArmPlant(robot) for any Robot, LinearPlant, ...), the truth;
+    controller: a law of rrarm.control, for as many joints as the plant (its belief, `model`, may
+    be another parameter set or another robot of that size); reference: rrarm.sim.references;
+    events: ParameterEvent(time, p) -- at `time` (a multiple of output_dt) the plant's parameter
+    vector becomes p (a payload: plant.payload_vector); tau_max: torque saturation, a number or
+    one per joint, None for none; state_bound: |state| beyond it is divergence
+    (SimulationDiverged, with the time); samples_per_chunk: output samples per compiled call.
+
+    Every argument is checked before any work, a ValueError naming it (rrarm.sim.arguments,
+    rrarm.sim.grid, rrarm.sim.limits): a grid that does not fit (output_dt a multiple of dt),
+    a chunk size below 1, a controller or reference for another number of joints, an event's p of
+    the wrong length or not physical (rrarm.model.physical), a non-positive tau_max or
+    state_bound, more than MAX_RK4_STEPS steps, a reference time scale shorter than
+    MIN_STEPS_PER_PERIOD steps, stored samples over max_memory_mb (default 2048 MB).  Memory: the
+    result's arrays and one chunk of states and signals, nothing else that grows with the number
+    of samples.
 
     The compiled loop is shared by every run of the same structure (rrarm.sim.loop_cache): a
     changed gain, belief, reference amplitude, torque limit or initial state does not recompile.
     parametric=False bakes every number into the code instead (one loop per set of numbers: the
     old behaviour, kept to check the shared loop against)."""
     k, n_samples = grid.check_grid(t_final, dt, output_dt)    # the one check of the grid (rrarm.sim.grid)
+    check_options(samples_per_chunk=samples_per_chunk, state_bound=state_bound, progress=progress,
+                  compiled=compiled, name=name, parametric=parametric)
     limits.check_steps(t_final, dt)
     limits.check_reference(reference, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
@@ -59,6 +73,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
                       samples_per_chunk=min(samples_per_chunk, n_samples),
                       tau_max=None if tau_max is None else _per_joint(tau_max, plant.n),
                       parametric=parametric).resolved()
+    events = arguments.check_events(events, plant)
     limits.check_memory(n_samples + 1, loop.stored_columns, budget, "t_final", "raise max_memory_mb")
     stops = {}
     for ev in events:
@@ -144,11 +159,17 @@ class _Stage:
 
 
 def _per_joint(tau_max, n: int) -> tuple:
-    """A torque limit for each of the plant's n joints (a scalar applies to all)."""
-    a = np.atleast_1d(np.asarray(tau_max, float))
-    if a.shape not in ((1,), (n,)):
-        raise ValueError(f"tau_max must be a number or {n} numbers (one per joint), got {a.size}")
-    return tuple(np.broadcast_to(a, (n,)))
+    """A positive, finite torque limit for each of the plant's n joints (a scalar applies to all)."""
+    return arguments.torque_limits(tau_max, n)
+
+
+def check_options(samples_per_chunk, state_bound, progress, compiled, name, parametric=True) -> None:
+    """simulate()'s and simulate_batch()'s options (rrarm.sim.arguments), each named when refused."""
+    arguments.count("samples_per_chunk", samples_per_chunk)
+    arguments.positive("state_bound", state_bound)
+    for key, value in (("progress", progress), ("compiled", compiled), ("parametric", parametric)):
+        arguments.flag(key, value)
+    arguments.text("name", name)
 
 
 class _Store:
