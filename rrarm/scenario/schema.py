@@ -346,9 +346,11 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
     if folder is None:
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
     robot = None
-    if isinstance(data, dict) and "robot" in data:
+    if isinstance(data, dict):
+        # The default robot (no `robot:` key) is rrarm's own reference: not checked against the folder.
+        given = "robot" in data
         try:
-            robot = load_robot(data["robot"], folder)
+            robot = load_robot(data["robot"] if given else DEFAULT, folder if given else None)
         except ValueError as exc:
             raise ScenarioError(f"{source}: robot: {exc}") from None
     try:
