@@ -12,8 +12,9 @@ file: every certificate of generated/rr/certificates.json, with its symbolic ver
 
 Exit codes: 0 every certificate holds and every condition is met; 1 not certified (a certificate
 is refused, a condition is not met, or there is no certificate for a controller); 2 bad input (a
-scenario file that does not load -- rrarm's one-line ScenarioError message -- or a missing or stale
-generated/rr/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
+scenario file that does not load -- rrarm's one-line ScenarioError message, a plant or belief whose
+parameters are not physical among them (rrarm.model.physical) -- a robot folder that fails its
+checks, or a missing or stale generated/rr/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
 failure (exit 1), not a warning: the paper's hybrid claim does not follow for it, so the
 scenario is not certified.  rrarm-sim only warns (``verify_warning``).
 
@@ -161,6 +162,8 @@ def _main(argv) -> int:
                                  "(or, without a file, all certificates).")
     ap.add_argument("scenario", nargs="?", type=Path, help="scenario YAML file")
     args = ap.parse_args(argv)
+    from rrarm.model.generated import GeneratedCodeError
+    from rrarm.model.physical import PhysicalParameterError
     from rrarm.scenario.schema import ScenarioError, load_scenario
     try:
         doc = load_certificates()
@@ -170,6 +173,10 @@ def _main(argv) -> int:
         checks = verify_scenario(scenario)
     except (ScenarioError, CertificatesUnavailable) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (GeneratedCodeError, PhysicalParameterError) as exc:
+        # A robot folder that fails its checks, or parameters no rigid body has: bad input, never "certified".
+        print(f"error: {args.scenario}: {str(exc).splitlines()[0]}", file=sys.stderr)
         return EXIT_BAD_INPUT
     render_scenario(checks, f"stability certificates: {args.scenario} ({scenario.name})")
     return EXIT_OK if all(c.ok for c in checks) else EXIT_NOT_CERTIFIED
