@@ -14,9 +14,9 @@ Exit codes: 0 every certificate holds and every condition is met; 1 not certifie
 is refused, a condition is not met, or there is no certificate for a controller); 2 bad input (a
 scenario file that does not load -- rrarm's one-line ScenarioError message, a plant or belief whose
 parameters are not physical among them (rrarm.model.physical) -- a robot folder that fails its
-checks, or a missing or stale generated/rr/certificates.json).  A failing hyperstability condition of a hybrid scenario is a
-failure (exit 1), not a warning: the paper's hybrid claim does not follow for it, so the
-scenario is not certified.  rrarm-sim only warns (``verify_warning``).
+checks, or a missing or stale generated/rr/certificates.json).  A failing hyperstability
+condition of a hybrid scenario is a failure (exit 1), not a warning: the paper's hybrid claim
+does not follow for it, so the scenario is not certified.  rrarm-sim only warns (``verify_warning``).
 
     checks = verify_scenario(rrarm.load_scenario("scenarios/pd.yaml"))
     all(c.ok for c in checks)

@@ -343,8 +343,8 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
     if isinstance(data, dict) and "base" in data and "plant" not in data:
         raise ScenarioError(f"{source}: base: this is a sweep file (a base scenario and what varies); "
                             "run it with rrarm-sweep")
-    if folder is None:
-        folder = Path(source).parent if Path(source).is_file() else Path.cwd()
+    # Absolute: with_overrides reuses it, whatever the current folder is by then.
+    folder = Path(folder if folder is not None else Path(source).parent if Path(source).is_file() else ".").absolute()
     robot = None
     if isinstance(data, dict):
         # The default robot (no `robot:` key) is rrarm's own reference: not checked against the folder.

@@ -44,7 +44,8 @@ def _per_run(events) -> bool:
 def _event_sets(events, N: int) -> list:
     """One tuple of events per run: a flat tuple of ParameterEvent is shared."""
     if not isinstance(events, (tuple, list)):
-        raise ValueError(f"events must be a tuple of ParameterEvent (or one tuple per run), got {type(events).__name__}")
+        raise ValueError(f"events must be a tuple of ParameterEvent (or one tuple per run), "
+                         f"got {type(events).__name__}")
     events = tuple(events)
     if not _per_run(events):
         return [events] * N
@@ -92,8 +93,8 @@ def simulate_batch(plant, controllers, reference, t_final: float, dt: float = 1e
     loops = []
     for i, (p, c, r) in enumerate(zip(plants, ctrls, refs)):
         try:
-            loops.append(ClosedLoop(p, c, r, dt=dt, steps_per_sample=k, samples_per_chunk=min(samples_per_chunk, n_samples),
-                                    tau_max=lim).resolved())
+            loops.append(ClosedLoop(p, c, r, dt=dt, steps_per_sample=k,
+                                    samples_per_chunk=min(samples_per_chunk, n_samples), tau_max=lim).resolved())
         except ValueError as exc:
             # Which run's part does not fit: 'controllers[3]: it is for 3 joints ...'.
             which = {"plant": "plant", "controller": "controllers", "reference": "reference"}

@@ -89,7 +89,8 @@ def test_relative_robot_path_stays_relative_to_the_scenario_file(tmp_path, monke
     shutil.copytree(ROOT / "generated" / "rp", tmp_path / "arm", ignore=shutil.ignore_patterns("__pycache__"))
     (tmp_path / "s.yaml").write_text((SCENARIOS / "rp_computed_torque.yaml").read_text().replace("robot: rp",
                                                                                                   "robot: ./arm"))
-    scenario = rrarm.load_scenario(tmp_path / "s.yaml")
+    monkeypatch.chdir(tmp_path)
+    scenario = rrarm.load_scenario("s.yaml")                   # a relative path, then another folder
     monkeypatch.chdir(ROOT)
     changed = scenario.with_overrides({"controller.K_P": 10.0})
     assert changed.robot_model.folder == (tmp_path / "arm").resolve()
