@@ -12,6 +12,7 @@ from importlib import import_module
 _PUBLIC = {
     "ArmParameters": "rrarm.model.arm", "RRArm": "rrarm.model.arm", "Robot": "rrarm.model.robot",
     "GeneratedCodeError": "rrarm.model.generated", "SimResult": "rrarm.sim.result",
+    "PhysicalParameterError": "rrarm.model.physical", "MissingFunctionError": "rrarm.model.robot_functions",
     "simulate": "rrarm.scenario.runner", "Scenario": "rrarm.scenario.schema",
     "ScenarioError": "rrarm.scenario.schema", "load_scenario": "rrarm.scenario.schema",
     "SimulationDiverged": "rrarm.sim.simulate",
