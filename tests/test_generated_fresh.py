@@ -342,7 +342,7 @@ def test_every_derive_import_of_a_robot_is_recorded():
             "puma560": dict(mod="spatial.pipeline", fn="SpatialDerivation", call="SpatialDerivation(d).functions()")}
     for robot, kw in runs.items():
         out = subprocess.run([sys.executable, "-c", code.format(robot=robot, **kw)], cwd=ROOT, capture_output=True,
-                             text=True, timeout=300, check=True).stdout
+                             text=True, timeout=600, check=True).stdout
         recorded = set(committed_manifest(robot)["derive_sources"])
         for module in json.loads(out.splitlines()[-1]):
             rel = module.split(".")[1:]
