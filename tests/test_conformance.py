@@ -2,15 +2,15 @@
 rrarm.sim.registry) on rr and planar3 where compatible: a scenario built from the entry's example
 specs loads; the law's output shapes, initial_state size and state_names length agree; the law
 compiled into a CasADi Function equals the same law evaluated numerically (DM) at random states,
-and equals the certificate's formulation in NumPy from the robot's numeric H, C, G, Y: the entry's
-certified_law where it gives one, and the independent formulations of tests/certified_laws.py for
-every built-in kind (PD, computed torque, Slotine-Li with and without friction in theta, MRAC on
-the arm and the linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference model's states;
-operational-space and force control on rr and planar3 (x, y, phi); opspace on the spatial elbow3 (x, y, z)
-and puma560 (the tip pose, its own NumPy pose law), regular and in the damping band), also at non-default gains and for the simulator's twin law (its numbers an input
-w); broken variants of those laws are caught; the PID blocks realise eq. 27 (Table II on rr) and the
-reference model eq. 24 in the frequency domain.  Plants' dynamics and outputs follow their declared
-layout; references give one entry per joint.  A toy controller registered by this module (one
+and equals the certificate's formulation in NumPy from the robot's numeric H, C, G, Y, which the
+entry names (`certified_law`, written from the pieces of rrarm.control.certified) for every kind
+(PD, computed torque, Slotine-Li with and without friction in theta, MRAC on the arm and the
+linear plant, PID of eq. 27, hybrid PID + MRAC, with the reference model's states;
+operational-space and force control on rr and planar3 (x, y, phi); opspace on the spatial elbow3
+(x, y, z) and puma560 (the tip pose, its own NumPy pose law), regular and in the damping band),
+also at non-default gains and for the simulator's twin law (its numbers an input w); broken
+variants of those laws are caught; the PID blocks realise eq. 27 (Table II on rr) and the
+reference model eq. 24 in the frequency domain.  A toy controller registered by this module (one
 entry, no other file) is a scenario type and an rrarm-verify row ("no certificate")."""
 from __future__ import annotations
 
@@ -22,8 +22,9 @@ import numpy as np
 import pytest
 
 import certified_laws
+from rrarm.control import certified
 from rrarm.control.base import Stateless, trajectory_desired
-from rrarm.control.registry import ControllerEntry, controllers, register_controller, unregister_controller
+from rrarm.control.registry import Certificate, ControllerEntry, controllers, register_controller, unregister_controller
 from rrarm.model.spec_types import Number, Spec
 from rrarm.scenario.schema import ScenarioError, parse_scenario, scenario_class
 from rrarm.sim.registry import plants, references
@@ -31,12 +32,22 @@ from rrarm.sim.registry import plants, references
 ROBOTS = {"rr": 2, "planar3": 3}
 
 
+def tracked(entry) -> list:
+    """The references a controller's entry tracks (by their space and signals), in registry order."""
+    return [k for k, e in references().items() if entry.tracks(e)]
+
+
+def plants_of(entry) -> list:
+    """The plants a controller's entry acts on (by their space and whether they are the robot)."""
+    return [k for k, e in plants().items() if entry.runs_on(e)]
+
+
 def scenario(robot: str, ctype: str, spec: dict, plant: str, reference: str | None = None):
     n = ROBOTS[robot]
     entry, p = controllers()[ctype], plants()[plant]
-    ref = reference or entry.references[0]
+    ref = reference or tracked(entry)[0]
     return parse_scenario({"name": "c", "robot": robot, "plant": {"type": p.types[0], **p.example(n)},
-                           "reference": {"type": ref, **references()[ref].example(n, plant)},
+                           "reference": {"type": ref, **references()[ref].example(n, p)},
                            "controller": {"type": ctype, **spec}, "simulation": {"t_final": 0.1}})
 
 
@@ -44,10 +55,10 @@ def controller_cases():
     out = []
     for name, entry in controllers().items():
         for robot in ROBOTS:
-            for plant in entry.plants:
+            for plant in plants_of(entry):
                 if plant == "mass_spring" and robot != "rr":
                     continue                       # the 1-DOF model of eq. 16: no robot
-                for k, spec in enumerate(entry.examples(ROBOTS[robot], plant)):
+                for k, spec in enumerate(entry.examples(ROBOTS[robot], plants()[plant])):
                     out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
     return out
 
@@ -55,14 +66,11 @@ def controller_cases():
 def test_every_entry_has_examples():
     for name, entry in controllers().items():
         assert entry.examples is not None, name
-        assert entry.spec.model_fields["type"].annotation.__args__ == (name,), name
+        assert tracked(entry) and plants_of(entry), name
     for kind, entry in plants().items():
         assert entry.example is not None and kind in entry.types, kind
     assert all(e.example is not None for e in references().values())
     assert set(controllers()) >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid", "opspace", "force"}
-
-
-UNTIED = ()         # every built-in kind has its certified law
 
 
 def _numeric(sig: dict) -> dict:
@@ -87,8 +95,7 @@ def test_controller_conforms(robot, ctype, spec, plant):
     des = c.desired(t, xc, sig)
     assert all(v.shape[0] >= 1 for v in des.values())
     f = ca.Function("law", [t, q, qd, xc, *extra.values()], [tau, xc_dot])
-    laws = [law for law in (entry.certified_law, certified_laws.KINDS.get(ctype)) if law is not None]
-    assert laws or ctype in UNTIED, f"{ctype}: no certified law"
+    laws = [entry.certified_law]
     rng = np.random.default_rng(7)
     for _ in range(3):
         # t over two periods of the pulse examples (both levels of r)
@@ -105,33 +112,29 @@ def test_controller_conforms(robot, ctype, spec, plant):
                 np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", [k for k, e in controllers().items() if e.task])
+@pytest.mark.parametrize("name", [k for k, e in controllers().items() if e.space == "task"])
 def test_task_controllers_on_planar3_need_its_orientation(name):
     """planar3's task coordinates are (x, y, phi): the law needs phi_d (robots without square task
     coordinates are refused: tests/numeric/test_task_space.py)."""
     plant = "arm" if name == "opspace" else "arm_wall"
-    spec = {k: v for k, v in controllers()[name].examples(3, plant)[0].items() if k != "phi_d"}
+    spec = {k: v for k, v in controllers()[name].examples(3, plants()[plant])[0].items() if k != "phi_d"}
     with pytest.raises(ScenarioError, match="controller.phi_d: required on robot planar3"):
         scenario("planar3", name, spec, plant)
 
 
-# -- every built-in law tied to its certified law (tests/certified_laws.py) ------------------------------
-def _builtin(entry) -> bool:
-    return entry.spec.__module__.startswith("rrarm.")
-
-
-def test_every_builtin_controller_is_tied_to_a_certified_law():
-    builtin = {name for name, e in controllers().items() if _builtin(e)}
-    assert builtin >= {"pd", "computed_torque", "adaptive", "mrac", "pid", "hybrid"}
-    untied = sorted(name for name in builtin - set(UNTIED)
-                    if name not in certified_laws.KINDS and controllers()[name].certified_law is None)
-    assert untied == [], f"built-in controllers without a certified law: {untied}"
-    # the built laws (every example on every robot and plant) have one: no class slips through
-    for name in sorted(builtin - set(UNTIED)):
+# -- every law tied to its certified law (the entry's, rrarm.control.certified) ------------------------------
+def test_every_built_law_has_a_certified_law():
+    """The entry's law for the kind, and for every law object a built controller holds (the inner
+    law of a reference model, the parts of a sum) its class's: no class slips through."""
+    for name, entry in controllers().items():
+        assert callable(entry.certified_law), name
         for robot in ROBOTS:
-            for plant in controllers()[name].plants:
-                for spec in controllers()[name].examples(ROBOTS[robot], plant):
+            for plant in plants_of(entry):
+                if plant == "mass_spring" and robot != "rr":
+                    continue
+                for spec in entry.examples(ROBOTS[robot], plants()[plant]):
                     (c,) = scenario(robot, name, spec, plant).build_controllers().values()
+                    assert certified_laws.law_of(c) is entry.certified_law, name
                     inner = [c.inner] if hasattr(c, "inner") else [c]
                     for part in [*inner, *getattr(inner[0], "parts", ())]:
                         certified_laws.law_of(part)
@@ -202,21 +205,17 @@ def assert_compiled_is_certified(c, law, n: int, model_reference: bool, seed: in
 def test_compiled_law_is_the_certified_law_at_other_gains(robot, ctype, spec, plant):
     (c,) = scenario(robot, ctype, spec, plant).build_controllers().values()
     entry = controllers()[ctype]
-    for law in (certified_laws.KINDS[ctype], entry.certified_law):
-        if law is not None:
-            assert_compiled_is_certified(c, law, ROBOTS[robot], entry.model_reference)
+    assert_compiled_is_certified(c, entry.certified_law, ROBOTS[robot], entry.model_reference)
 
 
 @pytest.mark.parametrize("robot, ctype, spec, plant",
-                         [p for p in controller_cases() if not controllers()[p.values[1]].task] + variant_cases())
+                         [p for p in controller_cases() if controllers()[p.values[1]].space == "joint"] + variant_cases())
 def test_the_simulators_twin_law_is_the_certified_law(robot, ctype, spec, plant):
     """The closed loop compiles the law of a twin whose numbers are an input w (rrarm.sim.twin):
-    at the controller's w it is the certified law too.  (Task-space laws do not opt in to twins:
-    their numbers are in the loop's structure key, and the compiled law is checked above.)"""
+    at the controller's w it is the certified law too (task-space laws: test_task_space_twin_law)."""
     (c,) = scenario(robot, ctype, spec, plant).build_controllers().values()
     entry = controllers()[ctype]
-    assert_compiled_is_certified(c, certified_laws.KINDS[ctype], ROBOTS[robot], entry.model_reference, draws=2,
-                                 twin=True)
+    assert_compiled_is_certified(c, entry.certified_law, ROBOTS[robot], entry.model_reference, draws=2, twin=True)
 
 
 def test_state_layout_is_the_certified_laws():
@@ -224,7 +223,7 @@ def test_state_layout_is_the_certified_laws():
     inner law's (theta_hat; k_x1, k_x2, k_r per joint; integrator and filter per PID block)."""
     for robot, n in ROBOTS.items():
         p = _theta_size(robot, False)
-        (c,) = scenario(robot, "hybrid", controllers()["hybrid"].examples(n, "arm")[0], "arm").build_controllers().values()
+        (c,) = scenario(robot, "hybrid", controllers()["hybrid"].examples(n, plants()["arm"])[0], "arm").build_controllers().values()
         blocks = [f"q{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
         assert c.state_names() == ([f"y_m{i + 1}" for i in range(n)] + [f"yd_m{i + 1}" for i in range(n)]
                                    + [f"theta_hat{k + 1}" for k in range(p)]
@@ -255,7 +254,7 @@ BROKEN = {
     "derivative_unfiltered": ("pid_block", _derivative_unfiltered),
     "W_m_damping_sign": ("reference_model_ydd", lambda a1, a0, b, y, yd, r: a1 * yd - a0 * y + b * r),
     "W_m_gain_dropped": ("reference_model_ydd", lambda a1, a0, b, y, yd, r: -a1 * yd - a0 * y + r),
-    "lyapunov_transposed": ("lyapunov_P", lambda A, Q, solve=certified_laws.lyapunov_P: solve(A.T, Q)),
+    "lyapunov_transposed": ("lyapunov_P", lambda A, Q, solve=certified.lyapunov_P: solve(A.T, Q)),
     "P_times_wrong_b": ("B_COMPANION", np.array([1.0, 0.0])),
 }
 BROKEN_CASES = [("printed_s", "adaptive", {}, "arm"), ("printed_s", "mrac", {}, "arm"),
@@ -272,10 +271,10 @@ BROKEN_CASES = [("printed_s", "adaptive", {}, "arm"), ("printed_s", "mrac", {}, 
 def test_a_broken_certified_law_is_caught(slip, ctype, spec, plant, monkeypatch):
     entry = controllers()[ctype]
     (c,) = scenario("rr", ctype, spec, plant).build_controllers().values()
-    assert_compiled_is_certified(c, certified_laws.KINDS[ctype], 2, entry.model_reference)      # sound as written
-    monkeypatch.setattr(certified_laws, *BROKEN[slip])
+    assert_compiled_is_certified(c, entry.certified_law, 2, entry.model_reference)      # sound as written
+    monkeypatch.setattr(certified, *BROKEN[slip])
     with pytest.raises(AssertionError, match="Not equal to tolerance"):
-        assert_compiled_is_certified(c, certified_laws.KINDS[ctype], 2, entry.model_reference)
+        assert_compiled_is_certified(c, entry.certified_law, 2, entry.model_reference)
 
 
 # -- the frequency domain: eq. 27 and eq. 24 from the compiled laws' linear parts -----------------------
@@ -297,7 +296,7 @@ def test_pid_blocks_realise_eq27(robot):
     """u = C(s) x per block, C(s) = Kp + Ki / s + Kd N / (1 + N / s) (eq. 27 as printed), from the
     compiled PID's state-space matrices (any realisation); on rr the default blocks are Table II."""
     n = ROBOTS[robot]
-    (c,) = scenario(robot, "pid", controllers()["pid"].examples(n, "arm")[0], "arm").build_controllers().values()
+    (c,) = scenario(robot, "pid", controllers()["pid"].examples(n, plants()["arm"])[0], "arm").build_controllers().values()
     pid = c.inner
     if robot == "rr":
         assert {b: (k.Kp, k.Ki, k.Kd, k.N) for b, k in pid.blocks.items()} == certified_laws.TABLE_II_PAPER
@@ -352,7 +351,13 @@ class ToySpec(Spec):
         return ZeroTorque(robot.n if robot is not None else 2)
 
 
-TOY = ControllerEntry("toy", ZeroTorque, ToySpec, plants=("arm",), examples=lambda n, plant: [{}])
+def zero_torque(c, t, q, qd, xc, sig):
+    return np.zeros(len(q)), np.zeros(0)
+
+
+TOY = ControllerEntry("toy", ZeroTorque, ToySpec, space="joint", consumes=("q_d",), plant_spaces=("joint",),
+                      needs_robot=True, certificate=Certificate(title="a toy"), certified_law=zero_torque,
+                      exportable=True, examples=lambda n, plant: [{}])
 
 
 @pytest.fixture
@@ -388,7 +393,7 @@ def test_a_registered_controller_is_a_scenario_type_and_a_verify_row(toy, tmp_pa
         scenario("rr", "toy", {"scale": "x"}, "arm")
     with pytest.raises(ScenarioError, match="type toy needs a sinusoid or setpoint reference, got pulses"):
         scenario("rr", "toy", {}, "arm", "pulses")
-    with pytest.raises(ScenarioError, match="type toy runs on the rr_arm plant only"):
+    with pytest.raises(ScenarioError, match="type toy runs on plant arm, got linear"):
         scenario("rr", "toy", {}, "linear")
     path = tmp_path / "toy.yaml"
     path.write_text(TOY_FILE.format(robot="planar3", reference="{type: setpoint, q_d: [0.1, 0.2, 0.3]}"))
@@ -407,27 +412,49 @@ def test_the_toy_is_gone_when_unregistered():
 
 
 # task space: a slip in the certified law's Y_x (the J^-T and the Jdot term dropped) must be caught
-def _task_law_matches(robot, ctype, plant) -> None:
+def _task_law_matches(robot, ctype, plant, spec=None, twin=False, band=False) -> None:
+    """The compiled law (twin: the simulator's, over its numbers w) equals the certified law at
+    regular states (band: also in the singularity band, where the adaptation is held)."""
     n, entry = ROBOTS[robot], controllers()[ctype]
-    s = scenario(robot, ctype, entry.examples(n, plant)[0], plant)
+    s = scenario(robot, ctype, entry.examples(n, plants()[plant])[0] if spec is None else spec, plant)
     (c,) = s.build_controllers().values()
     ref = s.build_reference()
     t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", c.n_states)
-    f = ca.Function("law", [t, q, qd, xc], list(c.law(t, q, qd, xc, ref.signals(t))))
+    extra = {k: ca.SX.sym(k) for k in ("f_e", "fd_e")} if plant == "mass_spring" else {}
+    inputs, law, w = [t, q, qd, xc, *extra.values()], c, []
+    if twin:
+        from rrarm.sim import twin as twins
+        w = [twins.describe(c)[1]]
+        w_sym = ca.SX.sym("w", len(w[0]))
+        inputs, law = [*inputs, w_sym], twins.twin(c, w_sym)
+    f = ca.Function("law", inputs, list(law.law(t, q, qd, xc, {**ref.signals(t), **extra})))
     rng = np.random.default_rng(11)
-    for _ in range(3):
+    for k in range(4 if band else 3):
         tv, qv, qdv, xv = rng.uniform(0, 5), rng.normal(size=n), rng.normal(size=n), rng.normal(size=c.n_states)
-        qv[1] = 1.2                                       # regular: |sin q2| > w0
-        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv)]
-        for a, b in zip(compiled, certified_laws.KINDS[ctype](c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))):
+        qv[1] = 0.05 if k == 3 else 1.2                   # regular: |sin q2| > w0; in the band: < w0
+        ev = {key: rng.normal() for key in extra}
+        compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv, *ev.values(), *w)]
+        sig = {**_numeric(ref.signals(ca.DM(tv))), **_numeric(ev)}
+        for a, b in zip(compiled, entry.certified_law(c, tv, qv, qdv, xv, sig), strict=True):
             np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
+        if k == 3 and plant != "mass_spring":
+            assert not compiled[1].any()                  # in the band: the adaptation is held
+
+
+@pytest.mark.parametrize("robot, ctype, spec, plant",
+                         [p for p in controller_cases() if controllers()[p.values[1]].space == "task"])
+def test_task_space_twin_law(robot, ctype, spec, plant):
+    """opspace and force are on the one-loop-per-structure path: the law of their twin over w
+    (gains, theta_hat0, the belief's p, damping, phi_d, k_e, wall_x, the force profile's numbers)
+    is the certified law, regular and in the damping band."""
+    _task_law_matches(robot, ctype, plant, spec, twin=True, band=True)
 
 
 @pytest.mark.parametrize("robot, ctype, plant", [("rr", "opspace", "arm"), ("planar3", "opspace", "arm"),
                                                  ("planar3", "force", "arm_wall")])
 def test_a_broken_task_regressor_is_caught(robot, ctype, plant, monkeypatch):
     _task_law_matches(robot, ctype, plant)                 # sound as written
-    monkeypatch.setattr(certified_laws, "task_regressor",
+    monkeypatch.setattr(certified, "task_regressor",
                         lambda r, q, qd, xrd, xrdd, Jinv: r.Y(q, qd, Jinv @ xrd, Jinv @ xrdd))
     with pytest.raises(AssertionError, match="Not equal to tolerance"):
         _task_law_matches(robot, ctype, plant)
@@ -466,8 +493,8 @@ def _spatial_matches(robot: str) -> None:
         qv = singular if k == 3 else q0 + rng.normal(0, 0.1, n)
         tv, qdv, xv = rng.uniform(0, 5), rng.normal(0, 0.5, n), rng.normal(size=c.n_states)
         compiled = [np.array(v).ravel() for v in f(tv, qv, qdv, xv)]
-        certified = certified_laws.KINDS["opspace"](c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
-        for a, b in zip(compiled, certified):
+        expected = controllers()["opspace"].certified_law(c, tv, qv, qdv, xv, _numeric(ref.signals(ca.DM(tv))))
+        for a, b in zip(compiled, expected):
             np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-9, atol=1e-9)
         if k == 3:
             assert not compiled[1].any()          # in the band: the adaptation is held
@@ -482,7 +509,7 @@ def test_a_broken_certified_pose_law_is_caught(monkeypatch):
     """The certified pose law with a wrong rate of e_o (eta replaced by 2 in E = 1/2 (eta I - S(e_o))) must
     disagree: the compiled qrdd is the exact derivative of qrd, that one is not."""
     _spatial_matches("puma560")
-    real = certified_laws._quaternion
-    monkeypatch.setattr(certified_laws, "_quaternion", lambda R: (2.0, real(R)[1]))   # E = 1/2 (2 I - S(e_o))
+    real = certified.quaternion
+    monkeypatch.setattr(certified, "quaternion", lambda R: (2.0, real(R)[1]))   # E = 1/2 (2 I - S(e_o))
     with pytest.raises(AssertionError, match="Not equal to tolerance"):
         _spatial_matches("puma560")

@@ -86,29 +86,32 @@ def compare(results: dict, joint: int = 0, switches=(200.0, 210.0), window: floa
     return plain_json(out)
 
 
+ROLES = ("pid", "mrac", "hybrid")
+
+
+def roles_of(types: dict) -> dict:
+    """{role: label} of the compared runs from their controller types ({label: scenario `type:`}):
+    the role each controller's registry entry declares (ControllerEntry.comparison_role); a role
+    two runs share, or none has, is left out."""
+    from rrarm.control.registry import controllers
+    found: dict = {}
+    for label, ctype in types.items():
+        entry = controllers().get(ctype)
+        role = entry.comparison_role if entry is not None else None
+        if role is not None:
+            found.setdefault(role, []).append(label)
+    return {role: labels[0] for role, labels in found.items() if len(labels) == 1}
+
+
 def _resolve(names, pid, mrac, hybrid) -> tuple[str, str, str]:
-    def kind(n: str):
-        low = n.lower()
-        if "hybrid" in low or "+" in low or ("pid" in low and ("mrac" in low or "adaptive" in low)):
-            return "hybrid"
-        if "pid" in low:
-            return "pid"
-        if "mrac" in low or "adaptive" in low:
-            return "mrac"
-        return None
-    found = {}
-    for n in names:
-        found.setdefault(kind(n), []).append(n)
     chosen = []
-    for role, given in (("pid", pid), ("mrac", mrac), ("hybrid", hybrid)):
-        if given is not None:
-            if given not in names:
-                raise ValueError(f"{role}={given!r} is not one of the compared runs {list(names)}")
-            chosen.append(given)
-        elif len(found.get(role, [])) == 1:
-            chosen.append(found[role][0])
-        else:
-            raise ValueError(f"cannot tell which run is the {role} one among {list(names)}: pass {role}=NAME")
+    for role, given in zip(ROLES, (pid, mrac, hybrid)):
+        if given is None:
+            raise ValueError(f"which run is the {role} one among {list(names)}: pass {role}=NAME (roles_of() "
+                             "finds them from the runs' controller types)")
+        if given not in names:
+            raise ValueError(f"{role}={given!r} is not one of the compared runs {list(names)}")
+        chosen.append(given)
     return tuple(chosen)
 
 
@@ -118,8 +121,9 @@ def _fmt(x) -> str:
 
 def paper_claims(cmp: dict, pid: str | None = None, mrac: str | None = None, hybrid: str | None = None,
                  no_overshoot_pct: float = 1.0) -> list[dict]:
-    """Check the three statements of paper VII.C against a compare() result.  The runs are found by
-    name ('pid', 'mrac' / 'adaptive', 'hybrid' or 'pid+mrac', case-insensitive) unless given.
+    """Check the three statements of paper VII.C against a compare() result.  pid, mrac, hybrid: the
+    labels of the runs in those roles (roles_of() reads them from the controllers' registry entries;
+    a label's text is never taken for its controller).
 
     1. After the first switch (200 s) the hybrid's e_j converges fastest: its convergence_time is
        strictly the smallest (not converging in the window counts as infinite; a tie, e.g. two

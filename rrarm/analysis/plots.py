@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from rrarm.analysis.decimate import envelope
 from rrarm.analysis.metrics import arm_of, base_labels, base_of, theta_hat_of, theta_names, true_theta
 from rrarm.analysis.run_robot import joint_types_of, unit
+from rrarm.analysis.task_metrics import plant_mass
 
 DPI = 120
 
@@ -284,9 +285,10 @@ def mass_estimate(result) -> Figure:
     fig, axes = _figure(1, 1, _title(result, "Estimate a_hat = (m / k_e)_hat" if ratio else "Mass estimate m_hat"),
                         width=8.0)
     axes[0].plot(*envelope(result.t, result.state(name)), linewidth=1.2, label=name)
-    if result.meta.get("plant") == "mass_spring":
-        p = np.asarray(result.p)
-        axes[0].plot(*envelope(result.t, p[:, 0] / p[:, 1] if ratio else p[:, 0]), "--", linewidth=1.0,
+    truth = plant_mass(result)
+    if truth is not None and (truth[1] is not None or not ratio):
+        m, k_e = truth
+        axes[0].plot(*envelope(result.t, m / k_e if ratio else m), "--", linewidth=1.0,
                      label="m / k_e (true)" if ratio else "m (true)")
     axes[0].legend(loc="best", fontsize="small")
     _finish(axes, result, ["m / k_e (s^2)" if ratio else "m (kg)"])

@@ -27,6 +27,7 @@ def comparison_switches(switches: dict, t_final: float) -> tuple:
 
 
 def build_report(scenario, results: dict) -> dict:
+    from rrarm.analysis.comparison import ROLES, roles_of
     from rrarm.analysis.metrics import compare, metrics, paper_claims, switch_times_of
     reference = scenario.reference.build()
     switches = switch_times_of(reference, scenario.simulation.t_final)
@@ -35,10 +36,12 @@ def build_report(scenario, results: dict) -> dict:
         report["controllers"][label] = metrics(result, switch_times=switches)
         checks = check_expect(scenario.expect.bounds_for(label), result)
         report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok) for c in checks]
-    if len(results) > 1 and scenario.reference.type == "pulses":
+    if len(results) > 1 and switches:          # a pulse command: the switches of paper VII.C
         cmp = compare(results, switches=comparison_switches(switches, scenario.simulation.t_final))
         report["comparison"] = cmp
-        report["paper_claims"] = paper_claims(cmp)
+        roles = roles_of({label: spec.type for label, spec in scenario.controllers_spec().items()})
+        if set(roles) == set(ROLES):           # PID, MRAC and the hybrid among the runs
+            report["paper_claims"] = paper_claims(cmp, **roles)
     return plain_json(report)
 
 

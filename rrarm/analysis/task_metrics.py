@@ -75,13 +75,24 @@ def task_metrics(result, settle_window: float | None = None) -> dict:
             "damped_time": float(dt[damped].sum()), "damped_fraction": float(dt[damped].sum() / T) if T > 0 else 0.0,
             "first_damped_time": float(t[np.argmax(damped)]) if damped.any() else None,
             "max_mu": float(np.sqrt(mu2.max()))}
-    if "m_hat" in result.xc_names and result.meta.get("plant") == "mass_spring":
-        m_hat, m = float(result.state("m_hat")[-1]), float(result.p[-1][0])
+    truth = plant_mass(result)                     # the plant's true m and k_e, when its p holds them
+    if "m_hat" in result.xc_names and truth is not None:
+        m_hat, m = float(result.state("m_hat")[-1]), float(truth[0][-1])
         out["mass_estimate"] = {"final": m_hat, "true": m, "rel_error": abs(m_hat - m) / m}
-    if "a_hat" in result.xc_names and result.meta.get("plant") == "mass_spring":
-        a_hat, a = float(result.state("a_hat")[-1]), float(result.p[-1][0] / result.p[-1][1])
+    if "a_hat" in result.xc_names and truth is not None and truth[1] is not None:
+        a_hat, a = float(result.state("a_hat")[-1]), float(truth[0][-1] / truth[1][-1])
         out["mass_stiffness_ratio_estimate"] = {"final": a_hat, "true": a, "rel_error": abs(a_hat - a) / a}
     return out
+
+
+def plant_mass(result) -> tuple | None:
+    """(m, k_e) over the run's samples from its p, when the plant's parameters (meta
+    'parameter_names') include a mass m (k_e None without a stiffness); None otherwise."""
+    names = list(result.meta.get("parameter_names") or ())
+    if "m" not in names:
+        return None
+    p = np.asarray(result.p)
+    return p[:, names.index("m")], (p[:, names.index("k_e")] if "k_e" in names else None)
 
 
 def _det_scale(result) -> float | None:

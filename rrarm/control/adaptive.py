@@ -24,6 +24,7 @@ from pydantic import Field, field_validator
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
 from rrarm.control.base import ModelBelief, as_ca, gain_matrix, robot_functions, trajectory_desired
+from rrarm.control import certified
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
 
@@ -122,7 +123,7 @@ class AdaptiveLawSpec(Spec):
 class AdaptiveSpec(AdaptiveLawSpec):
     type: Literal["adaptive"]
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         return AdaptiveLawSpec.build(self, robot)
 
 
@@ -130,21 +131,24 @@ EVENT_NOTE = ("theta changes at the payload events: the certificate applies on e
               "(theta piecewise constant)")
 
 
-def certificate(c: SlotineLi, plant_kind) -> Certificate:
+def certificate(c: SlotineLi, plant) -> Certificate:
     return Certificate("adaptive_joint_space" if c.friction else "adaptive_joint_space_no_friction",
                        event_notes=(EVENT_NOTE,))
 
 
 def certified_law(c: SlotineLi, t, q, qd, xc, sig):
-    """adaptive_joint_space(_no_friction), eqs. 6-7 corrected: tau = Y theta_hat - K_D s,
-    theta_hat_dot = -Gamma Y^T s, s = edot + lambda e, qrd = qd_d - lambda e, qrdd = qdd_d - lambda edot."""
-    e, edot = q - sig["q_d"], qd - sig["qd_d"]
-    qrd, qrdd = sig["qd_d"] - c.lam @ e, sig["qdd_d"] - c.lam @ edot
-    s = qd - qrd
-    Y = (c.robot.Y_friction if c.friction else c.robot.Y)(q, qd, qrd, qrdd)
-    return Y @ xc - c.K_D @ s, -c.Gamma @ (Y.T @ s)
+    # eqs. 6-7 corrected, certificates adaptive_joint_space (theta of eq. 22 + d1..dn, Y theta =
+    # H qrdd + C qrd + G + D qrd) and adaptive_joint_space_no_friction (Y theta = H qrdd + C qrd + G):
+    #   tau = Y(q, qd, qrd, qrdd) theta_hat - K_D s,   theta_hat_dot = -Gamma Y^T s
+    s, qrd, qrdd = certified.sliding(certified.m(c.lam), q, qd, sig)
+    r = certified.robot(c)
+    Y = (r.Y_friction if c.friction else r.Y)(q, qd, qrd, qrdd)
+    return Y @ xc - certified.m(c.K_D) @ s, certified.adaptation(certified.m(c.Gamma), Y, s)
 
 
-register_controller(ControllerEntry("adaptive", SlotineLi, AdaptiveSpec, plants=("arm",), certificate=certificate,
-                                    certified_law=certified_law,
+SlotineLi.certified_law = staticmethod(certified_law)
+
+register_controller(ControllerEntry("adaptive", SlotineLi, AdaptiveSpec, space="joint",
+                                    consumes=("q_d", "qd_d", "qdd_d"), plant_spaces=("joint",), needs_robot=True,
+                                    certificate=certificate, certified_law=certified_law, exportable=True,
                                     examples=lambda n, plant: [{}, {"friction": True}]))

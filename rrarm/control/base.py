@@ -41,9 +41,9 @@ def as_ca(value):
 
 
 class SymbolicRobot:
-    """The twin of a controller's belief (a Robot): the same robot (folder, n, names), its
+    """The twin of a controller's belief (a Robot): the same robot (folder, n, names, manifest), its
     parameter vector p a CasADi symbol.  What a law reads of its model: folder, name, n,
-    parameter_names, theta_names, p."""
+    parameter_names, theta_names, manifest (the task coordinates), p."""
 
     symbolic = True
 
@@ -51,12 +51,22 @@ class SymbolicRobot:
         self.folder, self.name, self.n = robot.folder, robot.name, robot.n
         self.parameter_names, self.theta_names = robot.parameter_names, robot.theta_names
         self.theta_friction_names = robot.theta_friction_names
+        self.manifest = robot.manifest
         self.p = p
 
     def has(self, function: str) -> bool:
         from rrarm.model.generated import manifest
         info = manifest(self.folder)
         return info["prefix"] + function in info["functions"]
+
+
+def unchecked(cls, **fields):
+    """An instance of the frozen dataclass cls with these fields, without its __post_init__ checks:
+    a law built inside another's twin (its fields symbols, which the checks of numbers refuse)."""
+    obj = object.__new__(cls)
+    for name, value in fields.items():
+        object.__setattr__(obj, name, value)
+    return obj
 
 
 def gain_matrix(value, n: int, name: str, robot: str | None = None) -> np.ndarray:

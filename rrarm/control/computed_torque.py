@@ -23,6 +23,7 @@ from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Gain, Number, Spec
 from rrarm.control.base import (ModelBelief, Stateless, as_ca, gain_matrix, no_states, robot_functions,
                                 trajectory_desired)
+from rrarm.control import certified
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
 
@@ -56,19 +57,23 @@ class ComputedTorqueSpec(Spec):
     _v = field_validator("model")(classmethod(model_params))
     _g = field_validator("K_P", "K_D")(classmethod(joint_gain))
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         robot = robot or default_robot()
         return ComputedTorque(gain_matrix(self.K_P, robot.n, "K_P"), gain_matrix(self.K_D, robot.n, "K_D"),
                               belief(robot, self.model))
 
 
 def certified_law(c: ComputedTorque, t, q, qd, xc, sig):
-    """computed_torque: tau = H (qdd_d - K_D edot - K_P e) + C qd + D qd + G."""
-    r = c.robot
-    v = sig["qdd_d"] - c.K_D @ (qd - sig["qd_d"]) - c.K_P @ (q - sig["q_d"])
+    # VI.B, certificate computed_torque: tau = H (qdd_d - K_D edot - K_P e) + C qd + D qd + G
+    r = certified.robot(c)
+    e, edot = certified.errors(q, qd, sig)
+    v = sig["qdd_d"] - certified.m(c.K_D) @ edot - certified.m(c.K_P) @ e
     return r.H(q) @ v + r.C(q, qd) @ qd + r.D @ qd + r.G(q), np.zeros(0)
 
 
-register_controller(ControllerEntry("computed_torque", ComputedTorque, ComputedTorqueSpec, plants=("arm",),
-                                    certificate=lambda c, plant: Certificate("computed_torque"),
-                                    certified_law=certified_law, examples=lambda n, plant: [{}]))
+ComputedTorque.certified_law = staticmethod(certified_law)
+
+register_controller(ControllerEntry("computed_torque", ComputedTorque, ComputedTorqueSpec, space="joint",
+                                    consumes=("q_d", "qd_d", "qdd_d"), plant_spaces=("joint",), needs_robot=True,
+                                    certificate=Certificate("computed_torque"), certified_law=certified_law,
+                                    exportable=True, examples=lambda n, plant: [{}]))

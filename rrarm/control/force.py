@@ -55,8 +55,9 @@ from pydantic import Field
 
 from rrarm.model.spec_robot import default_robot
 from rrarm.model.spec_types import Gain, Number
-from rrarm.control.base import gain_matrix
-from rrarm.control.opspace import OperationalSpace, TaskLawSpec, check_task_path
+from rrarm.control import certified
+from rrarm.control.base import SymbolicRobot, as_ca, gain_matrix, unchecked
+from rrarm.control.opspace import OperationalSpace, TaskLawSpec, check_task_path, task_coordinates
 from rrarm.control.task_space import SingularityDamping
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import theta0
@@ -75,6 +76,7 @@ class ForceControl:
     elbow: int = 1
     phi_d: float | None = None       # the last link's angle held (robots whose task has it)
     name: ClassVar[str] = "force"
+    parametric: ClassVar[bool] = True    # k_e, wall_x, gains, theta_hat0, the belief's p may be symbols
 
     def __post_init__(self):
         if self.k_e is None:
@@ -95,12 +97,15 @@ class ForceControl:
         """The operational-space law used on the arm (None for the 1-DOF model)."""
         if self.wall_x is None:
             return None
-        return OperationalSpace(self.K_D, self.lam, self.Gamma, self.theta_hat0, self.model, self.damping,
-                                self.elbow, self.phi_d)
+        fields = dict(K_D=self.K_D, lam=self.lam, Gamma=self.Gamma, theta_hat0=self.theta_hat0, model=self.model,
+                      damping=self.damping, elbow=self.elbow, phi_d=self.phi_d)
+        if isinstance(self.model, SymbolicRobot):     # the twin in the compiled loop: its numbers are symbols
+            return unchecked(OperationalSpace, orientation_d=None, **fields)
+        return OperationalSpace(**fields)
 
     @property
     def n_states(self) -> int:
-        return len(self.theta_hat0)
+        return self.theta_hat0.shape[0]          # a column of symbols on the twin
 
     def initial_state(self):
         return np.asarray(self.theta_hat0, float)
@@ -125,7 +130,7 @@ class ForceControl:
             return self._force_coordinates_law(xc, ref)
         x_d, xd_d, xdd_d = self.task_reference(ref)
         if self.wall_x is None:
-            lam, K_D, gamma = float(self.lam[0, 0]), float(self.K_D[0, 0]), float(self.Gamma[0, 0])
+            lam, K_D, gamma = self._gains()
             x, xd = q[0], qd[0]
             x_e, xd_e = x - x_d, xd - xd_d
             s = xd_e + lam * x_e
@@ -143,12 +148,16 @@ class ForceControl:
         """m and k_e unknown: the law on the measured force z = f_e (module docstring)."""
         if "f_e" not in ref:
             raise ValueError("force control with unknown k_e needs a plant that measures the contact force")
-        lam, K_D, gamma = float(self.lam[0, 0]), float(self.K_D[0, 0]), float(self.Gamma[0, 0])
+        lam, K_D, gamma = self._gains()
         z_e, zd_e = ref["f_e"] - ref["f_d"], ref["fd_e"] - ref["fd_d"]
         s = zd_e + lam * z_e
         zrdd = ref["fdd_d"] - lam * zd_e
         f = xc[0] * zrdd + ref["f_e"] - K_D * s
         return ca.vertcat(f, 0 * f), -gamma * zrdd * s
+
+    def _gains(self) -> tuple:
+        """(lambda, K_D, gamma) of the 1-DOF laws (1 x 1 gains)."""
+        return tuple(as_ca(g)[0, 0] for g in (self.lam, self.K_D, self.Gamma))
 
     def desired(self, t, xc, ref) -> dict:
         if self.k_e is None:
@@ -180,36 +189,71 @@ class ForceSpec(TaskLawSpec):
     lam: Gain = Field(10.0, description="lambda [1/s]")
     Gamma: Gain = Field(300.0, description="adaptation gain (1x1 for m_hat, len(theta) square on the arm)")
 
-    def build(self, plant_kind, robot=None):
-        if plant_kind == "mass_spring":
+    def build(self, plant, robot=None):
+        if not plant.robot:                 # the 1-DOF model of eq. 16 (a mass on a spring)
             return ForceControl(self.k_e, gain_matrix(self.K_D, 1, "K_D"), gain_matrix(self.lam, 1, "lam"),
                                 gain_matrix(self.Gamma, 1, "Gamma"), theta0(self.theta_hat0, 1))
         return ForceControl(self.k_e, wall_x=self.wall_x, **self.task_law_fields(robot or default_robot()))
 
 
 def check_force(spec, scenario, label: str) -> None:
-    """wall_x and the reference's y_d on the wall plant only; on the arm the task path check."""
-    plant = scenario.plant.kind
-    on_wall = plant == "arm_wall"
+    """wall_x and the reference's y_d on a robot plant (the arm on a wall) only; there, a planar
+    robot and the task path check."""
+    plant = scenario.plant_entry
+    on_wall = plant.robot
+    wall = "a robot plant with a wall (the arm pushing on it)"
     if on_wall and spec.wall_x is None:
-        raise ValueError(f"{label}.wall_x: required on plant arm_wall (the controller's wall position)")
+        raise ValueError(f"{label}.wall_x: required on plant {plant.name} (the controller's wall position)")
     if not on_wall and spec.wall_x is not None:
-        raise ValueError(f"{label}.wall_x: is for plant arm_wall only")
+        raise ValueError(f"{label}.wall_x: is for {wall} only, not plant {plant.name}")
     if on_wall != (scenario.reference.y_d is not None):
-        raise ValueError("reference.y_d: " + ("required on plant arm_wall (the tip height along the wall)"
-                                              if on_wall else f"is for plant arm_wall only, not {plant}"))
-    if plant != "mass_spring":
+        raise ValueError("reference.y_d: " + (f"required on plant {plant.name} (the tip height along the wall)"
+                                              if on_wall else f"is for {wall} only, not plant {plant.name}"))
+    if on_wall:
+        coordinates = task_coordinates(scenario, label)
+        if "z" in coordinates:
+            raise ValueError(f"{label}.type: {spec.type} (a wall in the x-y plane) is planar; robot "
+                             f"{scenario.robot_model.name}'s task coordinates are {', '.join(coordinates)}")
         check_task_path(spec, scenario, label)
 
 
-def certificate(c: ForceControl, plant_kind) -> Certificate:
+def certificate(c: ForceControl, plant) -> Certificate:
     return Certificate("adaptive_force_wall" if c.wall_x is not None else
                        "adaptive_force" if c.k_e is not None else "adaptive_force_unknown_stiffness")
 
 
-register_controller(ControllerEntry("force", ForceControl, ForceSpec, plants=("mass_spring", "arm_wall"),
-                                    references=("force_profile",), task=True, check=check_force,
-                                    certificate=certificate,
-                                    examples=lambda n, plant: [{"k_e": 5000.0, "wall_x": 1.1,
-                                                                **({"phi_d": 0.2} if n == 3 else {})}]
-                                    if plant == "arm_wall" else [{"k_e": 1000.0}, {}]))
+def certified_law(c: ForceControl, t, q, qd, xc, sig):
+    m = certified.m
+    k = c.k_e
+    lam, K_D, gamma = (float(m(v).ravel()[0]) for v in (c.lam, c.K_D, c.Gamma))
+    if k is None:
+        # certificate adaptive_force_unknown_stiffness, on z = f_e (a = m / k_e): s = zdot_e + lam z_e,
+        #   f = a_hat zrdd + z - K_D s, a_hat_dot = -gamma zrdd s
+        z_e, zd_e = sig["f_e"] - sig["f_d"], sig["fd_e"] - sig["fd_d"]
+        s, zrdd = zd_e + lam * z_e, sig["fdd_d"] - lam * zd_e
+        f = xc[0] * zrdd + sig["f_e"] - K_D * s
+        return np.array([f.item(), 0.0]), np.array([-gamma * (zrdd * s).item()])
+    x_d, xd_d, xdd_d = sig["f_d"] / k, sig["fd_d"] / k, sig["fdd_d"] / k     # f_e = k_e x (eq. 16)
+    if c.wall_x is None:
+        # certificate adaptive_force, eqs. 16-18: f = m_hat xrdd + k_e x - K_D s, m_hat_dot = -gamma xrdd s
+        s = (qd[0] - xd_d) + lam * (q[0] - x_d)
+        xrdd = xdd_d - lam * (qd[0] - xd_d)
+        f = xc[0] * xrdd + k * q[0] - K_D * s
+        return np.array([f.item(), 0.0]), np.array([-gamma * (xrdd * s).item()])
+    # certificate adaptive_force_wall: x_d = (wall_x + f_d / k_e, y_d[, phi_d]); F + (k_e (x - wall_x)^+, 0..)
+    tip = {"x_d": np.array([c.wall_x + x_d.item(), sig["y_d"].item()]),
+           "xd_d": np.array([xd_d.item(), 0.0]), "xdd_d": np.array([xdd_d.item(), 0.0])}
+    F, theta_hat_dot, J = certified.task_law(c, q, qd, xc, *certified.task_reference(c, tip))
+    F[0] += k * max(0.0, certified.robot(c).task_x(q)[0] - c.wall_x)
+    return J.T @ F, theta_hat_dot
+
+
+ForceControl.certified_law = staticmethod(certified_law)
+
+register_controller(ControllerEntry(
+    "force", ForceControl, ForceSpec, space="task", consumes=("f_d", "fd_d", "fdd_d"), plant_spaces=("task",),
+    needs_robot=False, check=check_force, certificate=certificate, certified_law=certified_law, exportable=False,
+    export_note="with k_e unknown the law reads the measured contact force f_e, fd_e (the plant's sensor), which "
+                "an exported step(t, q, qd) does not take",
+    examples=lambda n, plant: ([{"k_e": 5000.0, "wall_x": 1.1, **({"phi_d": 0.2} if n == 3 else {})}]
+                               if plant.robot else [{"k_e": 1000.0}, {}])))

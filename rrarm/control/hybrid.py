@@ -7,25 +7,25 @@ from __future__ import annotations
 from typing import Literal
 
 from rrarm.control.linear_mrac import LinearMRAC
-from rrarm.control.model_reference import ModelReference, Sum
+from rrarm.control.model_reference import ModelReference, Sum, certified_model_reference
 from rrarm.control.mrac import MRACSpec, check_law_for_plant
 from rrarm.control.pid import PID, PIDGains, examples
-from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 
 
 class HybridSpec(PIDGains, MRACSpec):
     type: Literal["hybrid"]
 
-    def build(self, plant_kind, robot=None):
-        return self.wrap(Sum((self.law(plant_kind, robot), self.pid(robot))))
+    def build(self, plant, robot=None):
+        return self.wrap(Sum((self.law(plant, robot), self.pid(robot))))
 
 
-def certificate(c: Sum, plant_kind) -> Certificate:
+def certificate(c: Sum, plant) -> Certificate:
     law = next((p for p in c.parts if not isinstance(p, PID)), None)
-    return Certificate("hybrid_linear_mrac_pid" if isinstance(law, LinearMRAC) else "hybrid_adaptive_pid",
-                       law=law, extra=("hyperstability",))
+    return Certificate("hybrid_linear_mrac_pid" if isinstance(law, LinearMRAC) else "hybrid_adaptive_pid", law=law)
 
 
-register_controller(ControllerEntry("hybrid", ModelReference, HybridSpec, plants=("arm", "linear"),
-                                    references=PULSES, certificate=certificate, check=check_law_for_plant,
-                                    examples=examples))
+register_controller(ControllerEntry("hybrid", ModelReference, HybridSpec, space="joint", consumes=("r",),
+                                    plant_spaces=("joint",), needs_robot=False, certificate=certificate,
+                                    certified_law=certified_model_reference, exportable=True,
+                                    check=check_law_for_plant, examples=examples, comparison_role="hybrid"))

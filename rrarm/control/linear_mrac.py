@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from rrarm.model.spec_types import Gain, Number, Spec
+from rrarm.control import certified
 from rrarm.control.base import as_ca, gain_matrix, trajectory_desired
 from rrarm.control.specs import sized
 
@@ -74,6 +75,28 @@ class LinearMRAC:
         return ca.vertcat(*u), ca.vertcat(*k_dot)
 
     desired = staticmethod(trajectory_desired)
+
+
+def certified_law(c: LinearMRAC, t, q, qd, xc, sig, W_m=None):
+    # VI.C, certificate linear_mrac, per joint j (one copy of eq. 25 each):
+    #   x = (q_j, qd_j), x_m = (q_dj, qd_dj) the reference model's state, e = x - x_m, phi = (x, r_j)
+    #   u_j = k_j^T phi, k_j = (k_x1, k_x2, k_r),   k_j_dot = -gamma phi e^T P b,   b = (0, 1)
+    #   A_m = [[0, 1], [-a_m0, -a_m1]] (W_m of eq. 24, companion form),  A_m^T P + P A_m = -Q
+    # W_m: (a_m1, a_m0) of the reference model the law runs in (default the law's own fields).
+    a_m1, a_m0 = W_m if W_m is not None else (c.a_m1, c.a_m0)
+    P = certified.lyapunov_P(np.array([[0.0, 1.0], [-a_m0, -a_m1]]), certified.m(c.Q))
+    n = len(q)
+    tau, k_dot = np.zeros(n), []
+    for j in range(n):
+        k = xc[3 * j:3 * j + 3]
+        x, x_m = np.array([q[j], qd[j]]), np.array([sig["q_d"][j], sig["qd_d"][j]])
+        phi = np.array([q[j], qd[j], sig["r"][j]])
+        tau[j] = k @ phi
+        k_dot.append(-float(c.gamma) * phi * ((x - x_m) @ P @ certified.B_COMPANION))
+    return tau, np.concatenate(k_dot)
+
+
+LinearMRAC.certified_law = staticmethod(certified_law)
 
 
 class LinearLawSpec(Spec):

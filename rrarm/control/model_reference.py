@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from rrarm.model.spec_types import Number, Spec
+from rrarm.control import certified
 from rrarm.control.base import Controller
 
 
@@ -101,6 +102,38 @@ class Sum:
             tau, k = tau + tau_c, k + c.n_states
             dots.append(dot_c)
         return tau, ca.vertcat(*dots)
+
+
+# -- the certified laws (rrarm.control.certified) ------------------------------------------------------
+def certified_model_reference(c: ModelReference, t, q, qd, xc, sig):
+    # Fig. 3 / eq. 24: one W_m = b_m / (s^2 + a_m1 s + a_m0) per joint, driven by the command r:
+    #   xc = (y_m (n), yd_m (n), inner states),  ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r
+    #   the inner law tracks q_d = y_m, qd_d = yd_m, qdd_d = ydd_m (and still sees r);
+    #   xc_dot = (yd_m, ydd_m, inner's)
+    n, W = len(q), c.model
+    y, yd = xc[:n], xc[n:2 * n]
+    ydd = certified.reference_model_ydd(float(W.a_m1), float(W.a_m0), float(W.b_m), y, yd, sig["r"])
+    inner_sig = {**sig, "q_d": y, "qd_d": yd, "qdd_d": ydd}
+    tau, inner_dot = certified.call(certified.law_of(c.inner), c.inner, t, q, qd, xc[2 * n:], inner_sig,
+                                    W_m=(float(W.a_m1), float(W.a_m0)))
+    return tau, np.concatenate([yd, ydd, np.asarray(inner_dot, float).ravel()])
+
+
+def certified_sum(c: Sum, t, q, qd, xc, sig, W_m=None):
+    # hybrid (VII.B, Fig. 8), certificates hybrid_adaptive_pid / hybrid_linear_mrac_pid:
+    #   tau = tau_law + u_pid, the parts' states stacked in order; the same references for all
+    tau, dots, k = np.zeros(len(q)), [], 0
+    for part in c.parts:
+        tau_p, dot_p = certified.call(certified.law_of(part), part, t, q, qd, xc[k:k + part.n_states], sig, W_m=W_m)
+        tau, k = tau + tau_p, k + part.n_states
+        dots.append(np.asarray(dot_p, float).ravel())
+    if k != len(xc):
+        raise ValueError(f"the parts' states add up to {k}, the sum has {len(xc)}")
+    return tau, np.concatenate(dots)
+
+
+ModelReference.certified_law = staticmethod(certified_model_reference)
+Sum.certified_law = staticmethod(certified_sum)
 
 
 # -- the scenario side: mrac, pid and hybrid share the reference model ---------------------------

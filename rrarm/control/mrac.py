@@ -10,8 +10,8 @@ from pydantic import Field
 from rrarm.model.spec_robot import default_robot
 from rrarm.control.adaptive import EVENT_NOTE, AdaptiveLawSpec, SlotineLi
 from rrarm.control.linear_mrac import LinearLawSpec, LinearMRAC
-from rrarm.control.model_reference import ModelReference, ModelReferenceSpec
-from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
+from rrarm.control.model_reference import ModelReference, ModelReferenceSpec, certified_model_reference
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 
 
 class MRACSpec(ModelReferenceSpec):
@@ -19,33 +19,37 @@ class MRACSpec(ModelReferenceSpec):
     adaptive: AdaptiveLawSpec = Field(default_factory=AdaptiveLawSpec, description="law on an arm plant")
     linear: LinearLawSpec = Field(default_factory=LinearLawSpec, description="law on plant linear")
 
-    def law(self, plant_kind, robot=None):
+    def law(self, plant, robot=None):
+        """The Slotine-Li law on a robot plant, the state-feedback law of eq. 25 on another (linear)."""
         robot = robot or default_robot()
-        if plant_kind == "linear":
+        if not plant.robot:
             return self.linear.build(self.reference_model, robot.n)
         return self.adaptive.build(robot)
 
-    def build(self, plant_kind, robot=None):
-        return self.wrap(self.law(plant_kind, robot))
+    def build(self, plant, robot=None):
+        return self.wrap(self.law(plant, robot))
 
 
 def check_law_for_plant(spec, scenario, label: str) -> None:
-    """`adaptive:` is the law on an arm plant, `linear:` the law on the linear plant."""
-    plant = scenario.plant.kind
-    if plant == "linear" and "adaptive" in spec.model_fields_set:
-        raise ValueError(f"{label}.adaptive: is the law for plant rr_arm; use 'linear'")
-    if plant == "arm" and "linear" in spec.model_fields_set:
-        raise ValueError(f"{label}.linear: is the law for plant linear; use 'adaptive'")
+    """`adaptive:` is the law on a robot plant, `linear:` the law on the linear plant."""
+    plant = scenario.plant_entry
+    if not plant.robot and "adaptive" in spec.model_fields_set:
+        raise ValueError(f"{label}.adaptive: is the law for a robot plant (arm); plant {plant.name} takes 'linear'")
+    if plant.robot and "linear" in spec.model_fields_set:
+        raise ValueError(f"{label}.linear: is the law for plant linear; plant {plant.name} takes 'adaptive'")
 
 
-def certificate(c, plant_kind) -> Certificate | None:
+def certificate(c, plant) -> Certificate:
     if isinstance(c, LinearMRAC):
-        return Certificate("linear_mrac", extra=("hyperstability_mrac",))
+        return Certificate("linear_mrac")
     if isinstance(c, SlotineLi):
         return Certificate("adaptive_joint_space" if c.friction else "adaptive_joint_space_no_friction",
                            event_notes=(EVENT_NOTE,))
-    return None
+    return Certificate(title=f"mrac around a {type(c).__name__}")
 
 
-register_controller(ControllerEntry("mrac", ModelReference, MRACSpec, plants=("arm", "linear"), references=PULSES,
-                                    certificate=certificate, check=check_law_for_plant, examples=lambda n, plant: [{}]))
+register_controller(ControllerEntry("mrac", ModelReference, MRACSpec, space="joint", consumes=("r",),
+                                    plant_spaces=("joint",), needs_robot=False, certificate=certificate,
+                                    certified_law=certified_model_reference, exportable=True,
+                                    check=check_law_for_plant, examples=lambda n, plant: [{}],
+                                    comparison_role="mrac"))

@@ -68,6 +68,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import ClassVar, Literal, Union
 
 import casadi as ca
@@ -77,7 +78,8 @@ from pydantic import Field, field_validator
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Elbow, Gain, Number, Spec
 from rrarm.model.workspace import check_task_path_of, sample_path
-from rrarm.control.base import ModelBelief, check_shape, gain_matrix, robot_functions
+from rrarm.control import certified
+from rrarm.control.base import ModelBelief, as_ca, check_shape, gain_matrix, robot_functions
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.pose import pose_coordinates, rotation_matrix
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
@@ -96,6 +98,10 @@ class OperationalSpace(ModelBelief):
     phi_d: float | None = None   # desired last-link angle [rad] when the task has orientation
     orientation_d: tuple | None = None   # desired tip orientation (rotation vector [rad]) when the task is the pose
     name: ClassVar[str] = "opspace"
+    parametric: ClassVar[bool] = True    # gains, theta_hat0, the belief's p, damping, phi_d may be symbols
+    # R_d is the rotation matrix of orientation_d (NumPy, rrarm.model.rotations): the twin gets it as
+    # numbers of its own (rrarm.sim.twin).
+    derived_inputs: ClassVar[tuple] = ("R_d",)
 
     def __post_init__(self):
         robot = self.robot
@@ -119,7 +125,7 @@ class OperationalSpace(ModelBelief):
 
     @property
     def n_states(self) -> int:
-        return len(self.theta_hat0)
+        return self.theta_hat0.shape[0]        # a column of symbols on the twin
 
     def initial_state(self):
         return np.asarray(self.theta_hat0, float)
@@ -143,8 +149,8 @@ class OperationalSpace(ModelBelief):
         """(F, theta_hat_dot, aux): the task-space force of eq. 12's F and the adaptive law; aux
         holds J, x, xd, s (s_x), det_J, mu2, Yx."""
         task, robot = self.task, self.robot
-        p = ca.DM(robot.p)
-        lam = ca.DM(self.lam)
+        p = as_ca(robot.p)
+        lam = as_ca(self.lam)
         x, J, Jdot = task.x(q, p), task.J(q, p), task.Jdot(q, qd, p)
         xd = ca.mtimes(J, qd)
         xd_e = xd - xd_d
@@ -165,17 +171,17 @@ class OperationalSpace(ModelBelief):
         qrd = ca.mtimes(Jp, xrd)
         qrdd = ca.mtimes(Jp, xrdd - ca.mtimes(Jdot, qrd))
         Yx = ca.mtimes(Jp.T, robot_functions(robot).Y(q, qd, qrd, qrdd, p))
-        F = ca.mtimes(Yx, theta_hat) - ca.mtimes(ca.DM(self.K_D), s)
+        F = ca.mtimes(Yx, theta_hat) - ca.mtimes(as_ca(self.K_D), s)
         # Adaptation is held inside the band: there Y_x ~ |J#|^2 is large and the estimates would
         # be driven by an inertia the law does not model (see the module docstring).
-        theta_hat_dot = ca.if_else(mu2 > 0, ca.DM.zeros(self.n_states), -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Yx.T, s)))
+        theta_hat_dot = ca.if_else(mu2 > 0, ca.DM.zeros(self.n_states), -ca.mtimes(as_ca(self.Gamma), ca.mtimes(Yx.T, s)))
         return F, theta_hat_dot, {"J": J, "x": x, "xd": xd, "s": s, "det_J": det_J, "mu2": mu2, "Yx": Yx,
                                     "qrd": qrd, "qrdd": qrdd}
 
-    @property
-    def R_d(self) -> np.ndarray:
-        """The desired tip orientation as a rotation matrix (the pose task)."""
-        return rotation_matrix(self.orientation_d)
+    @cached_property
+    def R_d(self) -> np.ndarray | None:
+        """The desired tip orientation as a rotation matrix (the pose task; None otherwise)."""
+        return None if self.orientation_d is None else rotation_matrix(self.orientation_d)
 
     def law(self, t, q, qd, xc, ref):
         F, theta_hat_dot, aux = self.task_law(q, qd, xc, *self.task_reference(ref))
@@ -188,7 +194,7 @@ class OperationalSpace(ModelBelief):
     def desired_of_task(self, x_d, xd_d, xdd_d) -> dict:
         """The task reference and its joint-space image (module docstring)."""
         out = {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d}
-        task, p = self.task, ca.DM(self.robot.p)
+        task, p = self.task, as_ca(self.robot.p)
         q_d = task.inverse_kinematics(x_d, p, self.elbow)
         if q_d is None:                      # no closed form for this robot: not logged (docstring)
             nan = ca.DM.nan(self.n, 1) + 0 * x_d[0]
@@ -259,8 +265,16 @@ class OpSpaceSpec(TaskLawSpec):
         robot = robot_of(info)
         return sized(v, n_theta(robot, False), info, robot)
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         return OperationalSpace(**self.task_law_fields(robot or default_robot()), orientation_d=self.orientation_d)
+
+
+def task_coordinates(scenario, label: str) -> list:
+    """The names of the scenario robot's task coordinates; ValueError (naming `label`) without them."""
+    try:
+        return task_of(scenario.robot_model)["coordinates"]
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
 
 
 def check_task_path(spec, scenario, label: str) -> None:
@@ -268,15 +282,9 @@ def check_task_path(spec, scenario, label: str) -> None:
     plant.q0, and the desired task path against the workspace and its singular configurations,
     sampled densely over [0, t_final] (rrarm.model.workspace)."""
     robot = scenario.robot_model
-    try:
-        coordinates = task_of(robot)["coordinates"]
-    except ValueError as exc:
-        raise ValueError(f"{label}: {exc}") from None
+    coordinates = task_coordinates(scenario, label)
     if ("phi" in coordinates) != (spec.phi_d is not None):
         raise ValueError(f"{label}.{phi_d_problem(robot, coordinates)}")
-    if spec.type != "opspace" and "z" in coordinates:
-        raise ValueError(f"{label}.type: {spec.type} (a wall in the x-y plane) is planar; robot {robot.name}'s "
-                         f"task coordinates are {', '.join(coordinates)} (opspace only)")
     pose = "orientation" in task_of(robot)
     if pose != (getattr(spec, "orientation_d", None) is not None):
         raise ValueError(f"{label}.{orientation_d_problem(robot, pose)}")
@@ -286,7 +294,7 @@ def check_task_path(spec, scenario, label: str) -> None:
         raise ValueError(f"reference.center: robot {robot.name}'s tip position is ({', '.join(position)}): "
                          f"{len(position)} entries, got {len(center)}")
     try:
-        controller = spec.build(scenario.plant.kind, robot)
+        controller = spec.build(scenario.plant_entry, robot)
     except ValueError as exc:
         raise ValueError(f"{label}: {exc}") from None
     plant = scenario.build_plant()
@@ -297,8 +305,8 @@ def check_task_path(spec, scenario, label: str) -> None:
                          "(the other elbow branch)")
     reference, sim = scenario.reference.build(), scenario.simulation
     spacing = min(sim.output_dt, sim.t_final / 20000)
-    if scenario.reference.type == "circle":
-        spacing = min(spacing, abs(reference.period) / 2000)
+    for _, seconds, _ in getattr(reference, "time_scales", list)():    # 2000 samples per period at least
+        spacing = min(spacing, seconds / 2000)
     t, x = sample_path(lambda ts: controller.task_reference(reference.signals(ts))[0], sim.t_final, spacing)
     problem = check_task_path_of(plant.robot, task.info, t, x, plant.q0, spec.singularity.min_distance,
                                  law.damping.w0, R_d=law.R_d if law.orientation_d is not None else None)
@@ -320,7 +328,20 @@ def orientation_d_problem(robot, pose: bool) -> str:
     return f"orientation_d: robot {robot.name}'s task has no spatial orientation"
 
 
-register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, plants=("arm", "arm_wall"),
-                                    references=("circle",), task=True, check=check_task_path,
-                                    certificate=lambda c, plant: Certificate("adaptive_operational_space"),
+def certified_law(c: OperationalSpace, t, q, qd, xc, sig):
+    # certificate adaptive_operational_space: tau = J^T F (rrarm.control.certified.task_law), or the
+    # pose law on a 6-joint spatial robot (rrarm.control.certified.pose_law)
+    if c.orientation_d is not None:
+        return certified.pose_law(c, q, qd, xc, *(certified.m(sig[k]) for k in ("x_d", "xd_d", "xdd_d")))
+    F, theta_hat_dot, J = certified.task_law(c, q, qd, xc, *certified.task_reference(c, sig))
+    return J.T @ F, theta_hat_dot
+
+
+OperationalSpace.certified_law = staticmethod(certified_law)
+
+register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, space="task",
+                                    consumes=("x_d", "xd_d", "xdd_d"), plant_spaces=("joint", "task"),
+                                    needs_robot=True, check=check_task_path,
+                                    certificate=Certificate("adaptive_operational_space"),
+                                    certified_law=certified_law, exportable=True,
                                     examples=lambda n, plant: [{"phi_d": 0.5} if n == 3 else {}]))

@@ -23,6 +23,7 @@ from rrarm.model.spec_robot import belief, default_robot
 from rrarm.model.spec_types import Flag, Gain, Number, Spec
 from rrarm.control.base import (ModelBelief, Stateless, as_ca, gain_matrix, no_states, robot_functions,
                                 trajectory_desired)
+from rrarm.control import certified
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.specs import joint_gain, model_params
 
@@ -59,20 +60,24 @@ class PDSpec(Spec):
     _v = field_validator("model")(classmethod(model_params))
     _g = field_validator("K_P", "K_D")(classmethod(joint_gain))
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         robot = robot or default_robot()
         return PD(gain_matrix(self.K_P, robot.n, "K_P"), gain_matrix(self.K_D, robot.n, "K_D"),
                   self.gravity_compensation, belief(robot, self.model))
 
 
 def certified_law(c: PD, t, q, qd, xc, sig):
-    """pd_gravity_compensated / pd_uncompensated: tau = -K_P e - K_D qd (+ G(q))."""
-    tau = -c.K_P @ (q - sig["q_d"]) - c.K_D @ qd
-    return (tau + c.robot.G(q) if c.gravity_compensation else tau), np.zeros(0)
+    # eq. 1 (sign of docs/design.md §3), certificates pd_uncompensated / pd_gravity_compensated:
+    #   tau = -K_P e - K_D qd (+ G(q) with gravity compensation)
+    e, _ = certified.errors(q, qd, sig)
+    tau = -certified.m(c.K_P) @ e - certified.m(c.K_D) @ qd
+    return (tau + certified.robot(c).G(q) if c.gravity_compensation else tau), np.zeros(0)
 
+
+PD.certified_law = staticmethod(certified_law)
 
 register_controller(ControllerEntry(
-    "pd", PD, PDSpec, plants=("arm",),
+    "pd", PD, PDSpec, space="joint", consumes=("q_d",), plant_spaces=("joint",), needs_robot=True,
     certificate=lambda c, plant: Certificate("pd_gravity_compensated" if c.gravity_compensation else "pd_uncompensated"),
-    certified_law=certified_law, examples=lambda n, plant: [{"K_P": 100.0, "K_D": 20.0},
-                                                            {"K_P": 100.0, "K_D": 20.0, "gravity_compensation": True}]))
+    certified_law=certified_law, exportable=True,
+    examples=lambda n, plant: [{"K_P": 100.0, "K_D": 20.0}, {"K_P": 100.0, "K_D": 20.0, "gravity_compensation": True}]))

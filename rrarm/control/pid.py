@@ -22,9 +22,10 @@ from pydantic import Field, ValidationInfo, model_validator
 
 from rrarm.model.spec_robot import default_robot, robot_of
 from rrarm.model.spec_types import Number, Spec
+from rrarm.control import certified
 from rrarm.control.base import trajectory_desired
-from rrarm.control.model_reference import ModelReference, ModelReferenceSpec
-from rrarm.control.registry import PULSES, Certificate, ControllerEntry, register_controller
+from rrarm.control.model_reference import ModelReference, ModelReferenceSpec, certified_model_reference
+from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,26 @@ class PID:
     desired = staticmethod(trajectory_desired)
 
 
+def certified_law(c: PID, t, q, qd, xc, sig):
+    # eq. 27 with Table II's blocks: block q<i> on e_i = q_i - q_di, block qd<i> on edot_i = qd_i - qd_di,
+    # joint i's torque the sum of its two blocks; states per block (integrator, filter) in the order
+    # q1..qn, qd1..qdn (the state names pid_<block>_int, pid_<block>_filt)
+    n = len(q)
+    e, edot = certified.errors(q, qd, sig)
+    tau, xc_dot = np.zeros(n), []
+    for k, (name, x) in enumerate([(f"q{i + 1}", e[i]) for i in range(n)] +
+                                  [(f"qd{i + 1}", edot[i]) for i in range(n)]):
+        b = c.blocks[name]
+        u, z_int_dot, z_filt_dot = certified.pid_block(float(b.Kp), float(b.Ki), float(b.Kd), float(b.N),
+                                                       x, xc[2 * k], xc[2 * k + 1])
+        tau[k % n] += u
+        xc_dot += [z_int_dot, z_filt_dot]
+    return tau, np.array(xc_dot)
+
+
+PID.certified_law = staticmethod(certified_law)
+
+
 # -- the scenario side --------------------------------------------------------------------------
 class PIDBlockSpec(Spec):
     Kp: Number
@@ -141,24 +162,26 @@ class PIDGains(Spec):
 class PIDSpec(PIDGains, ModelReferenceSpec):
     type: Literal["pid"]
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         return self.wrap(self.pid(robot))
 
 
-def certificate(c, plant_kind) -> Certificate:
-    if plant_kind == "linear":
-        return Certificate(check="linear_pid_loop")
+def certificate(c, plant) -> Certificate:
+    if not plant.robot:                # the linear plant of eq. 25: its closed-loop poles
+        return Certificate("linear_pid_loop")
     return Certificate(title="PID on the nonlinear arm",
                        notes=("the paper gives no Lyapunov certificate for PID on the arm; "
                               "local stability by linearization is not checked",))
 
 
-def examples(n: int, plant_kind: str) -> list[dict]:
+def examples(n: int, plant) -> list[dict]:
     """Table II on 2 joints; on n joints one block of Table II's joint 1 for every block."""
     if n == 2:
         return [{}]
     return [{"gains": {b: dict(vars(TABLE_II[b[:-1] + "1"])) for b in block_names(n)}}]
 
 
-register_controller(ControllerEntry("pid", ModelReference, PIDSpec, plants=("arm", "linear"), references=PULSES,
-                                    certificate=certificate, examples=examples))
+register_controller(ControllerEntry("pid", ModelReference, PIDSpec, space="joint", consumes=("r",),
+                                    plant_spaces=("joint",), needs_robot=False, certificate=certificate,
+                                    certified_law=certified_model_reference, exportable=True, examples=examples,
+                                    comparison_role="pid"))

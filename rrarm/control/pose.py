@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from rrarm.control.base import as_ca
 from rrarm.model.rotations import rotation_matrix, rotation_vector  # noqa: F401  (the law's API)
 
 ETA_FLOOR = 1e-9       # eta -> 0 is a 180-degree error, where e_o is not defined: kept finite there
@@ -53,7 +54,7 @@ def skew(a):
 
 def orientation_error(R, R_d):
     """(e_o, eta): the vector part and the scalar part (>= 0) of the quaternion of R R_d^T."""
-    R_e = ca.mtimes(R, ca.DM(R_d).T)
+    R_e = ca.mtimes(R, as_ca(R_d).T)          # R_d: numbers, or symbols in the compiled loop
     eta = 0.5 * ca.sqrt(ca.fmax(1 + ca.trace(R_e), 0))
     W = R_e - R_e.T
     e_o = ca.vertcat(W[2, 1], W[0, 2], W[1, 0]) / (4 * ca.fmax(eta, ETA_FLOOR))

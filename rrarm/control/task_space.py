@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import casadi as ca
 
@@ -33,6 +34,7 @@ class SingularityDamping:
     w0: float = 0.2        # rr, planar3: |sin q2| < 0.2, q2 within 11.5 deg of 0 or pi
     mu_max: float = 0.03   # damping at the singularity (the smallest singular value of the paper's
                            # arm's J is ~0.03 m at |sin q2| = 0.1)
+    parametric: ClassVar[bool] = True      # w0 and mu_max may be symbols (rrarm.sim.twin)
 
     def __post_init__(self):
         if not (0 < self.w0 <= 1):

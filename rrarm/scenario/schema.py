@@ -145,12 +145,12 @@ class Scenario(Spec):
         for key, c in self.controllers_spec().items():
             label = "controller" if key == "controller" else f"compare.{key}"
             entry = controllers()[c.type]
-            reason = refuse_on(self.robot_model, c.type) if entry.task else None
+            reason = refuse_on(self.robot_model, c.type) if entry.space == "task" else None
             if reason:
                 raise ValueError(f"{label}.type: {reason}")
             self._check_kinds(label, c, entry)
             try:
-                c.build(self.plant.kind, self.robot_model)
+                c.build(self.plant_entry, self.robot_model)
             except ValueError as exc:
                 raise ValueError(f"{label}: {exc}") from None
         limits.check_scenario_memory(self, (info.context or {}).get("max_memory_mb", limits.MAX_MEMORY_MB))
@@ -160,7 +160,7 @@ class Scenario(Spec):
         if self.expect.horizon is not None and self.expect.horizon > self.simulation.t_final:
             raise ValueError(f"expect.horizon: {self.expect.horizon} is longer than t_final {self.simulation.t_final}")
         for ev in self.events:
-            if not plants()[self.plant.kind].payload:
+            if not self.plant_entry.payload:
                 kinds = [t for e in plants().values() if e.payload for t in e.types]
                 raise ValueError(f"events: payload events need an arm plant ({_or(kinds)})")
             try:
@@ -175,25 +175,26 @@ class Scenario(Spec):
         return self
 
     def _check_kinds(self, label: str, c, entry) -> None:
-        """The controller's entry against the plant's and the reference's (rrarm.control.registry,
-        rrarm.sim.registry): task-space references and plants need a task-space controller, the
-        controller names the reference and plant kinds it runs with; then the entry's own checks
-        (force: wall_x and y_d; opspace and force: the desired path against the workspace)."""
-        ref, plant = self.reference.type, self.plant.kind
-        if not entry.task:
-            if references()[ref].task:
-                users = [k for k, e in controllers().items() if ref in e.references]
-                raise ValueError(f"{label}: type {c.type} tracks joint-space references; a {ref} reference needs "
-                                 f"controller type {' or '.join(users)}")
-            if plants()[plant].task:
-                users = [k for k, e in controllers().items() if e.task and plant in e.plants]
-                raise ValueError(f"{label}: type {c.type} does not run on plant {plant}; use {' or '.join(users)}")
-        if ref not in entry.references:
-            raise ValueError(f"{label}: type {c.type} needs a {' or '.join(entry.references)} reference, got {ref}")
-        if plant not in entry.plants:
-            if not entry.task and tuple(entry.plants) == ("arm",):
-                raise ValueError(f"{label}: type {c.type} runs on the rr_arm plant only")
-            raise ValueError(f"{label}: type {c.type} runs on plant {' or '.join(entry.plants)}, got {plant}")
+        """The controller's entry against the plant's and the reference's, by the properties they
+        declare (rrarm.control.registry, rrarm.sim.registry): the reference's space and signals, the
+        plant's space and whether it is the robot; then the entry's own checks (force: wall_x and
+        y_d; opspace and force: the desired path against the workspace)."""
+        ref, plant = references()[self.reference.type], self.plant_entry
+        joint = entry.space == "joint"         # a joint-space law is told which controllers the others need
+        if joint and ref.space != entry.space:
+            users = [k for k, e in controllers().items() if e.tracks(ref)]
+            raise ValueError(f"{label}: type {c.type} tracks {entry.space}-space references; a {ref.name} reference "
+                             f"needs controller type {_or(users) or f'of the {ref.space} space'}")
+        if not entry.tracks(ref):
+            known = [k for k, e in references().items() if entry.tracks(e)]
+            raise ValueError(f"{label}: type {c.type} needs a {_or(known)} reference, got {ref.name}")
+        if not entry.runs_on(plant):
+            if joint and plant.space not in entry.plant_spaces:
+                users = [k for k, e in controllers().items() if e.runs_on(plant)]
+                if users:
+                    raise ValueError(f"{label}: type {c.type} does not run on plant {plant.name}; use {_or(users)}")
+            known = [e.types[0] for e in plants().values() if entry.runs_on(e)]
+            raise ValueError(f"{label}: type {c.type} runs on plant {_or(known)}, got {plant.name}")
         if entry.check is not None:
             entry.check(c, self, label)
 
@@ -214,7 +215,12 @@ class Scenario(Spec):
         return self.reference.build()
 
     def build_controllers(self) -> dict:
-        return {k: c.build(self.plant.kind, self.robot_model) for k, c in self.controllers_spec().items()}
+        return {k: c.build(self.plant_entry, self.robot_model) for k, c in self.controllers_spec().items()}
+
+    @property
+    def plant_entry(self):
+        """The plant's registry entry (rrarm.sim.registry.PlantEntry: its space, whether it is the robot)."""
+        return plants()[self.plant.kind]
 
     def events_for(self, plant) -> tuple:
         """Payload events as parameter changes of the plant (cumulative: two grasps add up)."""

@@ -3,8 +3,8 @@ compiled closed loop (not baked in), so a payload grasped mid-run changes them w
 
 Every plant declares its layout instead of the simulator guessing it from shapes: ``n`` (the
 joints, i.e. the size of q, qd and of the input), ``n_states``, ``state_names()``, ``outputs(x)``
-(q, qd measured by the controller), ``parameter_vector()`` (p) and ``kind``; an arm plant also its
-``robot`` (the truth, a rrarm.Robot)."""
+(q, qd measured by the controller), ``parameter_vector()`` (p) and ``kind``, and ``parameter_names()`` (of p,
+for the results' meta); an arm plant also its ``robot`` (the truth, a rrarm.Robot)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -20,7 +20,7 @@ from rrarm.model.robot import with_payload
 from rrarm.model.spec_robot import belief, check_params, default_robot, robot_of, rr_params, vector
 from rrarm.model.spec_types import Number, Pair, Spec, Vector
 from rrarm.model.symbolic import functions
-from rrarm.sim.registry import PlantEntry, register_plant
+from rrarm.sim.registry import Inputs, PlantEntry, register_plant
 
 
 def _initial(name: str, value, n: int) -> tuple:
@@ -82,6 +82,10 @@ class ArmPlant(JointStates):
     def parameter_vector(self) -> np.ndarray:
         return self.robot.p
 
+    def parameter_names(self) -> list[str]:
+        """The names of the entries of p (the robot's parameter names)."""
+        return list(self.robot.parameter_names)
+
     def payload_vector(self, p, mass: float) -> np.ndarray:
         """The parameter vector after a point mass is grasped at the last link's tip, from p."""
         names = self.robot.parameter_names
@@ -113,6 +117,9 @@ class LinearPlant(JointStates):
 
     def parameter_vector(self) -> np.ndarray:
         return np.array([self.a1, self.a0, self.b] * self.n, float)
+
+    def parameter_names(self) -> list[str]:
+        return [f"{k}_{j + 1}" for j in range(self.n) for k in ("a1", "a0", "b")]
 
     def dynamics(self, x, u, p):
         n = self.n
@@ -151,6 +158,10 @@ class MassSpringPlant(JointStates):
 
     def parameter_vector(self) -> np.ndarray:
         return np.array([self.m, self.k_e], float)
+
+    @staticmethod
+    def parameter_names() -> list[str]:
+        return ["m", "k_e"]
 
     @staticmethod
     def dynamics(x, f, p):
@@ -302,9 +313,18 @@ class ArmWallPlantSpec(ArmPlantSpec):
 # Tip 2 cm before the wall x = 1.1 m at height 0.3 m (rr), and with the last link at phi = 0.2 rad (planar3).
 WALL_EXAMPLE_Q0 = {2: [-0.1914, 1.5644], 3: [-0.5989, 2.4691, -1.6702]}
 
-register_plant(PlantEntry("arm", ArmPlant, ArmPlantSpec, types=("arm", "rr_arm"), payload=True, example=lambda n: {}))
-register_plant(PlantEntry("linear", LinearPlant, LinearPlantSpec, example=lambda n: {}))
-register_plant(PlantEntry("mass_spring", MassSpringPlant, MassSpringPlantSpec, task=True,
-                          example=lambda n: {"m": 2.0, "k_e": 1000.0}))
-register_plant(PlantEntry("arm_wall", ArmOnWallPlant, ArmWallPlantSpec, types=("arm_wall", "rr_arm_wall"), task=True,
-                          payload=True, example=lambda n: {"wall_x": 1.1, "k_e": 5000.0, "q0": WALL_EXAMPLE_Q0[n]}))
+ARM_INPUTS = Inputs(z0=("q0", "qd0"), p=("params",))     # the truth's numbers are p (forward_dynamics(q, qd, tau, p))
+
+register_plant(PlantEntry("arm", ArmPlant, ArmPlantSpec, space="joint", robot=True, inputs=ARM_INPUTS,
+                          types=("arm", "rr_arm"), payload=True, example=lambda n: {}))
+register_plant(PlantEntry("linear", LinearPlant, LinearPlantSpec, space="joint", robot=False,
+                          inputs=Inputs(z0=("q0", "qd0"), p=("a1", "a0", "b")), example=lambda n: {}))
+# k_e is not an input: the logged and measured contact force read the field (k_e x), not p.
+register_plant(PlantEntry("mass_spring", MassSpringPlant, MassSpringPlantSpec, space="task", robot=False,
+                          inputs=Inputs(z0=("x0", "xd0"), p=("m",)), example=lambda n: {"m": 2.0, "k_e": 1000.0}))
+# The truth is not an input here: the logged contact force reads its lengths (fk with robot.p, in the graph),
+# so a truth of other numbers is another structure; wall_x and k_e are constants of the graph too.
+register_plant(PlantEntry("arm_wall", ArmOnWallPlant, ArmWallPlantSpec, space="task", robot=True,
+                          inputs=Inputs(z0=("q0", "qd0")),
+                          types=("arm_wall", "rr_arm_wall"), payload=True,
+                          example=lambda n: {"wall_x": 1.1, "k_e": 5000.0, "q0": WALL_EXAMPLE_Q0[n]}))

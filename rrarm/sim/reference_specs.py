@@ -12,7 +12,7 @@ from rrarm.model.spec_types import Number, Pair, Spec, Vector
 from rrarm.model.spec_robot import robot_of, vector
 from rrarm.sim.references import (Circle, ForceProfile, ForceRamp, ForceSine, ForceStep, Pulse, PulseTrains,
                                   Setpoint, Sinusoid)
-from rrarm.sim.registry import ReferenceEntry, register_reference
+from rrarm.sim.registry import Bound, ReferenceEntry, register_reference
 
 EQ23 = {"amplitude": (0.4, -0.5), "omega": (0.4 * math.pi, 0.5 * math.pi)}
 MAX_JOINTS = 12          # derive/description.py: at most 12 links
@@ -165,17 +165,31 @@ class ForceProfileSpec(Spec):
         return ForceProfile(self.initial, segs, self.y_d)
 
 
-def _pulses(n: int, plant_kind: str) -> dict:
+def _pulses(n: int, plant) -> dict:
     return {f"r{i + 1}": {"high": 12.5, "period": 10.0, "width": 5.0} for i in range(n)}
 
 
-register_reference(ReferenceEntry("sinusoid", Sinusoid, SinusoidSpec, example=lambda n, plant: {} if n == 2 else {
-    "amplitude": [0.4 / (i + 1) for i in range(n)], "omega": [1.0 + 0.5 * i for i in range(n)]}))
-register_reference(ReferenceEntry("setpoint", Setpoint, SetpointSpec, example=lambda n, plant: {"q_d": [0.1] * n}))
-register_reference(ReferenceEntry("pulses", PulseTrains, PulsesSpec, example=_pulses))
-register_reference(ReferenceEntry("circle", Circle, CircleSpec, task=True,
-                                  example=lambda n, plant: {"center": [0.8, 0.2], "radius": 0.25, "period": 4.0}))
-register_reference(ReferenceEntry("force_profile", ForceProfile, ForceProfileSpec, task=True,
-                                  tags=("step", "ramp", "sine"), example=lambda n, plant: {
-                                      "segments": [{"type": "step", "time": 0.05, "value": 10.0}],
-                                      **({"y_d": 0.3} if plant == "arm_wall" else {})}))
+TRAJECTORY = ("q_d", "qd_d", "qdd_d")
+PATH = ("x_d", "xd_d", "xdd_d")
+FORCE = ("f_d", "fd_d", "fdd_d")
+
+register_reference(ReferenceEntry(
+    "sinusoid", Sinusoid, SinusoidSpec, space="joint", signals=TRAJECTORY,
+    bounded=Bound("abs(amplitude) * (1, abs(omega), omega**2)"),
+    example=lambda n, plant: {} if n == 2 else {"amplitude": [0.4 / (i + 1) for i in range(n)],
+                                                "omega": [1.0 + 0.5 * i for i in range(n)]}))
+register_reference(ReferenceEntry("setpoint", Setpoint, SetpointSpec, space="joint", signals=TRAJECTORY,
+                                  bounded=Bound("(abs(q_d), 0 * q_d, 0 * q_d)"),
+                                  example=lambda n, plant: {"q_d": [0.1] * n}))
+# The command r of a reference model W_m (mrac, pid, hybrid): the levels of the trains bound it.
+register_reference(ReferenceEntry("pulses", PulseTrains, PulsesSpec, space="joint", signals=("r",),
+                                  bounded=Bound("max(abs(trains.low), abs(trains.high))"), example=_pulses))
+register_reference(ReferenceEntry(
+    "circle", Circle, CircleSpec, space="task", signals=PATH,
+    bounded=Bound("(abs(center) + radius, 2 * pi * radius / abs(period), radius * (2 * pi / period)**2)"),
+    example=lambda n, plant: {"center": [0.8, 0.2], "radius": 0.25, "period": 4.0}))
+# y_d (the height along a wall) is a constant when given; the force signals are bounded by peaks.
+register_reference(ReferenceEntry(
+    "force_profile", ForceProfile, ForceProfileSpec, space="task", signals=FORCE, bounded=Bound("peaks"),
+    tags=("step", "ramp", "sine"), example=lambda n, plant: {
+        "segments": [{"type": "step", "time": 0.05, "value": 10.0}], **({"y_d": 0.3} if plant.robot else {})}))

@@ -1,6 +1,8 @@
 """Reference signals as CasADi expressions of time t.  signals(t) returns a dict with
 q_d, qd_d, qdd_d (desired trajectories) and/or r (command into a reference model).  The
-joint-space ones have one entry per joint (``n``); the task-space and force ones are the RR arm's."""
+joint-space ones have one entry per joint (``n``); the task-space and force ones are the RR arm's.
+Every class opts in to the one compiled loop per structure (``parametric = True``, rrarm.sim.twin):
+its numbers may be CasADi symbols, so the signals are built with CasADi operations only."""
 from __future__ import annotations
 
 import math
@@ -167,6 +169,7 @@ class ForceStep:
 
     time: float
     value: float
+    parametric = True
 
 
 @dataclass(frozen=True)
@@ -176,6 +179,7 @@ class ForceRamp:
     start: float
     end: float
     value: float
+    parametric = True
 
 
 @dataclass(frozen=True)
@@ -189,9 +193,11 @@ class ForceSine:
     end: float
     amplitude: float
     period: float
+    parametric = True
 
-    def level_after(self, level: float) -> float:
-        return level + self.amplitude * math.sin(math.pi * (self.end - self.start) / self.period) ** 2
+    def level_after(self, level, sin=math.sin):
+        """The level at `end` (sin: ca.sin on symbols, the fields of a twin in the compiled loop)."""
+        return level + self.amplitude * sin(math.pi * (self.end - self.start) / self.period) ** 2
 
 
 @dataclass(frozen=True)
@@ -204,6 +210,7 @@ class ForceProfile:
     initial: float = 0.0
     segments: tuple = ()
     y_d: float | None = None
+    parametric = True        # levels, times and periods may be symbols (rrarm.sim.twin)
 
     def __post_init__(self):
         last = -math.inf
@@ -221,6 +228,28 @@ class ForceProfile:
     def time_scales(self) -> list:
         return [(f"segments.{i}.period", seg.period, "period") for i, seg in enumerate(self.segments)
                 if isinstance(seg, ForceSine)]
+
+    @property
+    def peaks(self) -> tuple:
+        """(sup |f_d|, sup |fd_d|, sup |fdd_d|) over all t: the levels the steps and ramps reach and a
+        sine's level + [0, amplitude]; a ramp's slope and a sine's A w / 2; a sine's A w^2 / 2
+        (w = 2 pi / period).  The bound rrarm-verify reads (rrarm.sim.reference_specs)."""
+        level = self.initial
+        f, fd, fdd = [abs(level)], [0.0], [0.0]
+        for seg in self.segments:
+            if isinstance(seg, ForceStep):
+                level = seg.value
+            elif isinstance(seg, ForceRamp):
+                fd.append(abs(seg.value - level) / (seg.end - seg.start))
+                level = seg.value
+            else:
+                w = 2 * math.pi / seg.period
+                f.append(abs(level + seg.amplitude))
+                fd.append(abs(seg.amplitude) / 2 * w)
+                fdd.append(abs(seg.amplitude) / 2 * w**2)
+                level = seg.level_after(level)
+            f.append(abs(level))
+        return max(f), max(fd), max(fdd)
 
     def signals(self, t) -> dict:
         f, fd, fdd = self.initial + 0 * t, 0 * t, 0 * t
@@ -240,7 +269,7 @@ class ForceProfile:
                 # level + A sin^2(w/2 (t - start)) = level + A/2 (1 - cos(w (t - start))), w = 2 pi / period
                 w = 2 * np.pi / seg.period
                 ph = w * (t - seg.start)
-                after = seg.level_after(level)
+                after = seg.level_after(level, ca.sin)
                 f = ca.if_else(t >= seg.end, after, ca.if_else(inside, level + seg.amplitude / 2 * (1 - ca.cos(ph)), f))
                 fd = ca.if_else(inside, seg.amplitude / 2 * w * ca.sin(ph), fd)
                 fdd = ca.if_else(inside, seg.amplitude / 2 * w**2 * ca.cos(ph), fdd)

@@ -50,6 +50,8 @@ class SimResult:
             k += size
         extra = {k: named.pop(k) for k in getattr(loop, "extra_signal_names", ())}
         meta = {"dt": loop.dt, "plant": loop.plant.kind, "controller": type(loop.controller).__name__, "n": n}
+        if hasattr(loop.plant, "parameter_names"):       # what the columns of p are (m, k_e of a mass on a spring)
+            meta["parameter_names"] = list(loop.plant.parameter_names())
         robot = getattr(loop.plant, "robot", None)
         if robot is not None:
             # The truth's robot (folder as text): the analysis layer's true theta and base parameters.

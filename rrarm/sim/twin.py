@@ -209,40 +209,29 @@ def describe_exact(obj) -> tuple:
 
 
 # -- plants ----------------------------------------------------------------------------------------
-def _plant_inputs() -> dict:
-    """The fields of each shipped plant that reach the loop only through the initial state z0 or
-    the parameter input p (rrarm/sim/plants.py: dynamics(x, tau, p) reads p, not the fields; the
-    q0/qd0/x0/xd0 only build initial_state()).  Every other field is in the key exactly, e.g. the
-    mass-spring k_e, which its logged and measured contact force read directly."""
-    from rrarm.sim.plants import ArmOnWallPlant, ArmPlant, LinearPlant, MassSpringPlant
-    return {ArmPlant: ("q0", "qd0"), LinearPlant: ("q0", "qd0", "a1", "a0", "b"),
-            MassSpringPlant: ("x0", "xd0", "m"), ArmOnWallPlant: ("q0", "qd0")}
-
-
-_PLANT_INPUTS: dict = {}
-
-
 def plant_key(plant) -> tuple:
-    """(key, modules) of a plant: its class and every field but those passed in through z0 and
-    p; an ArmPlant's truth only by its robot's identity (its numbers are p)."""
-    from rrarm.sim.plants import ArmPlant
-    if not _PLANT_INPUTS:
-        _PLANT_INPUTS.update(_plant_inputs())
+    """(key, modules) of a plant: its class and every field but those its registry entry declares
+    as inputs through z0 and p (rrarm.sim.registry.PlantEntry.inputs); a belief Robot among p only
+    by its robot's identity (its numbers are p).  A plant no entry declares is in the key whole."""
+    from rrarm.sim.registry import plant_entry_of
     cls = type(plant)
     walk = _Walk()
     walk._module(cls)
-    skip = _PLANT_INPUTS.get(cls, ())
     if not dataclasses.is_dataclass(plant):
         raise Unkeyable(f"a plant {cls.__name__}")
+    entry = plant_entry_of(plant)
+    inputs = entry.inputs if entry is not None else None
     parts = []
     for f in dataclasses.fields(plant):
-        if f.name in skip:
-            continue
         value = getattr(plant, f.name)
-        if cls is ArmPlant and f.name == "params":
-            parts.append((f.name, robot_key(plant.robot)))
-        else:
-            parts.append((f.name, exact(value)))
+        if inputs is not None and f.name in inputs.z0:
+            continue
+        if inputs is not None and f.name in inputs.p:
+            robot = _as_robot(value)
+            if robot is not None:
+                parts.append((f.name, robot_key(robot)))
+            continue
+        parts.append((f.name, exact(value)))
     return (qualname(cls), tuple(parts)), walk.modules
 
 

@@ -1,10 +1,10 @@
 """The Lyapunov certificates as data: generated/rr/certificates.json, proved by
 derive/certificates/ (the runtime never imports sympy), checked against the manifest before it is
 read; the result records of a check (ConditionCheck, CertificateCheck); and the small evaluator of
-the records' expressions and requirements."""
+the records' requirements (their expressions: rrarm.model.expressions).  Which certificate a
+controller names, and the lemmas it rests on: rrarm.stability.certificate_registry."""
 from __future__ import annotations
 
-import ast
 import hashlib
 import json
 import math
@@ -13,6 +13,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from rrarm.model import expressions
 
 FILENAME = "certificates.json"
 FORMAT = 1
@@ -132,37 +134,7 @@ class CertificateCheck:
 
 
 # -- numbers for the conditions ---------------------------------------------------------------------
-_FUNCS = {"sqrt": math.sqrt, "abs": abs}
-
-
-def evaluate(text: str, names: dict):
-    """A small arithmetic evaluator for the records' expressions ("K_D + D", "-lam",
-    "g*sqrt((L1*m2 + lc1*m1)**2 + ...)"): names, numbers, + - * / **, sqrt, abs."""
-    def ev(node):
-        if isinstance(node, ast.Expression):
-            return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-            return node.value
-        if isinstance(node, ast.Name):
-            if node.id not in names:
-                raise KeyError(node.id)
-            return names[node.id]
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            v = ev(node.operand)
-            return -v if isinstance(node.op, ast.USub) else v
-        if isinstance(node, ast.BinOp):
-            a, b = ev(node.left), ev(node.right)
-            ops = {ast.Add: lambda: a + b, ast.Sub: lambda: a - b, ast.Mult: lambda: a * b,
-                   ast.Div: lambda: a / b, ast.Pow: lambda: a ** b}
-            for op, f in ops.items():
-                if isinstance(node.op, op):
-                    return f()
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS:
-            return _FUNCS[node.func.id](*(ev(a) for a in node.args))
-        raise ValueError(f"unsupported expression {ast.dump(node)}")
-    import re
-    text = re.sub(r"\blambda\b", "lam", text)          # a Python keyword; the records' lambda is lam
-    return ev(ast.parse(text, mode="eval"))
+evaluate = expressions.evaluate       # the records' expressions ("K_D + D", "-lam", "g*sqrt(...)")
 
 
 def _fmt(x) -> str:
@@ -247,59 +219,3 @@ def _requirement_met(requirement: str, M, bound=None) -> tuple[bool, str]:
         lam = _eigs_sym(M)
         return bool(lam.min() > bound), f"min eig {_fmt(lam.min())} vs bound {_fmt(bound)}"
     raise ValueError(f"unknown requirement {requirement!r}")
-
-
-
-
-# -- robots other than rr: the lemmas a certificate rests on ----------------------------------------------
-# The certificates are proved symbolically on rr's derivation (generated/rr/certificates.json).  Their
-# joint-space arguments use only these identities of the model, which derive proves per robot and
-# records in its manifest (derive/lemmas.py): so a certificate applies to another robot exactly when
-# its lemmas hold there.
-#   V = 1/2 s^T H s (+ ...), Vdot: the C term cancels by skew-symmetry of Hdot - 2C (docs/design.md §3);
-#   the adaptive error dynamics H sdot + (C + D + K_D) s = Y theta_tilde need Y theta = H qrdd + C qrd + G
-#   (paper eq. 21), with D qrd when friction is in theta.
-LEMMAS = {
-    "pd_uncompensated": ("inertia_symmetric", "skew_symmetry"),
-    "pd_gravity_compensated": ("inertia_symmetric", "skew_symmetry"),
-    "computed_torque": (),
-    "adaptive_joint_space_no_friction": ("regressor_identity", "skew_symmetry"),
-    "adaptive_joint_space": ("regressor_identity_friction", "skew_symmetry"),
-    "hybrid_adaptive_pid": ("regressor_identity", "skew_symmetry"),
-    # Operational space (docs/design.md §6): with a square, invertible task Jacobian J, M_x = J^-T H J^-1,
-    # V_x = J^-T (C - H J^-1 Jdot) J^-1 and Y_x = J^-T Y(q, qd, J^-1 xrd, J^-1 (xrdd - Jdot J^-1 xrd)) make
-    # Y_x theta = M_x xrdd + V_x xrd + G_x follow from eq. 21, M_x = M_x^T from H = H^T, and Mdot_x - 2 V_x =
-    # J^-T (Hdot - 2C) J^-1 + (A - A^T) skew from Hdot - 2C skew (derive/opspace.py proves this algebra on rr).
-    "adaptive_operational_space": ("regressor_identity", "skew_symmetry", "inertia_symmetric"),
-    "adaptive_force_wall": ("regressor_identity", "skew_symmetry", "inertia_symmetric"),
-}
-_LEMMA_TEXT = {"regressor_identity": "Y theta = H qrdd + C qrd + G (eq. 21)",
-               "regressor_identity_friction": "Y_f theta_f = H qrdd + C qrd + G + D qrd",
-               "skew_symmetry": "Hdot - 2C skew-symmetric", "inertia_symmetric": "H = H^T"}
-
-
-def lemma_conditions(name: str, robot, friction: bool = False) -> list[ConditionCheck]:
-    """The lemmas certificate `name` needs, as conditions on `robot` (none for rr, where the
-    certificate itself was derived).  A lemma the manifest does not record is not proved."""
-    if robot is None or robot.name == "rr":
-        return []
-    needed = list(LEMMAS.get(name, ()))
-    if name == "hybrid_adaptive_pid" and friction:
-        needed[0] = "regressor_identity_friction"
-    recorded = robot.manifest.get("lemmas")
-    out = []
-    for lemma in needed:
-        why = (f"the certificate is proved for rr; on robot {robot.name} it rests on this identity of the "
-               "model (derive/lemmas.py)")
-        if recorded is None or lemma not in recorded:
-            value, met = f"not proved: {robot.name}'s manifest records no lemma {lemma!r} (run `make derive`)", False
-        else:
-            met = bool(recorded[lemma])
-            value = f"proved by derive for {robot.name}" if met else f"refuted by derive for {robot.name}"
-        out.append(ConditionCheck(f"lemma {lemma}: {_LEMMA_TEXT.get(lemma, lemma)}", "holds", why, value, met,
-                                  "certificate"))
-    if name not in LEMMAS:
-        out.append(ConditionCheck("certificate", "applies to this robot",
-                                  f"{name} is proved for robot rr only (its model is rr's)", f"robot {robot.name}",
-                                  False, "certificate"))
-    return out

@@ -30,9 +30,15 @@ from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
 
 __all__ = ["TunedScenarioError", "check_written", "commit", "prepare", "tuned_scenario"]
 
-PID_TYPES = ("pid", "hybrid")
 # A file system without hard links (some network and FUSE mounts) answers os.link so.
 _NO_LINKS = (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV, errno.EMLINK)
+
+
+def pid_controller_types() -> tuple:
+    """The registered controller types whose spec takes the PID blocks (`gains:` q1..qn, qd1..qdn)."""
+    from rrarm.control.registry import controllers
+    from rrarm.control.pid import PIDGains
+    return tuple(k for k, e in controllers().items() if issubclass(e.spec, PIDGains))
 
 
 def _umask() -> int:
@@ -63,10 +69,11 @@ def tuned_scenario(source: Path, target: Path, gains: dict, header: str) -> tupl
         raise TunedScenarioError("scenario", f"{source}: robot {original.robot_model.name} has {n} joints, "
                                  f"the tuned gains are for {len(gains) // 2}")
     controllers = [data["controller"]] if data.get("controller") is not None else list((data.get("compare") or {}).values())
-    with_pid = [c for c in controllers if isinstance(c, dict) and c.get("type") in PID_TYPES]
+    pid_types = pid_controller_types()
+    with_pid = [c for c in controllers if isinstance(c, dict) and c.get("type") in pid_types]
     if not with_pid:
         raise TunedScenarioError("scenario", f"{source}: controller: no controller of type "
-                                 f"{' or '.join(PID_TYPES)} to take the PID gains")
+                                 f"{' or '.join(pid_types)} to take the PID gains")
     for c in with_pid:
         c["gains"] = {block: dict(values) for block, values in gains.items()}
     data["name"] = f"{data['name']}_tuned"

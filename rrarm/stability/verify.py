@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rrarm.stability.certificate_registry import CERTIFICATES, CertificateEntry, lemma_conditions
 from rrarm.stability.certificates import (NUMERIC_ERRORS, CertificateCheck, ConditionCheck, NotCheckable, _fmt,
-                                         certificate, evaluate, lemma_conditions, load_certificates, requirement_met)
-from rrarm.stability.hyperstability import _is_table_ii, _linear_pid_loop, _pid_of, hyperstability_conditions
+                                         evaluate, load_certificates, requirement_met)  # noqa: F401
+from rrarm.stability.hyperstability import _is_table_ii, _pid_of
 
 
 # -- the scenario side --------------------------------------------------------------------------
@@ -108,12 +109,7 @@ def _evaluate_condition_rows(rec: dict, setting: Setting, source="certificate") 
     c = setting.controller
     if kind == "trajectory":
         if req == "bounded":
-            rm = setting.reference_model
-            if rm is None:
-                return [check(True, f"{setting.scenario.reference.type} reference (closed form, bounded)")]
-            A = np.array([[0.0, 1.0], [-rm.a_m0, -rm.a_m1]])
-            met, value = requirement_met("Hurwitz", A)
-            return [check(met, f"reference model W_m Hurwitz ({value}), pulse command bounded")]
+            return [_bounded(setting, check)]
         damping = getattr(c, "damping", None)
         if subject == "J(q)" and damping is not None:
             return [check(None, f"assumed: the scenario's path is checked against the singular circles; inside "
@@ -185,6 +181,33 @@ def _evaluate_condition_rows(rec: dict, setting: Setting, source="certificate") 
     return out
 
 
+def _bounded(setting: Setting, check) -> ConditionCheck:
+    """The desired trajectory bounded: what the reference's entry declares (rrarm.sim.registry
+    Bound), evaluated on its numbers -- an undeclared bound is not certified; through a reference
+    model W_m (the command r bounded) also W_m Hurwitz."""
+    from rrarm.sim.registry import references
+    entry = references()[setting.scenario.reference.type]
+    if entry.bounded is None:
+        return check(False, f"the {entry.name} reference declares no bound on its signals: not certified")
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            bounds = entry.bounds(setting.scenario.build_reference())
+    except (ValueError, KeyError, ArithmeticError) as exc:
+        return check(False, f"the {entry.name} reference's bound {entry.bounded.expression!r} is not evaluable: {exc}")
+    finite = all(np.all(np.isfinite(b)) for b in bounds.values())
+    text = f"{entry.name}: " + ", ".join(f"|{k}| <= {_fmt_bound(b)}" for k, b in bounds.items())
+    rm = setting.reference_model
+    if rm is None:
+        return check(finite, text if finite else f"{text}: not finite")
+    met, value = requirement_met("Hurwitz", np.array([[0.0, 1.0], [-rm.a_m0, -rm.a_m1]]))
+    return check(met and finite, f"reference model W_m Hurwitz ({value}), command {text}")
+
+
+def _fmt_bound(b) -> str:
+    b = np.atleast_1d(b)
+    return _fmt(float(b[0])) if b.size == 1 else "(" + ", ".join(_fmt(float(x)) for x in b) + ")"
+
+
 def _linear_condition(rec, setting, source) -> ConditionCheck:
     from rrarm.stability.linear import lyapunov_P
     c = setting.controller
@@ -207,10 +230,10 @@ def _linear_condition(rec, setting, source) -> ConditionCheck:
 
 
 # -- which certificate for which controller ------------------------------------------------------------
-def _from_certificate(name: str, setting: Setting, extra=()) -> CertificateCheck:
-    rec = certificate(name)
+def _from_certificate(entry: CertificateEntry, setting: Setting, extra=()) -> CertificateCheck:
+    name, rec = entry.name, entry.record_of()
     robot = getattr(setting.plant, "robot", None)
-    conds = lemma_conditions(name, robot, getattr(setting.controller, "friction", False))
+    conds = lemma_conditions(entry, robot, setting.controller)
     for r in rec["conditions"]:
         conds += _evaluate_condition(r, setting)
     if not rec["holds"]:
@@ -224,52 +247,34 @@ def _from_certificate(name: str, setting: Setting, extra=()) -> CertificateCheck
                             residual=rec["residual"], conditions=tuple(conds), notes=tuple(notes))
 
 
-# Condition sets an entry's Certificate adds by name (rrarm.control.registry.Certificate.extra), and
-# the numeric checks that stand in for a certificate (Certificate.check).
-EXTRA = {
-    "hyperstability": lambda setting, law: hyperstability_conditions(setting, getattr(law, "Q", None)),
-    "hyperstability_mrac": lambda setting, law: hyperstability_conditions(setting, getattr(law, "Q", None),
-                                                                          with_pid=False),
-}
-CHECKS = {"linear_pid_loop": lambda setting: _linear_pid_loop(setting)}
-
-
-def _by_name(name: str) -> str | None:
-    """Controllers added later without a certificate function: the certificate whose `controller` is their type."""
-    doc = load_certificates()["certificates"]
-    match = [k for k in load_certificates()["order"] if doc[k]["controller"] == name and doc[k]["kind"] == "certificate"]
-    return match[0] if match else None
-
-
 def _checks_for(setting: Setting) -> list[CertificateCheck]:
-    """The controller's registry entry (rrarm.control.registry) says which certificate applies."""
+    """The controller's registry entry (rrarm.control.registry) says which certificate applies; the
+    certificate's entry (rrarm.stability.certificate_registry) what it rests on."""
     from rrarm.control import ModelReference
-    from rrarm.control.registry import Certificate, controller
+    from rrarm.control.registry import controllers
     c = setting.controller
     if isinstance(c, ModelReference):
         setting.reference_model = c.model
         setting.controller = c = c.inner
-    name = setting.type or getattr(c, "name", type(c).__name__)
-    entry = controller(name)
-    plant_kind = getattr(setting.plant, "kind", None)
-    if plant_kind == "rr_arm":
-        plant_kind = "arm"
-    cert = entry.certificate(c, plant_kind) if entry is not None and entry.certificate is not None else None
-    if cert is None:
-        found = _by_name(name)
-        cert = Certificate(found) if found else Certificate(title=f"controller type {name!r}")
+    name = setting.type
+    cert = controllers()[name].certificate_of(c, setting.scenario.plant_entry)
     if not cert.available:
         return [CertificateCheck(setting.label, name, "", cert.title or f"controller type {name!r}",
                                  available=False, notes=tuple(cert.notes))]
+    entry = CERTIFICATES.get(cert.name)
+    if entry is None:
+        missing = ConditionCheck("certificate", "registered", "a certificate declares the lemmas it rests on "
+                                 "(rrarm.stability.certificate_registry)", f"no entry {cert.name!r}", False)
+        return [CertificateCheck(setting.label, name, cert.name, f"certificate {cert.name!r}", conditions=(missing,))]
     if setting.scenario.events:
         setting.notes.extend(cert.event_notes)
     setting.notes.extend(cert.notes)
-    if cert.check:
-        return [CHECKS[cert.check](setting)]
+    if entry.check is not None:
+        return [entry.check(setting)]
     law = cert.law if cert.law is not None else c
-    extra = [cond for key in cert.extra for cond in EXTRA[key](setting, law)]
+    extra = [cond for conditions in entry.conditions for cond in conditions(setting, law)]
     setting.controller = law
-    return [_from_certificate(cert.name, setting, extra)]
+    return [_from_certificate(entry, setting, extra)]
 
 
 def verify_scenario(scenario) -> list[CertificateCheck]:

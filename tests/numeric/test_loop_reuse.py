@@ -33,12 +33,12 @@ T = 0.3          # short horizons: the claims are about structure, not about lon
 
 def scenario(robot, ctype, spec, plant, t_final=T):
     n, entry, p = ROBOTS[robot], controllers()[ctype], plants()[plant]
-    ref = entry.references[0]
+    ref = next(k for k, e in references().items() if entry.tracks(e))
     spec_plant = {"type": p.types[0], **p.example(n)}
     if plant == "arm":             # away from the stretched arm, where task-space laws are singular
         spec_plant["q0"] = [0.3, 1.0, 0.5][:n]
     return parse_scenario({"name": "c", "robot": robot, "plant": spec_plant,
-                           "reference": {"type": ref, **references()[ref].example(n, plant)},
+                           "reference": {"type": ref, **references()[ref].example(n, p)},
                            "controller": {"type": ctype, **spec}, "simulation": {"t_final": t_final}})
 
 
@@ -205,8 +205,8 @@ def cases():
     out = []
     for name, entry in controllers().items():
         for robot in ROBOTS:
-            for plant in entry.plants:
-                for k, spec in enumerate(entry.examples(ROBOTS[robot], plant)):
+            for plant in (k for k, e in plants().items() if entry.runs_on(e)):
+                for k, spec in enumerate(entry.examples(ROBOTS[robot], plants()[plant])):
                     out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
     return out
 

@@ -275,22 +275,25 @@ def test_compare_on_constructed_responses():
         assert b["other_joints"] == {"1": 0.0}           # q2 tracks its step exactly
 
 
+ROLES = {"pid": "pid", "mrac": "mrac", "hybrid": "hybrid"}     # the labels of constructed()
+
+
 def test_paper_claims_follow_the_numbers():
-    claims = M.paper_claims(M.compare(constructed(), switches=(10.0, 20.0)))
+    claims = M.paper_claims(M.compare(constructed(), switches=(10.0, 20.0)), **ROLES)
     assert [c["confirmed"] for c in claims] == [True, True, True]
     assert all(isinstance(c["evidence"], str) and c["evidence"] for c in claims)
     # each claim fails on its own when its numbers say so
-    slow_hybrid = M.paper_claims(M.compare(constructed(hybrid=(0.1, 3.0, 0.1)), switches=(10.0, 20.0)))
+    slow_hybrid = M.paper_claims(M.compare(constructed(hybrid=(0.1, 3.0, 0.1)), switches=(10.0, 20.0)), **ROLES)
     assert [c["confirmed"] for c in slow_hybrid] == [False, True, True]
-    small_pid = M.paper_claims(M.compare(constructed(pid=(0.04, 2.0, 0.0)), switches=(10.0, 20.0)))
+    small_pid = M.paper_claims(M.compare(constructed(pid=(0.04, 2.0, 0.0)), switches=(10.0, 20.0)), **ROLES)
     assert [c["confirmed"] for c in small_pid] == [True, False, True]
-    bumpy_pid = M.paper_claims(M.compare(constructed(pid=(0.3, 2.0, 0.05)), switches=(10.0, 20.0)))
+    bumpy_pid = M.paper_claims(M.compare(constructed(pid=(0.3, 2.0, 0.05)), switches=(10.0, 20.0)), **ROLES)
     assert [c["confirmed"] for c in bumpy_pid] == [True, True, False]
     # a tie is not "fastest": MRAC's and the hybrid's errors never leave the 0.02 band
-    tie = M.paper_claims(M.compare(constructed(mrac=(0.01, 1.0, 0.1), hybrid=(0.015, 0.3, 0.1)), switches=(10.0, 20.0)))
+    tie = M.paper_claims(M.compare(constructed(mrac=(0.01, 1.0, 0.1), hybrid=(0.015, 0.3, 0.1)), switches=(10.0, 20.0)), **ROLES)
     assert [c["confirmed"] for c in tie] == [False, True, True]
     assert M.paper_claims(M.compare(constructed(pid=(0.3, 2.0, 0.05)), switches=(10.0, 20.0)),
-                          no_overshoot_pct=10.0)[2]["confirmed"]
+                          no_overshoot_pct=10.0, **ROLES)[2]["confirmed"]
 
 
 def test_compare_with_runs_that_end_early_and_unclear_names():
@@ -300,15 +303,24 @@ def test_compare_with_runs_that_end_early_and_unclear_names():
              for k, v in constructed().items()}
     cmp = M.compare(short, switches=(10.0, 20.0))
     assert cmp["controllers"]["pid"]["switch_2"] is None
-    claims = M.paper_claims(cmp)
+    claims = M.paper_claims(cmp, **ROLES)
     assert claims[2]["confirmed"] is False and "not tested" in claims[2]["evidence"]
     assert claims[1]["confirmed"] is True
     runs = constructed()
     renamed = {"a": runs["pid"], "b": runs["mrac"], "c": runs["hybrid"]}
-    with pytest.raises(ValueError, match="pid"):
+    with pytest.raises(ValueError, match="pass pid=NAME"):
         M.paper_claims(M.compare(renamed, switches=(10.0, 20.0)))
     assert [c["confirmed"] for c in M.paper_claims(M.compare(renamed, switches=(10.0, 20.0)),
                                                    pid="a", mrac="b", hybrid="c")] == [True, True, True]
+
+
+def test_the_runs_roles_come_from_their_controller_types():
+    """Paper VII.C's roles from the registry entries (comparison_role), never from the labels' text:
+    a run labelled 'pid' that is an MRAC is the MRAC; a role two runs share is not assigned."""
+    from rrarm.analysis.comparison import roles_of
+    assert roles_of({"pid": "mrac", "x": "pid", "y": "hybrid"}) == {"mrac": "pid", "pid": "x", "hybrid": "y"}
+    assert roles_of({"a": "mrac", "b": "mrac", "c": "pid"}) == {"pid": "c"}
+    assert roles_of({"a": "adaptive", "b": "pd"}) == {}
 
 
 def test_format_table():

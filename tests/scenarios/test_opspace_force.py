@@ -265,7 +265,7 @@ def test_opspace_inconsistent_scenarios_are_rejected(paths, edit, message):
 @pytest.mark.parametrize("name, edit, message", [
     ("force_wall", lambda d: d["controller"].pop("wall_x"), "controller.wall_x: required on plant arm_wall"),
     ("force_wall", lambda d: d["reference"].pop("y_d"), "reference.y_d: required on plant arm_wall"),
-    ("force", lambda d: d["reference"].update(y_d=0.3), "reference.y_d: is for plant arm_wall only"),
+    ("force", lambda d: d["reference"].update(y_d=0.3), "reference.y_d: is for a robot plant with a wall (the arm pushing on it) only, not plant mass_spring"),
     ("force", lambda d: d.update(plant={"type": "rr_arm"}), "type force runs on plant mass_spring or arm_wall"),
     ("force", lambda d: d.update(controller={"type": "pd", "K_P": 1.0, "K_D": 1.0}),
      "type pd tracks joint-space references"),
