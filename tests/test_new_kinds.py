@@ -1,7 +1,7 @@
-"""A new kind is one module: a throwaway plant, two references, a controller and its certificate are
-registered here -- one entry each, no other file touched -- and run end to end: a scenario file
-names them, rrarm.simulate and rrarm-sim run it, rrarm-verify certifies it (docs/design.md §5
-shows the same example).
+"""A new kind is one module: the worked example of docs/design.md §5 ("Every kind is declared in one
+place") -- a plant, two references, a controller and its certificate, one entry each, no other file
+touched -- imported from the document as it is written and run end to end: a scenario file names
+them, rrarm.simulate and rrarm-sim run it, rrarm-verify certifies it.
 
     plant       point_masses:  m qdd_i + c qd_i = tau_i per joint, inputs q0, qd0 (z0) and m, c (p)
     reference   cosine:        q_d = A (1 - cos w t), bounded by (2 |A|, |A| w, |A| w^2)
@@ -16,213 +16,52 @@ its numbers share one loop, and verify refuses the chirp, a wrong belief and a n
 """
 from __future__ import annotations
 
+import importlib.util
 import json
-from dataclasses import dataclass
-from typing import ClassVar, Literal
+import sys
+from pathlib import Path
 
-import casadi as ca
 import numpy as np
 import pytest
-from pydantic import Field, ValidationInfo, field_validator
 
 import rrarm
-from rrarm.control.base import Stateless, as_ca, gain_matrix, no_states, trajectory_desired
-from rrarm.control.registry import Certificate, ControllerEntry, register_controller, unregister_controller
-from rrarm.model.spec_robot import default_robot, robot_of, vector
-from rrarm.model.spec_types import Gain, Number, Spec, Vector
+from rrarm.control.registry import unregister_controller
 from rrarm.sim import loop_cache
-from rrarm.sim.plants import JointStates
-from rrarm.sim.registry import Bound, Inputs, PlantEntry, ReferenceEntry, register_plant, register_reference
 from rrarm.sim.registry import PLANTS, REFERENCES
-from rrarm.stability.certificate_registry import CertificateEntry, register_certificate, unregister_certificate
+from rrarm.stability.certificate_registry import unregister_certificate
+
+DESIGN = Path(__file__).resolve().parent.parent / "docs" / "design.md"
 
 
-# -- the plant ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PointMasses(JointStates):
-    """n decoupled masses with viscous friction: m qdd + c qd = tau per joint; p = (m, c)."""
-
-    m: float = 1.0
-    c: float = 0.0
-    q0: tuple = (0.0, 0.0)
-    qd0: tuple = (0.0, 0.0)
-    n: int = 2
-    kind = "point_masses"
-
-    def parameter_vector(self):
-        return np.array([self.m, self.c])
-
-    def dynamics(self, x, tau, p):
-        qd = x[self.n:]
-        return ca.vertcat(qd, (tau - p[1] * qd) / p[0])
+def worked_example() -> tuple[str, str]:
+    """(the Python module, the scenario file) of the worked example, as docs/design.md writes them."""
+    text = DESIGN.read_text().split("<!-- worked example -->", 1)[1]
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    scenario = text.split("```yaml\n", 1)[1].split("```", 1)[0]
+    return code, scenario
 
 
-class PointMassesSpec(Spec):
-    type: Literal["point_masses"]
-    m: Number = Field(gt=0)
-    c: Number = Field(0.0, ge=0)
-    q0: Vector
-    qd0: Vector
-
-    @field_validator("q0", "qd0")
-    @classmethod
-    def _per_joint(cls, v, info: ValidationInfo):
-        robot = robot_of(info)
-        return vector(info.field_name, v, robot.n, robot)
-
-    @property
-    def kind(self) -> str:
-        return "point_masses"
-
-    def build(self, robot=None):
-        n = (robot or default_robot()).n
-        return PointMasses(self.m, self.c, tuple(self.q0), tuple(self.qd0), n)
-
-
-# -- the references -----------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Cosine:
-    """q_d = A (1 - cos w t) per joint."""
-
-    amplitude: tuple
-    omega: tuple
-    parametric = True
-
-    def signals(self, t):
-        A, w = as_ca(self.amplitude), as_ca(self.omega)
-        return {"q_d": A * (1 - ca.cos(w * t)), "qd_d": A * w * ca.sin(w * t), "qdd_d": A * w**2 * ca.cos(w * t)}
-
-
-@dataclass(frozen=True)
-class Chirp:
-    """q_d = A sin(w0 t + k t^2 / 2): its rate grows without bound."""
-
-    amplitude: tuple
-    omega: tuple
-    rate: float = 1.0
-    parametric = True
-
-    def signals(self, t):
-        A, w = as_ca(self.amplitude), as_ca(self.omega)
-        phase, freq = w * t + self.rate * t**2 / 2, w + self.rate * t
-        return {"q_d": A * ca.sin(phase), "qd_d": A * freq * ca.cos(phase),
-                "qdd_d": A * (self.rate * ca.cos(phase) - freq**2 * ca.sin(phase))}
-
-
-class _PerJoint(Spec):
-    amplitude: Vector
-    omega: Vector
-
-    @field_validator("amplitude", "omega")
-    @classmethod
-    def _per_joint(cls, v, info: ValidationInfo):
-        robot = robot_of(info)
-        return vector(info.field_name, v, robot.n, robot)
-
-
-class CosineSpec(_PerJoint):
-    type: Literal["cosine"]
-
-    def build(self):
-        return Cosine(tuple(self.amplitude), tuple(self.omega))
-
-
-class ChirpSpec(_PerJoint):
-    type: Literal["chirp"]
-    rate: Number = 1.0
-
-    def build(self):
-        return Chirp(tuple(self.amplitude), tuple(self.omega), self.rate)
-
-
-# -- the controller --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PDFeedForward(Stateless):
-    """tau = m qdd_d + c qd_d - K_P e - K_D edot, with the belief m, c of the plant."""
-
-    K_P: np.ndarray
-    K_D: np.ndarray
-    m: float
-    c: float
-    name: ClassVar[str] = "pd_feedforward"
-    parametric: ClassVar[bool] = True
-
-    def law(self, t, q, qd, xc, ref):
-        e, edot = q - ref["q_d"], qd - ref["qd_d"]
-        tau = self.m * ref["qdd_d"] + self.c * ref["qd_d"] - ca.mtimes(as_ca(self.K_P), e) - ca.mtimes(as_ca(self.K_D), edot)
-        return tau, no_states()
-
-    desired = staticmethod(trajectory_desired)
-
-
-def pd_feedforward_numpy(c, t, q, qd, xc, sig):
-    # tau = m qdd_d + c qd_d - K_P (q - q_d) - K_D (qd - qd_d)
-    return (c.m * sig["qdd_d"] + c.c * sig["qd_d"] - np.asarray(c.K_P) @ (q - sig["q_d"])
-            - np.asarray(c.K_D) @ (qd - sig["qd_d"])), np.zeros(0)
-
-
-class PDFeedForwardSpec(Spec):
-    type: Literal["pd_feedforward"]
-    K_P: Gain
-    K_D: Gain
-    m: Number = Field(description="the believed mass")
-    c: Number = Field(0.0, description="the believed friction")
-
-    def build(self, plant, robot=None):
-        n = (robot or default_robot()).n
-        return PDFeedForward(gain_matrix(self.K_P, n, "K_P"), gain_matrix(self.K_D, n, "K_D"), self.m, self.c)
-
-
-RECORD = {
-    "title": "PD with feed-forward of the believed mass and friction",
-    "V": "1/2 (m edot^T edot + e^T K_P e)", "Vdot": "-edot^T (K_D + c) edot", "holds": True, "residual": "0",
-    "accepted": True, "holds_when": [],
-    "conditions": [
-        {"gain": "K_P", "requirement": "symmetric positive definite", "why": "V > 0"},
-        {"gain": "K_D", "requirement": "positive definite", "why": "Vdot < 0 for edot != 0"},
-        {"model": "m, c", "parameters": ["m", "c"], "requirement": "equal", "why": "the feed-forward cancels m qdd_d + c qd_d"},
-        {"trajectory": "q_d, qd_d, qdd_d", "requirement": "bounded", "why": "bounded torque"}]}
-
-ENTRIES = [
-    PlantEntry("point_masses", PointMasses, PointMassesSpec, space="joint", robot=False,
-               inputs=Inputs(z0=("q0", "qd0"), p=("m", "c")),
-               example=lambda n: {"m": 2.0, "c": 0.5, "q0": [0.1] * n, "qd0": [0.0] * n}),
-    ReferenceEntry("cosine", Cosine, CosineSpec, space="joint", signals=("q_d", "qd_d", "qdd_d"),
-                   bounded=Bound("(2 * abs(amplitude), abs(amplitude * omega), abs(amplitude) * omega**2)"),
-                   example=lambda n, plant: {"amplitude": [0.3] * n, "omega": [2.0] * n}),
-    ReferenceEntry("chirp", Chirp, ChirpSpec, space="joint", signals=("q_d", "qd_d", "qdd_d"), bounded=None,
-                   example=lambda n, plant: {"amplitude": [0.3] * n, "omega": [2.0] * n}),
-    ControllerEntry("pd_feedforward", PDFeedForward, PDFeedForwardSpec, space="joint",
-                    consumes=("q_d", "qd_d", "qdd_d"), plant_spaces=("joint",), needs_robot=False,
-                    certificate=Certificate("pd_feedforward_exact"), certified_law=pd_feedforward_numpy,
-                    exportable=True, examples=lambda n, plant: [{"K_P": 40.0, "K_D": 9.0, "m": 2.0, "c": 0.5}]),
-    CertificateEntry("pd_feedforward_exact", lemmas=(), record=RECORD),
-]
+SCENARIO = worked_example()[1]
 
 
 @pytest.fixture
-def new_kinds():
-    registers = {PlantEntry: register_plant, ReferenceEntry: register_reference, ControllerEntry: register_controller,
-                 CertificateEntry: register_certificate}
-    for e in ENTRIES:
-        registers[type(e)](e)
+def new_kinds(tmp_path):
+    """The example imported as a module of its own (a file, so its code is part of the loops' keys)."""
+    path = tmp_path / "new_kinds_example.py"
+    path.write_text(worked_example()[0])
+    spec = importlib.util.spec_from_file_location("new_kinds_example", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
     try:
-        yield
+        spec.loader.exec_module(module)            # registers the five entries
+        yield module
     finally:
+        sys.modules.pop(spec.name, None)
         unregister_controller("pd_feedforward")
         unregister_certificate("pd_feedforward_exact")
         PLANTS.unregister("point_masses")
         REFERENCES.unregister("cosine")
         REFERENCES.unregister("chirp")
-
-
-SCENARIO = """name: new_kinds
-robot: rr
-plant: {type: point_masses, m: 2.0, c: 0.5, q0: [0.2, -0.1], qd0: [0.0, 0.3]}
-reference: {type: cosine, amplitude: [0.3, -0.2], omega: [2.0, 3.0]}
-controller: {type: pd_feedforward, K_P: 40.0, K_D: 9.0, m: 2.0, c: 0.5}
-simulation: {t_final: 2.0, dt: 0.001}
-"""
 
 
 def closed_form(t, e0, ed0, m, K_D, K_P):
@@ -285,3 +124,25 @@ def test_the_new_kinds_are_gone_when_unregistered():
     import yaml
     with pytest.raises(ScenarioError, match="plant: Input tag 'point_masses' found using 'type' does not match"):
         parse_scenario(yaml.safe_load(SCENARIO))
+
+
+def test_the_new_kinds_specs_check_their_fields(new_kinds):
+    """Bad input in the new kinds' fields is one line naming the field, like the shipped kinds'."""
+    import yaml
+    from rrarm.scenario.schema import ScenarioError, parse_scenario
+    data = yaml.safe_load(SCENARIO)
+    data["reference"]["amplitude"] = [0.3, 0.2, 0.1]
+    with pytest.raises(ScenarioError, match=r"^<scenario>: reference\.amplitude: must have 2 entries \(one per joint"):
+        parse_scenario(data)
+    data = yaml.safe_load(SCENARIO)
+    data["plant"]["m"] = -1.0
+    with pytest.raises(ScenarioError, match=r"^<scenario>: plant\.m: "):
+        parse_scenario(data)
+    data = yaml.safe_load(SCENARIO)
+    data["plant"] = {"type": "arm"}
+    parse_scenario(data)                      # it needs no robot plant, and runs on the arm too
+    data["plant"] = {"type": "linear"}
+    data["reference"] = {"type": "circle", "center": [0.8, 0.2], "radius": 0.2, "period": 4.0}
+    with pytest.raises(ScenarioError, match="controller: type pd_feedforward tracks joint-space references; a circle "
+                                            "reference needs controller type opspace"):
+        parse_scenario(data)
