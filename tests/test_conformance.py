@@ -347,7 +347,7 @@ class ToySpec(Spec):
     type: Literal["toy"]
     scale: Number = 1.0
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         return ZeroTorque(robot.n if robot is not None else 2)
 
 

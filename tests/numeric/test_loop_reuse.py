@@ -94,7 +94,7 @@ def test_changed_numbers_reuse_the_loop(mrac):
     assert loop_cache.stats()["graphs"] == graphs
     for label, r in results.items():      # and each change did change the run
         assert not (np.array_equal(r.q, base.q) and np.array_equal(r.xc, base.xc)), label
-    # The plant's numbers reach the loop through p and z0 only (rrarm.sim.twin's plant table):
+    # The plant's numbers reach the loop through p and z0 only (its registry entry's inputs):
     # the shared loop equals one built for that plant.
     p2, c2, r2 = variants["plant"]
     assert_same_run(results["plant"], run(p2, c2, r2, parametric=False))
@@ -115,7 +115,7 @@ def test_changed_belief_reuses_the_loop():
 
 
 def test_plant_numbers_through_p_and_z0():
-    """The plant table of rrarm.sim.twin: a linear plant's a1, a0, b (its p) and q0 (z0) are not
+    """The plant entries' inputs (rrarm.sim.registry): a linear plant's a1, a0, b (its p) and q0 (z0) are not
     in the key, and the shared loop equals the baked one; a mass-spring k_e, which its logged
     contact force reads directly, is in the key."""
     from rrarm.sim.plants import LinearPlant, MassSpringPlant

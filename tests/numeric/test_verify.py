@@ -50,7 +50,7 @@ EXPECTED = {
     "rr_standard_adaptive": (EXIT_OK, None),
     "puma560_adaptive": (EXIT_NOT_CERTIFIED, "after 20 s (2 kg payload): differ in"),
     "puma560_mrac": (EXIT_OK, None),
-    # operational space on planar3 (x, y, phi): the same lemmas (rrarm.stability.certificates.LEMMAS)
+    # operational space on planar3 (x, y, phi): the same lemmas (rrarm.stability.certificate_registry: each entry's lemmas)
     "opspace_planar3": (EXIT_OK, None),
     "force_wall_planar3": (EXIT_OK, None),
     # operational space on the spatial elbow arm (x, y, z): the lemmas of its manifest, friction set to 0
