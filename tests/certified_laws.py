@@ -46,3 +46,21 @@ def certified(c, t, q, qd, xc, sig):
     """(tau, xc_dot) of the certified law of the built controller c, flat arrays."""
     tau, xc_dot = law_of(c)(c, t, np.asarray(q, float), np.asarray(qd, float), np.asarray(xc, float), sig)
     return np.asarray(tau, float).ravel(), np.asarray(xc_dot, float).ravel()
+
+
+def __getattr__(name: str):
+    """The pieces and laws under the names this module gave them before they moved beside the
+    controllers: the pieces of rrarm.control.certified, and the laws by their old function names."""
+    import rrarm.control as control
+    from rrarm.control import certified as pieces
+    laws = {"pd": control.PD, "computed_torque": control.ComputedTorque, "slotine_li": control.SlotineLi,
+            "linear_mrac": control.LinearMRAC, "pid": control.PID, "parallel": control.Sum,
+            "model_reference": control.ModelReference, "operational_space": control.OperationalSpace,
+            "force": control.ForceControl}
+    if name in laws:
+        return laws[name].certified_law
+    if name == "_quaternion":
+        return pieces.quaternion
+    if hasattr(pieces, name):
+        return getattr(pieces, name)
+    raise AttributeError(f"module 'certified_laws' has no attribute {name!r}")

@@ -271,3 +271,22 @@ def test_a_certificate_without_an_entry_is_not_certified():
         register_certificate(entry)
     assert not check.ok
     assert check.failures == ["certificate registered: not met (no entry 'adaptive_joint_space_no_friction')"]
+
+
+def test_a_certificate_entry_without_a_record_is_not_certified():
+    """An entry that names no record of certificates.json (and gives none) is one row, not a crash."""
+    from rrarm.stability.certificate_registry import register_certificate
+    from rrarm.stability.verify import verify_scenario
+    s = rrarm.load_scenario(ROOT / "scenarios" / "adaptive.yaml")
+    entry = CERTIFICATES["adaptive_joint_space_no_friction"]
+    register_certificate(dataclasses.replace(entry, name="adaptive_joint_space_no_friction_v2"))
+    adaptive = controllers()["adaptive"]
+    CONTROLLERS.register(dataclasses.replace(adaptive, certificate=lambda c, plant: dataclasses.replace(
+        adaptive.certificate_of(c, plant), name="adaptive_joint_space_no_friction_v2")))
+    try:
+        (check,) = verify_scenario(s)
+    finally:
+        CONTROLLERS.register(adaptive)
+        CERTIFICATES.unregister("adaptive_joint_space_no_friction_v2")
+    assert not check.ok and len(check.failures) == 1
+    assert "no certificate 'adaptive_joint_space_no_friction_v2' in" in check.failures[0]

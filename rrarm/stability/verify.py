@@ -262,9 +262,15 @@ def _checks_for(setting: Setting) -> list[CertificateCheck]:
         return [CertificateCheck(setting.label, name, "", cert.title or f"controller type {name!r}",
                                  available=False, notes=tuple(cert.notes))]
     entry = CERTIFICATES.get(cert.name)
-    if entry is None:
-        missing = ConditionCheck("certificate", "registered", "a certificate declares the lemmas it rests on "
-                                 "(rrarm.stability.certificate_registry)", f"no entry {cert.name!r}", False)
+    problem = f"no entry {cert.name!r}" if entry is None else None
+    if entry is not None and entry.check is None and entry.record is None:
+        try:
+            entry.record_of()
+        except KeyError as exc:
+            problem = str(exc.args[0])
+    if problem is not None:
+        missing = ConditionCheck("certificate", "registered", "a certificate declares the lemmas it rests on and its "
+                                 "record (rrarm.stability.certificate_registry)", problem, False)
         return [CertificateCheck(setting.label, name, cert.name, f"certificate {cert.name!r}", conditions=(missing,))]
     if setting.scenario.events:
         setting.notes.extend(cert.event_notes)
