@@ -23,9 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, ClassVar
 
-from rrarm.model.registry import Entry, Registry, choices, required
+from rrarm.model.registry import SPACES, Entry, Registry, boolean, choices, required
 
-SPACES = ("joint", "task")
 ROLES = (None, "pid", "mrac", "hybrid")
 
 
@@ -71,14 +70,12 @@ class ControllerEntry(Entry):
             raise self.error("plant_spaces", f"must be a non-empty tuple of {SPACES}, got {self.plant_spaces!r}")
         if not self.consumes or not all(isinstance(s, str) for s in self.consumes):
             raise self.error("consumes", f"must be a non-empty tuple of signal names, got {self.consumes!r}")
-        if not isinstance(self.needs_robot, bool):
-            raise self.error("needs_robot", f"must be True or False, got {self.needs_robot!r}")
+        boolean(self, "needs_robot")
         if not (callable(self.certificate) or isinstance(self.certificate, Certificate)):
             raise self.error("certificate", f"must be a Certificate or a function, got {self.certificate!r}")
         if not callable(self.certified_law):
             raise self.error("certified_law", f"must be a function, got {self.certified_law!r}")
-        if not isinstance(self.exportable, bool):
-            raise self.error("exportable", f"must be True or False, got {self.exportable!r}")
+        boolean(self, "exportable")
         if not self.exportable and not self.export_note:
             raise self.error("export_note", "is required when exportable is False (why the law cannot be exported)")
         tag = getattr(getattr(self.spec, "model_fields", {}).get("type"), "annotation", None)

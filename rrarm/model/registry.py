@@ -47,6 +47,15 @@ def required(why: str):
     return dataclasses.field(default=REQUIRED, metadata={"required": why})
 
 
+SPACES = ("joint", "task")          # a law's coordinates, a reference's consumers, a plant's environment
+
+
+def boolean(entry, name: str) -> None:
+    """RegistryError unless the property `name` of `entry` is True or False."""
+    if not isinstance(getattr(entry, name), bool):
+        raise entry.error(name, f"must be True or False, got {getattr(entry, name)!r}")
+
+
 def choices(entry, name: str, allowed: tuple) -> None:
     """RegistryError unless the property `name` of `entry` is one of `allowed`."""
     value = getattr(entry, name)

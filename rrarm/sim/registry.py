@@ -33,9 +33,7 @@ from typing import Callable, ClassVar
 import numpy as np
 
 from rrarm.model import expressions
-from rrarm.model.registry import Entry, Registry, choices, required
-
-SPACES = ("joint", "task")
+from rrarm.model.registry import SPACES, Entry, Registry, boolean, choices, required
 
 
 @dataclass(frozen=True)
@@ -65,8 +63,8 @@ class PlantEntry(Entry):
 
     def validate(self) -> None:
         choices(self, "space", SPACES)
-        if not isinstance(self.robot, bool):
-            raise self.error("robot", f"must be True or False, got {self.robot!r}")
+        boolean(self, "robot")
+        boolean(self, "payload")
         if not isinstance(self.inputs, Inputs):
             raise self.error("inputs", f"must be Inputs(z0=..., p=...), got {self.inputs!r}")
         if not dataclasses.is_dataclass(self.plant_class):
