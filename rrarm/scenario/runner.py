@@ -13,6 +13,7 @@ def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
     reference = scenario.reference.build()
     sim = scenario.simulation
     events = scenario.events_for(plant) if scenario.events else ()
+    control = sim.control.build(plant) if sim.control is not None else None
     out = {}
     for label, controller in scenario.build_controllers().items():
         name = scenario.name if label == "controller" else f"{scenario.name}:{label}"
@@ -20,7 +21,7 @@ def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
             out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
                                        output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
                                        state_bound=sim.state_bound, progress=progress, name=name,
-                                       max_memory_mb=scenario.max_memory_mb)
+                                       max_memory_mb=scenario.max_memory_mb, control=control)
         except SimulationDiverged as exc:
             if label == "controller":
                 raise

@@ -26,6 +26,7 @@ from rrarm.scenario.robots import DEFAULT, load_robot, robot_of
 from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
 from rrarm.sim import grid, limits
 from rrarm.sim.registry import plants, references
+from rrarm.sim.sampling import ControlSpec
 
 
 _LABEL = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
@@ -72,10 +73,19 @@ class SimulationSpec(Spec):
             raise ValueError(f"must be positive, got {v}")
         return v
     state_bound: Number = Field(1e6, gt=0, description="|state| beyond this is divergence")
+    control: ControlSpec | None = Field(None, description="a sampled-data run: the controller at a fixed rate on "
+                                        "delayed, noisy, quantised sensors, its torque held (docs/sampled.md)")
 
     @model_validator(mode="after")
     def _consistent(self):
         grid.check_grid(self.t_final, self.dt, self.output_dt)     # rrarm.sim.grid: the one check of the grid
+        if self.control is not None:
+            if self.tau_max is not None:
+                raise ValueError("tau_max: a sampled-data run limits the held torque by control.saturation; give it there")
+            try:
+                grid.check_control(self.dt, self.output_dt, self.control.rate)
+            except grid.GridError as exc:
+                raise ValueError(f"{'control.rate' if exc.field == 'rate' else exc.field}: {exc}") from None
         return self
 
 
@@ -186,7 +196,13 @@ class Scenario(Spec):
             except grid.GridError as exc:
                 raise ValueError(f"events: {exc}") from None
         self._check_event_parameters()
-        n = self.build_plant().n
+        plant = self.build_plant()
+        n = plant.n
+        if self.simulation.control is not None:
+            try:
+                self.simulation.control.build(plant)
+            except ValueError as exc:
+                raise ValueError(f"simulation.control.{exc}") from None
         tau_max = self.simulation.tau_max
         if tau_max is not None and np.size(tau_max) not in (1, n):
             raise ValueError(f"simulation.tau_max: must be a number or {n} numbers (one per joint of the plant), "

@@ -63,3 +63,21 @@ def event_sample(time, output_dt, t_final) -> int:
     if not math.isclose(i * output_dt, time, abs_tol=EVENT_ABS_TOL) or i < 0:
         raise GridError("time", f"event time {time} must be a multiple of output_dt {output_dt}")
     return i
+
+
+def check_control(dt, output_dt, rate) -> tuple[int, int]:
+    """(RK4 steps per control period, control periods per stored sample) of a sampled-data run at
+    `rate` Hz (docs/sampled.md): the period 1/rate a whole number of steps dt, output_dt a whole
+    number of periods; else GridError naming rate or output_dt."""
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not math.isfinite(rate) or not rate > 0:
+        raise GridError("rate", f"rate must be a positive number of Hz, got {rate}")
+    period = 1.0 / rate
+    m = round(period / dt)
+    if m < 1 or not math.isclose(m * dt, period, rel_tol=REL_TOL):
+        raise GridError("rate", f"the control period 1/rate = {period:.6g} s must be a whole multiple of "
+                                f"dt = {dt:g} s (rate {rate:g} Hz)")
+    k = round(output_dt / (m * dt))
+    if k < 1 or not math.isclose(k * m * dt, output_dt, rel_tol=REL_TOL):
+        raise GridError("output_dt", f"output_dt ({output_dt:g} s) must be a whole multiple of the control "
+                                     f"period 1/rate = {period:.6g} s")
+    return int(m), int(k)

@@ -109,6 +109,7 @@ def check_against_baked(loop, points: int = 3) -> None:
     import dataclasses as dc
 
     import numpy as np
+    loop = getattr(loop, "continuous", loop)     # a sampled-data loop: the law of its continuous loop
     baked = dc.replace(loop, parametric=False)
     rng = np.random.default_rng(20240229)
     p = loop.plant.parameter_vector()

@@ -40,7 +40,8 @@ class SimResult:
 
     @classmethod
     def from_states(cls, loop, Z: np.ndarray, S: np.ndarray, name: str, events=()) -> "SimResult":
-        """Z: (N, nz) stored z = (x, n, p) per sample; S: (N, n_sig) the loop's logged signals
+        """Z: (N, nz) stored z = (x, n, p, ...) per sample (a sampled-data loop keeps its sensor
+        buffer after p); S: (N, n_sig) the loop's logged signals
         (loop.signal_layout gives their names and sizes)."""
         nx, np_, n = loop.nx, loop.plant.n_states, loop.plant.n
         named, k = {}, 0
@@ -60,7 +61,7 @@ class SimResult:
         q, qd = loop.plant.outputs(Z[:, :np_].T)
         return cls(name=name, t=Z[:, nx] * loop.dt, q=np.array(q.T), qd=np.array(qd.T), tau=named.pop("tau"),
                    xc=Z[:, np_:nx].copy(), xc_names=list(loop.controller.state_names()), desired=named,
-                   p=Z[:, nx + 1:].copy(), events=tuple(events), meta=meta, signals=extra)
+                   p=Z[:, nx + 1:nx + 1 + loop.n_p].copy(), events=tuple(events), meta=meta, signals=extra)
 
     @property
     def e(self) -> np.ndarray:

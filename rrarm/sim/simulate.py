@@ -36,7 +36,7 @@ class ParameterEvent:
 def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, output_dt: float = 1e-2,
              events: tuple = (), tau_max=None, state_bound: float = 1e6, progress: bool = False,
              compiled: bool = True, samples_per_chunk: int = 500, name: str = "run",
-             max_memory_mb: float = limits.MAX_MEMORY_MB, parametric: bool = True) -> SimResult:
+             max_memory_mb: float = limits.MAX_MEMORY_MB, parametric: bool = True, control=None) -> SimResult:
     """Simulate the closed loop from t = 0 to t_final with fixed-step RK4 of step dt, storing one
     sample every output_dt; returns a SimResult (t, q, qd, tau, xc, desired, to_pandas(), ...).
 
@@ -60,7 +60,11 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     The compiled loop is shared by every run of the same structure (rrarm.sim.loop_cache): a
     changed gain, belief, reference amplitude, torque limit or initial state does not recompile.
     parametric=False bakes every number into the code instead (one loop per set of numbers: the
-    old behaviour, kept to check the shared loop against)."""
+    old behaviour, kept to check the shared loop against).
+
+    control: a rrarm.sim.sampling.Sampling -- a sampled-data run (rrarm.sim.sampled, docs/sampled.md):
+    the controller at `control.rate` on delayed, noisy, quantised sensors, its torque held and
+    limited by `control.saturation` (tau_max is then refused); None: the continuous loop."""
     k, n_samples = grid.check_grid(t_final, dt, output_dt)    # the one check of the grid (rrarm.sim.grid)
     check_options(samples_per_chunk=samples_per_chunk, state_bound=state_bound, progress=progress,
                   compiled=compiled, name=name, parametric=parametric)
@@ -69,10 +73,8 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     budget = limits.positive_megabytes(max_memory_mb)
     # One compiled loop per structure (rrarm.sim.loop_cache): a run that changes only numbers
     # (gains, belief, reference amplitudes, torque limits) reuses it, with its numbers as input w.
-    loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
-                      samples_per_chunk=min(samples_per_chunk, n_samples),
-                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n),
-                      parametric=parametric).resolved()
+    loop = _loop(plant, controller, reference, dt, output_dt, k, min(samples_per_chunk, n_samples), tau_max,
+                 parametric, control).resolved()
     events = arguments.check_events(events, plant)
     limits.check_memory(n_samples + 1, loop.stored_columns, budget, "t_final", "raise max_memory_mb")
     stops = {}
@@ -83,6 +85,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     loop = loop.resolved()           # baked-in numbers if the law just failed on symbols
     chunk, sample = buffered(fns.chunk), buffered(fns.sample)
     w = np.ascontiguousarray(loop.w)
+    feed = getattr(loop, "feed", _nothing)     # a sampled-data loop's noise, per chunk (rrarm.sim.sampled)
 
     # Z holds the samples not stored yet: row 0 is z at sample i0, rows 1..j the j samples after
     # it, each chunk written in place (a block of M rows is the (nz, M) column-major output of a
@@ -93,7 +96,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     stage = _Stage(loop, M, n_samples)
     stage.Z[0] = loop.initial()
     store = _Store(loop, fns, n_samples + 1, name, tuple(events), w)
-    p_slice = slice(loop.nx + 1, loop.nz)
+    p_slice = slice(loop.nx + 1, loop.nx + 1 + loop.n_p)
     i = 0
     with _progress(progress, n_samples, name) as advance:
         while i < n_samples:
@@ -106,19 +109,41 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
                 stage.flush(store, output_dt, state_bound)
             Z, j = stage.Z, stage.j
             if stop - i >= M:
-                chunk(Z[j], w, Z[j + 1:j + 1 + M])
+                chunk(Z[j], w, *feed(i, M), Z[j + 1:j + 1 + M])
                 k = M
             else:
                 k = min(stop - i, len(Z) - 1 - j)
                 for r in range(j, j + k):
-                    sample(Z[r], w, Z[r + 1])
+                    sample(Z[r], w, *feed(i + r - j, 1), Z[r + 1])
             stage.j += k
             i += k
             advance(k)
     stage.flush(store, output_dt, state_bound, last=True)
     result = store.result()
     result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
+    if control is not None:
+        result.meta["control"] = loop.sampling.describe()
     return result
+
+
+def _nothing(i: int, count: int) -> tuple:
+    return ()
+
+
+def _loop(plant, controller, reference, dt, output_dt, k, samples_per_chunk, tau_max, parametric, control):
+    """The continuous loop, or the sampled-data one when `control` (a Sampling) is given."""
+    if control is None:
+        return ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k, samples_per_chunk=samples_per_chunk,
+                          tau_max=None if tau_max is None else _per_joint(tau_max, plant.n), parametric=parametric)
+    from rrarm.sim.sampled import SampledLoop
+    from rrarm.sim.sampling import Sampling
+    if not isinstance(control, Sampling):
+        raise ValueError(f"control must be a rrarm.sim.sampling.Sampling, got {type(control).__name__}")
+    if tau_max is not None:
+        raise ValueError("tau_max: a sampled-data run limits the held torque by control.saturation; give it there")
+    _, per_sample = grid.check_control(dt, output_dt, control.rate)
+    return SampledLoop(plant, controller, reference, control, dt=dt, periods_per_sample=per_sample,
+                       samples_per_chunk=samples_per_chunk, parametric=parametric)
 
 
 # What the samples computed but not stored yet may take (z and the logged signals): Python runs
