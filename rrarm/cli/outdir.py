@@ -1,4 +1,4 @@
-"""The output folder of rrarm-sim: where it may write, and how a new run replaces an old one
+"""The output folder of rrarm-sim (and of rrarm-export): where it may write, and how a new run replaces an old one
 without ever deleting a file that rrarm did not write.
 
 Every run folder holds a marker, `.rrarm-run`, a small JSON file naming the tool, its version
@@ -25,13 +25,14 @@ from rrarm.cli.interrupts import signals_deferred
 
 MARKER = ".rrarm-run"
 TOOL = "rrarm-sim"
+TOOLS = (TOOL, "rrarm-export")    # whose markers name files rrarm wrote (rrarm-export's folders too)
 
 
 class OutDirError(Exception):
     """The output folder may not be used; the message is one line naming it."""
 
 
-def resolve_target(raw: str, shown: str) -> Path:
+def resolve_target(raw: str, shown: str, tool: str = TOOL) -> Path:
     """The absolute folder that `--out raw` names, or OutDirError before any work is done.
     Refused: "", the current folder or any parent of it (".", ".."), the home folder or a parent
     of it, the root, an existing file, and a symbolic link of any kind: replacing a link would
@@ -42,7 +43,7 @@ def resolve_target(raw: str, shown: str) -> Path:
     if given.is_symlink():
         dangling = "" if given.exists() else "dangling "
         raise OutDirError(f"{shown} is a {dangling}symbolic link (to {os.readlink(given)}); "
-                          "rrarm-sim does not write through links: name the folder itself")
+                          f"{tool} does not write through links: name the folder itself")
     # Links higher up the path are resolved; the last part stays the name that is replaced.
     target = given.resolve() if given.name in ("", "..") else given.parent.resolve() / given.name
     cwd = Path.cwd().resolve()
@@ -56,7 +57,7 @@ def resolve_target(raw: str, shown: str) -> Path:
     check_replaceable(target, shown)
     lock = lock_path(target)
     if os.path.lexists(lock) and not _is_our_lock(lock):
-        raise OutDirError(f"{lock} exists and was not written by rrarm-sim; remove it or choose another folder")
+        raise OutDirError(f"{lock} exists and was not written by {tool}; remove it or choose another folder")
     return target
 
 
@@ -99,7 +100,7 @@ def foreign_files(folder: Path) -> list[str]:
         return []
     try:
         marker = json.loads((folder / MARKER).read_text())
-        listed = set(marker["files"]) if marker.get("tool") == TOOL else None
+        listed = set(marker["files"]) if marker.get("tool") in TOOLS else None
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         listed = None
     if listed is None:
@@ -112,11 +113,11 @@ def foreign_files(folder: Path) -> list[str]:
     return sorted(f for f in foreign if f != MARKER)
 
 
-def write_marker(run: Path, scenario: str) -> None:
+def write_marker(run: Path, scenario: str, tool: str = TOOL) -> None:
     """The marker of a finished run folder, listing every file in it: written last."""
     from rrarm import __version__
     files = sorted(p.relative_to(run).as_posix() for p in run.rglob("*") if p.is_file())
-    (run / MARKER).write_text(json.dumps({"tool": TOOL, "version": __version__, "scenario": scenario,
+    (run / MARKER).write_text(json.dumps({"tool": tool, "version": __version__, "scenario": scenario,
                                           "files": files}, indent=1) + "\n")
 
 

@@ -252,8 +252,7 @@ ForceControl.certified_law = staticmethod(certified_law)
 
 register_controller(ControllerEntry(
     "force", ForceControl, ForceSpec, space="task", consumes=("f_d", "fd_d", "fdd_d"), plant_spaces=("task",),
-    needs_robot=False, check=check_force, certificate=certificate, certified_law=certified_law, exportable=False,
-    export_note="with k_e unknown the law reads the measured contact force f_e, fd_e (the plant's sensor), which "
-                "an exported step(t, q, qd) does not take",
+    needs_robot=False, check=check_force, certificate=certificate, certified_law=certified_law,
+    exportable=True,            # with k_e unknown the measured contact force f_e, fd_e is an input of the step
     examples=lambda n, plant: ([{"k_e": 5000.0, "wall_x": 1.1, **({"phi_d": 0.2} if n == 3 else {})}]
                                if plant.robot else [{"k_e": 1000.0}, {}])))

@@ -71,11 +71,14 @@ class _Walk:
     def __init__(self, symbols=None):
         self.symbols, self.k, self.values, self.modules = symbols, 0, [], set()
         self.constants = False          # a non-parametric dataclass met: its numbers are in the key
+        self.labels, self.where = [], ""   # the name of each number (names()), where the walk is
 
     # -- leaves ----------------------------------------------------------------------------------
-    def _take(self, values: np.ndarray):
+    def _take(self, values: np.ndarray, labels=None):
         if self.symbols is None:
             self.values.append(values)
+            self.labels += labels if labels is not None else [self.where] if values.size == 1 else \
+                [f"{self.where}[{i}]" for i in range(values.size)]
             return None
         n = values.size
         out = self.symbols[self.k:self.k + n]
@@ -89,10 +92,13 @@ class _Walk:
     def array(self, a: np.ndarray):
         a = np.asarray(a, dtype=float)
         if a.ndim == 2 and a.shape[0] == a.shape[1] and not np.any(a - np.diag(np.diag(a))):
-            key, s = ("diag", a.shape), self._take(np.diag(a).copy())
+            key = ("diag", a.shape)
+            s = self._take(np.diag(a).copy(), [f"{self.where}[{i},{i}]" for i in range(a.shape[0])])
             return key, (a if s is None else ca.SX(ca.Sparsity.diag(a.shape[0]), s))
         key = ("dense", a.shape)
-        s = self._take(a.flatten(order="F"))      # CasADi is column-major
+        labels = ([f"{self.where}[{i},{j}]" for j in range(a.shape[1]) for i in range(a.shape[0])] if a.ndim == 2
+                  else [f"{self.where}[{i}]" for i in range(a.size)] if a.ndim == 1 else None)
+        s = self._take(a.flatten(order="F"), labels)      # CasADi is column-major
         if s is None:
             return key, a
         return key, (s if a.ndim <= 1 else ca.reshape(s, *a.shape))
@@ -112,15 +118,15 @@ class _Walk:
             key, out = self.array(v)
             return ("a", *key), out
         if isinstance(v, (tuple, list)):
-            parts = [self.node(x) for x in v]
+            parts = [self.at(f"[{i}]", x) for i, x in enumerate(v)]
             return (type(v).__name__, tuple(k for k, _ in parts)), type(v)(x for _, x in parts)
         if isinstance(v, dict):
-            parts = [(k, self.node(x)) for k, x in v.items()]
+            parts = [(k, self.at(f".{k}", x)) for k, x in v.items()]
             return ("dict", tuple((exact(k), kk) for k, (kk, _) in parts)), {k: x for k, (_, x) in parts}
         robot = _as_robot(v)
         if robot is not None:
             self._module(type(v))
-            s = self._take(np.asarray(robot.p, float))
+            s = self._take(np.asarray(robot.p, float), [f"{self.where}.{k}" for k in robot.parameter_names])
             return (type(v).__name__, *robot_key(robot)), (v if s is None else SymbolicRobot(robot, s))
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
             self._module(type(v))
@@ -134,11 +140,11 @@ class _Walk:
         cls = type(v)
         keys, out = [], {}
         for f in dataclasses.fields(v):
-            key, out[f.name] = self.node(getattr(v, f.name))
+            key, out[f.name] = self.at(f".{f.name}", getattr(v, f.name))
             keys.append((f.name, key))
         derived = {}
         for name in getattr(cls, "derived_inputs", ()):
-            key, derived[name] = self.node(getattr(v, name))
+            key, derived[name] = self.at(f".{name}", getattr(v, name))
             keys.append((name, key))
         if self.symbols is None:
             return (qualname(cls), tuple(keys)), v
@@ -147,6 +153,14 @@ class _Walk:
             object.__setattr__(twin, name, value)
         twin.__dict__.update(derived)          # shadows the cached properties of the numbers
         return (qualname(cls), tuple(keys)), twin
+
+    def at(self, part: str, v):
+        """node(v) with the walk's position extended by `part` (a field, an index, a key)."""
+        where, self.where = self.where, self.where + part
+        try:
+            return self.node(v)
+        finally:
+            self.where = where
 
     def _module(self, cls) -> None:
         for c in cls.__mro__:
@@ -190,6 +204,15 @@ def describe(obj) -> tuple:
     key, _ = walk.node(obj)
     w = np.concatenate(walk.values) if walk.values else np.zeros(0)
     return key, w, walk.modules, walk.constants
+
+
+def names(obj) -> list:
+    """The name of each number of describe(obj)'s w, by its place in obj: fields by '.field', list
+    and tuple entries by '[i]', a matrix entry '[i,j]' (a diagonal one only by its diagonal), a
+    belief's parameters by their names ('.model.m1'); the leading '.' dropped."""
+    walk = _Walk()
+    walk.node(obj)
+    return [label.removeprefix(".") for label in walk.labels]
 
 
 def twin(obj, w):
