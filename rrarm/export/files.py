@@ -33,6 +33,12 @@ def _c_double(v: float) -> str:
     return repr(float(v)) if "e" in repr(float(v)) or "." in repr(float(v)) else repr(float(v)) + ".0"
 
 
+def _names(what: str, names: list) -> dict:
+    """{what}_list: the names as C string literals, {what}_width: the longest plus its NUL."""
+    return {f"{what}_list": _rows([_c_string(name) for name in names], 2) or '  ""',
+            f"{what}_width": max((len(name.encode()) for name in names), default=0) + 1}
+
+
 def _rows(values: list, per_line: int = 4) -> str:
     lines = [", ".join(values[i:i + per_line]) for i in range(0, len(values), per_line)]
     return ",\n".join("  " + line for line in lines) if lines else ""
@@ -77,8 +83,7 @@ def render(plan, prefix: str, title: str, scenario: str, version: str) -> dict:
         "finite_checks": "".join(f" || !all_finite({name}, {size})" for name, size in inputs),
         "extra_arg_lines": "".join(f"  arg[{5 + i}] = {name};\n" for i, (name, _) in enumerate(inputs)),
         "defaults": _rows([_c_double(v) for v in plan.params]) or "  0.0",
-        "param_name_list": _rows([_c_string(s) for s in plan.param_names], 2) or "  NULL",
-        "state_name_list": _rows([_c_string(s) for s in plan.state_names], 4) or "  NULL",
+        **_names("param", plan.param_names), **_names("state", plan.state_names),
         "param_table": "\n".join(f" * {i:4d}  {name} = {v:.17g}" for i, (name, v) in
                                  enumerate(zip(plan.param_names, plan.params))) or " * (none)",
         "state_table": "\n".join(f" * {i:4d}  {name}" for i, name in enumerate(plan.state_names)) or " * (none)",
