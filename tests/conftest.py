@@ -3,8 +3,9 @@ extension and serialized CasADi fallback), seeded random states and parameters, 
 lambdified SymPy references.
 
 The derivations are session-scoped: the RR derivation takes ~0.2 s and the 3-link one ~0.3 s,
-so every test that needs one shares the same object.  derive/ is not an installed package (it
-is build-time only), so the project root is put on sys.path here.
+so every test that needs one shares the same object.  derive/ is installed with the project (a
+package of pyproject.toml, build-time only: rrarm never imports it); the project root is put first on
+sys.path too, so that the tests import the derive/ of this source tree.
 """
 from __future__ import annotations
 

@@ -254,7 +254,7 @@ def computed_torque(model: MechanicalModel):
     conds = [condition("matrix", "K_P", "symmetric positive definite", "V >= 0, = 0 only at e = edot = 0"),
              condition("matrix", "K_D", "positive definite", "Vdot = -edot^T K_D edot <= 0; LaSalle: e, edot -> 0"),
              condition("matrix", "A_e", "Hurwitz", "A_e = [[0, I], [-K_P, -K_D]]: x = (e, edot) -> 0 "
-                       "exponentially; V = x^T P x with A_e^T P + P A_e = -I (numeric, rrarm.linear.lyapunov_P)")]
+                       "exponentially; V = x^T P x with A_e^T P + P A_e = -I (numeric, rrarm.control.lyapunov.lyapunov_P)")]
     return Check(V=V, tau=tau, flow=dflow, expected=expected, basis=[quad(ED, ("K_D", K_D))],
                  conditions=conds)
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 # The public names of the metrics family stay importable from here (tests, plots, report and
-# users' scripts import them as rrarm.analysis.metrics.NAME); each lives in its own module.
+# users' scripts import them from rrarm.analysis.metrics); each lives in its own module.
 from rrarm.analysis.comparison import compare, paper_claims  # noqa: F401
 from rrarm.analysis.parameters import (  # noqa: F401
     FRICTION_NAMES, THETA_HAT, _parameters_at, arm_of, base_error_history, base_labels, base_matrix, base_names,

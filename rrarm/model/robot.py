@@ -205,7 +205,7 @@ class Robot:
         return self._fn.J(q, self._p)
 
     def Jdot(self, q, qd):
-        """Jdot : (2, n) time derivative of J along qd."""
+        """Jdot : the shape of J ((2, n) planar, (6, n) spatial), the time derivative of J along qd."""
         return self._fn.Jdot(q, qd, self._p)
 
     # -- batched forms: N states in one call, leading axis N --------------------------------
