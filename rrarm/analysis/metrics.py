@@ -22,17 +22,18 @@ from rrarm.analysis.parameters import (  # noqa: F401
     FRICTION_NAMES, THETA_HAT, _parameters_at, arm_of, base_error_history, base_labels, base_matrix, base_names,
     base_of, theta_hat_of, theta_names, true_theta)
 from rrarm.analysis.samples import integral, plain_json, time_eps
-from rrarm.analysis.steps import step_response, switch_times_of, time_to_stay_within  # noqa: F401
+from rrarm.analysis.steps import (  # noqa: F401
+    desired_steps_of, settled_start, step_response, switch_times_of, time_to_stay_within)
 from rrarm.analysis.tables import comparison_rows, format_table, rich_table  # noqa: F401
 
 
 # -- the metrics of one run -------------------------------------------------------------------------
-def _joints(t: np.ndarray, e: np.ndarray, edot: np.ndarray, tau: np.ndarray, settle_from: float) -> list[dict]:
+def _joints(t: np.ndarray, e: np.ndarray, edot: np.ndarray, tau: np.ndarray, settled_from: float) -> list[dict]:
     T = float(t[-1] - t[0])
 
     def rms(y):
         return np.sqrt(integral(t, y**2) / T) if T > 0 else np.abs(y[0])
-    late = t >= settle_from - time_eps(t)
+    late = t >= settled_from - time_eps(t)
     iae, ise = integral(t, np.abs(e)), integral(t, e**2)
     e_rms, edot_rms, tau_rms = rms(e), rms(edot), rms(tau)
     settled = np.abs(e[late]).max(axis=0) if late.any() else [None] * e.shape[1]
@@ -41,21 +42,26 @@ def _joints(t: np.ndarray, e: np.ndarray, edot: np.ndarray, tau: np.ndarray, set
              "max_abs_tau": np.abs(tau[:, i]).max(), "rms_tau": tau_rms[i]} for i in range(e.shape[1])]
 
 
-def _tracking(t, e, edot, tau, settle_from: float) -> dict:
-    joints = _joints(t, e, edot, tau, settle_from)
+def _tracking(t, e, edot, tau, settled_from: float) -> dict:
+    joints = _joints(t, e, edot, tau, settled_from)
     settled = [j["max_abs_e_settled"] for j in joints if j["max_abs_e_settled"] is not None]
     return {"joints": joints, "max_abs_e_settled": max(settled) if settled else None}
 
 
 def metrics(result, settle_window: float | None = None, switch_times: dict | None = None,
-            tol: float = 0.02, min_step: float = 1e-6) -> dict:
+            tol: float = 0.02, min_step: float = 1e-6, desired_steps=None) -> dict:
     """The performance numbers of a run, as plain JSON.
+
+    ``settled_from``: where every "settled" number (joint, task space, force) starts: settle_window
+    seconds (default 10 % of the horizon, 0.1 T) after the later of t_0 and the last step of the
+    desired signal (desired_steps: the times at which it jumps, by default the run's reference's,
+    rrarm.analysis.steps.desired_steps_of; a force profile's steps).  So a settled number never starts
+    on a step, where the error is the step itself; None when that start is after the last sample.
 
     ``joints`` (one dict per joint i):
         iae = int |e_i| dt,  ise = int e_i^2 dt,  rms_e = sqrt(ise / T),
         max_abs_e = max_k |e_i(t_k)|,
-        max_abs_e_settled = max |e_i(t_k)| over t_k >= t_0 + settle_window
-            (settle_window in seconds; default 10 % of the horizon, 0.1 T),
+        max_abs_e_settled = max |e_i(t_k)| over t_k >= settled_from,
         rms_edot = sqrt(int edot_i^2 dt / T),  max_abs_tau = max |tau_i|,  rms_tau = sqrt(int tau_i^2 dt / T).
     ``max_abs_e_settled``: the largest of the joints' max_abs_e_settled.
 
@@ -77,7 +83,8 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
     ``segments`` (when the run has parameter events at T_1 < ... < T_m, with T_0 = t_0 and
     T_{m+1} = t_{N-1}): one per interval [T_k, T_{k+1}], with its joints / max_abs_e_settled
     (integrals over the closed interval, so the segments' iae and ise add up to the run's;
-    settle_window measured from T_k) and, for adaptive controllers, the parameter errors against
+    settled_from: settle_window after the later of T_k and the desired signal's last step in the
+    interval) and, for adaptive controllers, the parameter errors against
     the truth of that segment at its first sample (``parameters_start``, the sample at T_k, which
     already has the new parameters) and at its last sample before T_{k+1} (``parameters_end``),
     each as {'theta': ..., 'base_parameters': ...}.
@@ -88,14 +95,17 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
         settle_window = 0.1 * (t1 - t0)
     if settle_window < 0:
         raise ValueError(f"settle_window must be non-negative, got {settle_window}")
+    jumps = desired_steps_of(result.meta.get("reference")) if desired_steps is None else tuple(desired_steps)
+    eps = time_eps(t)
+    settled_from = settled_start(t0, t1, settle_window, jumps, eps)
     out = {"name": result.name, "controller": result.meta.get("controller"), "plant": result.meta.get("plant"),
            "horizon": [t0, t1], "samples": len(t), "settle_window": float(settle_window),
-           **_tracking(t, e, edot, tau, t0 + settle_window)}
+           "settled_from": settled_from if settled_from <= t1 + eps else None,
+           **_tracking(t, e, edot, tau, settled_from)}
 
     steps = []
     # Linear in the number of switches: eps once, the next switch by bisection (a pulse train may
     # switch thousands of times; rescanning the list and np.diff(t) per switch was quadratic).
-    eps = time_eps(t)
     all_switches = sorted({float(s) for times in (switch_times or {}).values() for s in times})
     for j, times in sorted((switch_times or {}).items()):
         j = int(j)
@@ -123,15 +133,15 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
         bounds = [t0, *(float(ev.time) for ev in order), t1]
         labels = ["start", *(ev.label for ev in order)]
         segments = []
-        eps = time_eps(t)
         for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
             last = k == len(bounds) - 2
             closed = np.flatnonzero((t >= a - eps) & (t <= b + eps))
             own = np.flatnonzero((t >= a - eps) & ((t <= b + eps) if last else (t < b - eps)))
             if own.size == 0:
                 continue
-            seg = {"start": a, "end": b, "label": labels[k],
-                   **_tracking(t[closed], e[closed], edot[closed], tau[closed], a + settle_window)}
+            seg_from = settled_start(a, b, settle_window, jumps, eps)
+            seg = {"start": a, "end": b, "label": labels[k], "settled_from": seg_from if seg_from <= b + eps else None,
+                   **_tracking(t[closed], e[closed], edot[closed], tau[closed], seg_from)}
             if hat is not None:
                 seg["parameters_start"] = _parameters_at(hat, true, int(own[0]), *arm_of(result))
                 seg["parameters_end"] = _parameters_at(hat, true, int(own[-1]), *arm_of(result))
@@ -139,5 +149,5 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
         out["segments"] = segments
     # Task-space, force and singularity numbers of operational-space / force runs (rrarm.analysis.task_metrics).
     from rrarm.analysis.task_metrics import task_metrics
-    out.update(task_metrics(result, settle_window))
+    out.update(task_metrics(result, settled_from))
     return plain_json(out)

@@ -105,11 +105,17 @@ def summary(scenario, report: dict) -> str:
     for label, checks in report["expect"].items():
         for c in checks:
             lines.append(f"  [{label}] {verdict_of(c['ok'])} {c['name']} = {_fmt(c['value'])} (bound {_fmt(c['bound'])})")
+    settled = {label: settled_text(m) for label, m in report["controllers"].items()}
+    if len(set(settled.values())) == 1:                 # the same window for every controller: one line
+        lines.append(f"  {next(iter(settled.values()))}")
+    else:
+        lines += [f"  [{label}] {text}" for label, text in settled.items()]
     for label, m in report["controllers"].items():      # operational-space and force runs
+        since = f"from {_fmt(m.get('settled_from'))} s"
         if "task_space" in m:
-            lines.append(f"  [{label}] task space: max |x - x_d| settled = {_fmt(m['task_space']['max_abs_x_e_settled'])} m")
+            lines.append(f"  [{label}] task space: max |x - x_d| {since} = {_fmt(m['task_space']['max_abs_x_e_settled'])} m")
         if "force" in m:
-            lines.append(f"  [{label}] force: max |f_e - f_d| settled = {_fmt(m['force']['max_abs_force_error_settled'])} N, "
+            lines.append(f"  [{label}] force: max |f_e - f_d| {since} = {_fmt(m['force']['max_abs_force_error_settled'])} N, "
                          f"final f_e = {_fmt(m['force']['final_force'])} N (f_d {_fmt(m['force']['final_desired_force'])} N)")
         if "mass_estimate" in m:
             e = m["mass_estimate"]
@@ -128,3 +134,11 @@ def summary(scenario, report: dict) -> str:
 
 def _fmt(x) -> str:
     return "-" if x is None else f"{x:.3g}"
+
+
+def settled_text(m: dict) -> str:
+    """What the "settled" numbers of one run measure: from when (metrics' settled_from)."""
+    window, start = _fmt(m.get("settle_window")), m.get("settled_from")
+    if start is None:
+        return f"settled: no samples ({window} s after the desired signal's last step is past the end)"
+    return f"settled = from t = {_fmt(start)} s ({window} s after the start or the desired signal's last step)"

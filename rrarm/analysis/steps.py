@@ -64,6 +64,22 @@ def step_response(t, y, y_d, e, t_switch: float, t_end: float = math.inf, tol: f
     return out
 
 
+def desired_steps_of(reference) -> tuple:
+    """The times at which a reference's desired signal jumps (its ``desired_steps()``; a reference
+    without one is continuous: a sinusoid, a circle, a set-point from t = 0, a pulse train through the
+    reference model W_m)."""
+    steps = getattr(reference, "desired_steps", None)
+    return tuple(float(s) for s in steps()) if steps is not None else ()
+
+
+def settled_start(start: float, end: float, settle_window: float, steps=(), eps: float = 0.0) -> float:
+    """Where a "settled" window over [start, end] begins: settle_window seconds after the later of
+    `start` and the last step of the desired signal in [start, end] -- never on a step, where the error
+    is the step itself."""
+    last = max((s for s in steps if start - eps <= s <= end + eps), default=start)
+    return max(start, last) + settle_window
+
+
 def switch_times_of(reference, t_final: float) -> dict[int, list[float]]:
     """{joint: [times at which its command switches]} for a PulseTrains reference, {} otherwise."""
     if hasattr(reference, "pulse_trains"):

@@ -3,7 +3,8 @@ merged into rrarm.analysis.metrics.metrics() -- so into metrics.json and SimResu
 run has the signals.  Runs of joint-space controllers get nothing from here.
 
 Notation as rrarm.analysis.metrics: samples t_k, T = t_{N-1} - t_0, integrals are trapezoid sums;
-settled = samples with t_k >= t_0 + settle_window (default 10 % of the horizon).
+settled = samples with t_k >= settled_from (rrarm.analysis.metrics: 10 % of the horizon after the later
+of t_0 and the desired signal's last step, so never on a step of f_d or x_d).
 
 - ``task_space`` (signals x and desired x_d): per axis iae = int |x_e,i| dt, rms_x_e,
   max_abs_x_e, max_abs_x_e_settled [m], x_e = x - x_d; and over both axes max_abs_x_e_settled
@@ -23,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from rrarm.analysis.run_robot import plant_parameters, robot_of
+from rrarm.analysis.samples import time_eps
 from rrarm.model.workspace import det_scale_of
 
 
@@ -30,16 +32,11 @@ def _integral(t, y):
     return np.trapezoid(y, t, axis=0) if len(t) > 1 else np.zeros(np.shape(y)[1:])
 
 
-def _settled(t, settle_window):
-    if settle_window is None:
-        settle_window = 0.1 * (t[-1] - t[0])
-    return t >= t[0] + settle_window - 1e-9
-
-
-def task_metrics(result, settle_window: float | None = None) -> dict:
+def task_metrics(result, settled_from: float) -> dict:
+    """The numbers above; settled_from: the first time of the settled samples (metrics' settled_from)."""
     t = result.t
     T = float(t[-1] - t[0])
-    late = _settled(t, settle_window)
+    late = t >= settled_from - time_eps(t)
     out = {}
     x_e = result.x_e
     if x_e is not None:

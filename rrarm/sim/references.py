@@ -222,6 +222,19 @@ class ForceProfile:
         return [(f"segments.{i}.period", seg.period, "period") for i, seg in enumerate(self.segments)
                 if isinstance(seg, ForceSine)]
 
+    def desired_steps(self) -> tuple:
+        """The times at which f_d jumps: the steps to a new level (ramps and sines are continuous).
+        A "settled" metric starts after the last of them (rrarm.analysis.metrics)."""
+        out, level = [], self.initial
+        for seg in self.segments:
+            if isinstance(seg, ForceStep):
+                if seg.value != level:
+                    out.append(float(seg.time))
+                level = seg.value
+            else:
+                level = seg.value if isinstance(seg, ForceRamp) else seg.level_after(level)
+        return tuple(out)
+
     def signals(self, t) -> dict:
         f, fd, fdd = self.initial + 0 * t, 0 * t, 0 * t
         level = self.initial
