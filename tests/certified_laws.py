@@ -222,7 +222,8 @@ def pose_law(c, q, qd, theta_hat, p_d, v_d, a_d):
     #   s = [v - v_d + lam_p.. ; omega + ..] = J qd - xr, xr = [v_d; 0] - lam [e_p; e_o],
     #   a_r = [a_d; 0] - lam [v - v_d; 1/2 (eta I - S(e_o)) omega],
     #   qrd = J^-1 xr, qrdd = J^-1 (a_r - Jdot qrd), tau = Y(q, qd, qrd, qrdd) theta_hat - J^T K_D s,
-    #   theta_hat_dot = -Gamma Y^T J^-T s; damped inverse and adaptation held inside w < w0 as task_law
+    #   theta_hat_dot = -Gamma Y^T J^-1 s (= -Gamma Y_x^T s, Y_x = J^-T Y); damped inverse and adaptation held
+    #   inside w < w0 as task_law
     r = _robot(c)
     lam = _m(c.lam)
     T, J, Jdot = r.pose(q), r.task_J(q), r.task_Jdot(q, qd)

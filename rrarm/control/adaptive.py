@@ -1,8 +1,16 @@
-"""Joint-space adaptive control, Slotine-Li form of paper eqs. 6-7 (corrected signs, docs/design.md §3):
+"""Joint-space adaptive control, Slotine-Li form of paper eqs. 6-7 (corrected signs; the notation of
+law blocks: docs/design.md §3):
 
-    e = q - q_d,  s = edot + lambda e,  qrd = qd_d - lambda e,  qrdd = qdd_d - lambda edot
-    tau = Y(q, qd, qrd, qrdd) theta_hat - K_D s                          (eq. 6)
-    theta_hat_dot = -Gamma Y^T s                                          (eq. 7)
+```law SlotineLi
+e = q - q_d
+edot = qd - qd_d
+s = edot + lam @ e                       # the paper prints a minus
+qrd = qd_d - lam @ e
+qrdd = qdd_d - lam @ edot                # so s = qd - qrd
+Y = Y_friction(q, qd, qrd, qrdd) if friction else Y(q, qd, qrd, qrdd)
+tau = Y @ theta_hat - K_D @ s            # eq. 6
+theta_hat_dot = -Gamma @ Y^T @ s         # eq. 7
+```
 
 On any robot (`model`, the controller's belief: a rrarm.Robot, or ArmParameters for rr): theta_hat
 has len(robot.theta_names) entries (rr: the 9 of eq. 22), or n more with the friction d1..dn.

@@ -1,6 +1,11 @@
-"""Computed torque, paper VI.B:
+"""Computed torque, paper VI.B (the notation of law blocks: docs/design.md §3; H, C, D, G the belief's):
 
-    tau = H_hat(q) (qdd_d - K_D edot - K_P e) + C_hat(q, qd) qd + D_hat qd + G_hat(q)
+```law ComputedTorque
+e = q - q_d
+edot = qd - qd_d
+v = qdd_d - K_D @ edot - K_P @ e
+tau = H(q) @ v + C(q, qd) @ qd + D @ qd + G(q)
+```
 
 With an exact model the error obeys edd + K_D edot + K_P e = 0.  `model` is the controller's
 belief of the arm's parameters (a rrarm.Robot of any n, or ArmParameters for rr): give it wrong

@@ -5,10 +5,22 @@ controller and the mass is not -- Table I lists only "m xdd" as the unknown of f
 The contact force is f_e = k_e x (x from the spring's rest position), so tracking a desired force
 f_d(t) is tracking x_d = f_d / k_e, xd_d = fd_d / k_e, xdd_d = fdd_d / k_e.
 
-1-DOF model of eq. 16 (plant mass_spring):  m xdd + k_e x = f.
+1-DOF model of eq. 16 (plant mass_spring):  m xdd + k_e x = f, x = q[0] (the plant's second axis is
+padding; the notation of law blocks: docs/design.md §3; K_D, lam, Gamma are 1 x 1 here, gamma = Gamma):
 
-    x_e = x - x_d,  s = xd_e + lambda x_e,  xrd = xd_d - lambda x_e,  xrdd = xdd_d - lambda xd_e
-    f = m_hat xrdd + k_e x - K_D s,       m_hat_dot = -gamma xrdd s     (eqs. 6-7: Y = xrdd, theta = m)
+```law ForceControl
+x_d = f_d / k_e                            # f_e = k_e x (eq. 16)
+xd_d = fd_d / k_e
+xdd_d = fdd_d / k_e
+x_e = q[0] - x_d
+xd_e = qd[0] - xd_d
+s = xd_e + lam * x_e
+xrdd = xdd_d - lam * xd_e
+f = m_hat * xrdd + k_e * q[0] - K_D * s    # eq. 6 with Y = xrdd, theta = m
+tau = stack(f, 0)
+m_hat_dot = -Gamma * xrdd * s              # eq. 7
+```
+
     error dynamics:  m sdot + K_D s = m_tilde xrdd,  m_tilde = m_hat - m
     V = 1/2 (s m s + m_tilde gamma^-1 m_tilde)                                         (eq. 17)
     Vdot = s (m_tilde xrdd - K_D s) + m_tilde gamma^-1 (-gamma xrdd s) = -s K_D s  <= 0    (eq. 18)
@@ -20,8 +32,14 @@ An arm pushing on a wall at x = x_w (plant arm_wall, F_env = (-k_e (x - x_w)^+, 
 robot with square task coordinates, rrarm.control.task_space): force along the x axis, motion along
 y, held at the reference's y_d, and on planar3 the last link's angle held at the controller's phi_d.
 
-    x_d = (x_w + f_d / k_e, y_d[, phi_d]),  then the operational-space adaptive law (rrarm.control.opspace)
-    F = Y_x theta_hat - K_D s_x + (k_e (x - x_w)^+, 0[, 0]),   tau = J^T F,   theta_hat_dot = -Gamma Y_x^T s_x
+```law ForceControl if wall_x is not None
+x_d = stack(wall_x + f_d / k_e, y_d)       # the tip at f_e = k_e (x - wall_x) = f_d, at height y_d
+xd_d = stack(fd_d / k_e, 0)
+xdd_d = stack(fdd_d / k_e, 0)
+tau_x, theta_hat_dot = opspace(x_d, xd_d, xdd_d)       # the OperationalSpace law (phi_d appended there)
+tau = tau_x + J(q)^T @ stack(k_e * (x(q)[0] - wall_x)^+, 0 * x(q)[1:])     # F + (k_e (x - x_w)^+, 0..)
+```
+
     error dynamics  M_x s_x_dot + (V_x + K_D) s_x = Y_x theta_tilde, and with
     V = 1/2 (s_x^T M_x s_x + theta_tilde^T Gamma^-1 theta_tilde):  Vdot = -s_x^T K_D s_x
     (eq. 18 with m -> M_x(q); V_x cancels by the skew-symmetry of Mdot_x - 2 V_x).
@@ -30,8 +48,17 @@ Both m and k_e unknown (k_e = None, 1-DOF only), with the contact force measured
 the plant's sensor, MassSpringPlant.measured): in force coordinates z = f_e = k_e x eq. 16 reads
 
     a zdd + z = f,   a = m / k_e   (eq. 16 with unit stiffness: only the ratio is unknown)
-    z_e = z - f_d,  s = zdot_e + lambda z_e,  zrdd = fdd_d - lambda zdot_e
-    f = a_hat zrdd + z - K_D s,   a_hat_dot = -gamma zrdd s
+
+```law ForceControl if k_e is None
+z_e = f_e - f_d                            # z = f_e, the measured contact force
+zd_e = fd_e - fd_d
+s = zd_e + lam * z_e
+zrdd = fdd_d - lam * zd_e
+f = a_hat * zrdd + f_e - K_D * s
+tau = stack(f, 0)
+a_hat_dot = -Gamma * zrdd * s
+```
+
     V = 1/2 (a s^2 + a_tilde^2 / gamma),   Vdot = -K_D s^2                             (eq. 18)
 
 so s -> 0 and f_e -> f_d without knowing m or k_e (certificate adaptive_force_unknown_stiffness).

@@ -1,7 +1,20 @@
-"""State-feedback model-reference adaptive control of the linear plant (eq. 25), per joint:
+"""State-feedback model-reference adaptive control of the linear plant (eq. 25), per joint j:
+u_j = k_x^T x_j + k_r r_j, phi_j = (x_j, r_j), e_j = x_j - x_mj, k_j_dot = -gamma phi_j e_j^T P b with
+A_m^T P + P A_m = -Q; x_j = (q_j, qd_j), x_mj = (q_dj, qd_dj) the reference model's state.  As a law
+block (docs/design.md §3; `*` per joint):
 
-    u = k_x^T x + k_r r,   phi = (x, r),   e = x - x_m,   k_dot = -gamma phi e^T P b
-    A_m^T P + P A_m = -Q
+```law LinearMRAC
+A_m = [[0, 1], [-a_m0, -a_m1]]                  # W_m of eq. 24 in companion form
+P = lyap(A_m, Q)                                # A_m^T P + P A_m = -Q
+Pb = P @ [0, 1]                                 # P b, b = (0, 1)
+e = q - q_d
+edot = qd - qd_d
+ePb = e * Pb[0] + edot * Pb[1]                  # e_j^T P b
+tau = k_x1 * q + k_x2 * qd + k_r * r            # u_j = k_j^T phi_j
+k_x1_dot = -gamma * q * ePb                     # k_j_dot = -gamma phi_j e_j^T P b
+k_x2_dot = -gamma * qd * ePb
+k_r_dot = -gamma * r * ePb
+```
 
 With the companion forms of eqs. 24-25 the matching gains are k_x* = (a_0 - a_m0, a_1 - a_m1) / b,
 k_r* = b_m / b.  The linear block b^T P (sI - A_m)^-1 b is strictly positive real (checked in

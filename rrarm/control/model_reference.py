@@ -1,11 +1,24 @@
 """Model-reference structure of paper VI.C (Fig. 3): a reference model W_m per joint, driven by
-the command r, produces the desired q_d, qd_d, qdd_d that an inner controller tracks.
+the command r, produces the desired q_d, qd_d, qdd_d that an inner controller tracks (the notation of
+law blocks: docs/design.md §3):
 
-    W_m(s) = b_m / (s^2 + a_m1 s + a_m0),  eq. 24: a_m1 = 8, a_m0 = 25, b_m = 1
-    ydd_m = -a_m1 yd_m - a_m0 y_m + b_m r,   q_d = y_m, qd_d = yd_m, qdd_d = ydd_m
+```law ModelReference
+qdd_d = -a_m1 * yd_m - a_m0 * y_m + b_m * r     # W_m = b_m / (s^2 + a_m1 s + a_m0) per joint (eq. 24)
+y_m_dot = yd_m
+yd_m_dot = qdd_d
+tau, inner_dot = inner(y_m, yd_m, qdd_d)        # the inner law tracks q_d = y_m, qd_d = yd_m, qdd_d
+```
 
-xc = (y_m1..y_mn, yd_m1..yd_mn, inner states...), one W_m per joint (n = the inner law's joints).
-The inner controller still sees r in ref.
+eq. 24: a_m1 = 8, a_m0 = 25, b_m = 1.  xc = (y_m1..y_mn, yd_m1..yd_mn, inner states...), one W_m
+per joint (n = the inner law's joints).  The inner controller still sees r in ref.
+
+The hybrid of paper VII.B (Fig. 8) is a Sum inside it, the MRAC law and the PID in parallel:
+
+```law Sum
+tau_1, part1_dot = part(1)                      # the MRAC law (Slotine-Li, or the linear law)
+tau_2, part2_dot = part(2)                      # the PID
+tau = tau_1 + tau_2
+```
 """
 from __future__ import annotations
 

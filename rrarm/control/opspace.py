@@ -1,16 +1,31 @@
 """Operational-space adaptive motion control, paper V.B (eqs. 12-15), with the corrected signs of
-docs/design.md §3 carried over to the task space:
+docs/design.md §3 carried over to the task space, on any robot with square task coordinates x
+(rrarm.control.task_space: the tip position for 2 joints, the tip position and the last link's angle
+phi for 3; x(q), J(q), Jdot(q, qd) the belief's task functions; the notation of law blocks:
+docs/design.md §3):
 
-    x = fk(q),  xd = J qd,  x_e = x - x_d,  xd_e = xd - xd_d
-    s_x = xd_e + lambda x_e,  xrd = xd_d - lambda x_e,  xrdd = xdd_d - lambda xd_e   (so s_x = xd - xrd)
-    F = Y_x(q, qd, xrd, xrdd) theta_hat - K_D s_x,   tau = J^T F                       (eqs. 6, 12)
-    theta_hat_dot = -Gamma Y_x^T s_x                                                    (eq. 7)
+```law OperationalSpace
+J = J(q)
+x_d = stack(x_d, phi_d) if phi_d is not None else x_d       # planar3: (x, y, phi), phi held at phi_d
+xd_d = stack(xd_d, 0) if phi_d is not None else xd_d
+xdd_d = stack(xdd_d, 0) if phi_d is not None else xdd_d
+x_e = x(q) - x_d
+xd_e = J @ qd - xd_d
+s = xd_e + lam @ x_e                        # s_x = xd - xrd
+xrd = xd_d - lam @ x_e
+xrdd = xdd_d - lam @ xd_e
+w = abs(det(J)) / det_scale                 # singularity measure (rr, planar3: |sin q2|)
+mu2 = mu_max^2 * (1 - (w / w0)^2) if w < w0 else 0
+J_inv = J^T @ (J @ J^T + mu2 * I)^-1        # J^-1 outside the band w < w0, damped inside it
+qrd = J_inv @ xrd
+qrdd = J_inv @ (xrdd - Jdot(q, qd) @ qrd)
+Y_x = J_inv^T @ Y(q, qd, qrd, qrdd)         # eq. 13
+F = Y_x @ theta_hat - K_D @ s               # eqs. 6, 12
+tau = J^T @ F
+theta_hat_dot = -Gamma @ Y_x^T @ s if mu2 == 0 else 0 * theta_hat      # eq. 7; held inside the band
+```
 
-on any robot with square task coordinates x (rrarm.control.task_space: the tip position for 2 joints,
-the tip position and the last link's angle phi for 3), with
-
-    qrd = J^-1 xrd,  qrdd = J^-1 (xrdd - Jdot qrd),  Y_x = J^-T Y(q, qd, qrd, qrdd)
-
+Outside the band J_inv = J^-1: qrd = J^-1 xrd, qrdd = J^-1 (xrdd - Jdot qrd), Y_x = J^-T Y(q, qd, qrd, qrdd),
 so that Y_x theta = M_x xrdd + V_x xrd + G_x, M_x = J^-T H J^-1, V_x = J^-T (C - H J^-1 Jdot) J^-1,
 G_x = J^-T G (eq. 13; for rr this is the generated rrarm_rr_Yx of derive/opspace.py, checked in the
 tests), theta the robot's (rr: the 9 entries of eq. 22).  With the plant M_x xdd + V_x xd + G_x = F (eq. 13) the error dynamics are
@@ -35,7 +50,7 @@ least-squares inverse
 
     J# = J^T (J J^T + mu^2 I)^-1,   mu^2 = mu_max^2 (1 - (w / w0)^2)       (variable damping,
                                                                             Nakamura & Hanafusa 1986)
-    Y_x = J#^T Y(q, qd, J# xrd, J# (xrdd - Jdot J# xrd))                   (Y_x above with J^-1 -> J#)
+    Y_x = J#^T Y(q, qd, J# xrd, J# (xrdd - Jdot J# xrd))                   (the block's J_inv = J#)
 
 mu = 0 at w = w0, so the switch is continuous; at w = 0 everything stays bounded (never a NaN).
 Inside the band the adaptation is held (theta_hat_dot = 0): Y_x grows like |J^-1|^2 ~ 1/w^2 (and

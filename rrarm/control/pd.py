@@ -1,7 +1,11 @@
-"""PD regulation, paper eq. 1 (sign of docs/design.md §3):
+"""PD regulation, paper eq. 1 (sign of docs/design.md §3; the notation of law blocks there):
 
-    tau = -K_P e - K_D qd  (+ G_hat(q) with gravity compensation),   e = q - q_d
-    V = 1/2 qd^T H qd + 1/2 e^T K_P e,   Vdot = -qd^T (K_D + D) qd   (eqs. 2-4)
+```law PD
+e = q - q_d
+tau = -K_P @ e - K_D @ qd + (G(q) if gravity_compensation else 0)      # G of the belief
+```
+
+with V = 1/2 qd^T H qd + 1/2 e^T K_P e and Vdot = -qd^T (K_D + D) qd (eqs. 2-4).
 
 On any robot: `model` is the controller's belief (a rrarm.Robot, or ArmParameters for rr), whose
 G(q) the compensation uses; K_P, K_D are n x n for its n joints.

@@ -4,9 +4,24 @@
       = Kp x + Ki z_i + Kd N (x - z_f),   z_i' = x,   z_f' = N (x - z_f)
 
 Two blocks per joint: on the position error q_i - q_di (block q<i>) and on the velocity error
-qd_i - qd_di (block qd<i>); joint i's torque is the sum of its two blocks.  The gains are negative
-because the error is measured minus desired.  Table II gives the paper's four blocks of the RR arm;
-a robot of another n has no default (the scenario must state the 2n blocks).
+qd_i - qd_di (block qd<i>); joint i's torque is the sum of its two blocks.  As a law block
+(docs/design.md §3; Kp_q = (Kp of q1..qn), ..., `*` per joint; the states z_i, z_f of block q<i> are
+pid_q<i>_int, pid_q<i>_filt):
+
+```law PID
+e = q - q_d
+edot = qd - qd_d
+u_q = Kp_q * e + Ki_q * pid_q_int + Kd_q * N_q * (e - pid_q_filt)
+u_qd = Kp_qd * edot + Ki_qd * pid_qd_int + Kd_qd * N_qd * (edot - pid_qd_filt)
+tau = u_q + u_qd
+pid_q_int_dot = e
+pid_q_filt_dot = N_q * (e - pid_q_filt)
+pid_qd_int_dot = edot
+pid_qd_filt_dot = N_qd * (edot - pid_qd_filt)
+```
+
+The gains are negative because the error is measured minus desired.  Table II gives the paper's four
+blocks of the RR arm; a robot of another n has no default (the scenario must state the 2n blocks).
 """
 from __future__ import annotations
 

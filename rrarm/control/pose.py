@@ -14,15 +14,36 @@ and omega_d = 0, Rdot_e = S(omega - omega_d) R_e, and the quaternion kinematics 
 
     d e_o / dt = E (omega - omega_d),   E = 1/2 (eta I - S(e_o))           (S(a) b = a x b)
 
-The law (x = [p; e_o], x_d = [p_d; 0], J = [J_v; J_w] the 6 x 6 geometric Jacobian):
+The law (x = [p; e_o], x_d = [p_d; 0], J = [J_v; J_w] the 6 x 6 geometric Jacobian in the base
+frame, pose(q) the tip's 4 x 4 pose; the reference gives p_d, v_d, a_d as x_d, xd_d, xdd_d; the
+notation of law blocks: docs/design.md §3):
 
-    e = [p - p_d; e_o],  edot = [v - v_d; E omega],  [v; omega] = J qd
-    s = [v - v_r; omega - omega_r],  v_r = v_d - lam_p e_p,  omega_r = omega_d - lam_o e_o
-      = J qd - xr,  xr = xd_d - lam e,  a_r = d xr / dt = xdd_d - lam edot
-    qrd = J^-1 xr,  qrdd = J^-1 (a_r - Jdot qrd)
-    tau = J^T F = Y(q, qd, qrd, qrdd) theta_hat - J^T K_D s,  theta_hat_dot = -Gamma Y^T J^-T s
+```law OperationalSpace if orientation_d is not None
+J = J(q)
+T = pose(q)
+R_e = T[0:3, 0:3] @ exp(S(orientation_d))^T        # R R_d^T, R_d held
+eta = sqrt(1 + trace(R_e)) / 2
+e_o = vee(R_e - R_e^T) / (4 * eta)                 # the vector part of R_e's quaternion, eta >= 0
+E = (eta * I - S(e_o)) / 2                         # d e_o / dt = E (omega - omega_d), omega_d = 0
+xd = J @ qd                                        # [v; omega]
+e = stack(T[0:3, 3] - x_d, e_o)
+edot = stack(xd[0:3] - xd_d, E @ xd[3:6])
+xr = stack(xd_d, 0 * e_o) - lam @ e                # [v_d - lam_p e_p; omega_d - lam_o e_o] for a block lam
+a_r = stack(xdd_d, 0 * e_o) - lam @ edot           # d xr / dt along the motion
+s = xd - xr
+w = abs(det(J)) / det_scale
+mu2 = mu_max^2 * (1 - (w / w0)^2) if w < w0 else 0
+J_inv = J^T @ (J @ J^T + mu2 * I)^-1               # J^-1 outside the band w < w0
+qrd = J_inv @ xr
+qrdd = J_inv @ (a_r - Jdot(q, qd) @ qrd)
+Y = Y(q, qd, qrd, qrdd)
+tau = J^T @ (J_inv^T @ Y @ theta_hat - K_D @ s)    # J^T F = Y theta_hat - J^T K_D s outside the band
+theta_hat_dot = -Gamma @ Y^T @ J_inv @ s if mu2 == 0 else 0 * theta_hat
+```
 
-(lam a 6 x 6 gain, usually diag(lam_p I, lam_o I)).  Because a_r is the exact time derivative of xr
+(lam a 6 x 6 gain, usually diag(lam_p I, lam_o I)).  Outside the band the adaptation is
+theta_hat_dot = -Gamma Y^T J^-1 s: the law of rrarm.control.opspace, -Gamma Y_x^T s with
+Y_x = J^-T Y, which the argument below needs (s_q = J^-1 s).  Because a_r is the exact time derivative of xr
 along the motion, qrdd = d/dt (J^-1 xr) = J^-1 (a_r - Jdot J^-1 xr) is the exact derivative of qrd,
 and the joint-space argument of docs/design.md §3 holds with s_q = qd - qrd = J^-1 s: the plant gives
 H s_q_dot + C s_q = Y theta_tilde - J^T K_D J s_q, and with
