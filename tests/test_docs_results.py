@@ -75,3 +75,17 @@ def test_a_changed_number_is_caught():
     rows = table_rows(f"{TITLE}\n\n| a | b | c |\n|---|--:|--:|\n| `pd.yaml` | pd | 0.26 |\n\nafter\n| x |\n")
     assert rows == [["`pd.yaml`", "pd", "0.26"]]
     assert shown(0.26049, 3) == "0.26" != shown(0.2649, 3)
+
+
+def test_the_settled_windows_the_text_states(runs):
+    """The sentence above the table: where the force profiles' last steps are and where their settled
+    numbers start (metrics' settled_from)."""
+    text = " ".join((ROOT / "README.md").read_text().split())
+    m = re.search(r"f_d steps at (\S+) s in `force\.yaml` and at (\S+) s in `force_wall\.yaml`, so theirs "
+                  r"start at (\S+) s and (\S+) s", text)
+    assert m, "the sentence on the settled window is gone"
+    for name, step, start in (("force", m.group(1), m.group(3)), ("force_wall", m.group(2), m.group(4))):
+        scenario, results = runs(name)
+        metrics = results["controller"].metrics()
+        assert scenario.build_reference().desired_steps()[-1] == pytest.approx(float(step))
+        assert metrics["settled_from"] == pytest.approx(float(start))
