@@ -143,7 +143,7 @@ def pose_law(c, q, qd, theta_hat, p_d, v_d, a_d):
     #   e_p = p - p_d, (eta, e_o) = quaternion of R R_d^T, v, omega = J qd,
     #   s = J qd - xr, xr = [v_d; 0] - lam [e_p; e_o], a_r = [a_d; 0] - lam [v - v_d; 1/2 (eta I - S(e_o)) omega],
     #   qrd = J^-1 xr, qrdd = J^-1 (a_r - Jdot qrd), tau = Y(q, qd, qrd, qrdd) theta_hat - J^T K_D s,
-    #   theta_hat_dot = -Gamma Y^T J^-T s; damped inverse and adaptation held inside w < w0 as task_law
+    #   theta_hat_dot = -Gamma Y^T J^-1 s; damped inverse and adaptation held inside w < w0 as task_law
     r = robot(c)
     lam = m(c.lam)
     T, J, Jdot = r.pose(q), r.task_J(q), r.task_Jdot(q, qd)
