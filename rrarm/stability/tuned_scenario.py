@@ -4,23 +4,23 @@ Every controller of the scenario that has PID blocks (`type: pid` or `type: hybr
 `controller:` or in `compare:`) gets `gains:` replaced by the tuned blocks (rrarm.control.pid's
 sign: on q - q_d, so negated; Tuning.scenario_gains).  The rest of the mapping is kept, except:
 
-- `name` gets the suffix `_tuned` (rrarm-sim writes runs/<name>/: the copy's run does not replace
-  the original's);
+- `name` gets a suffix (rrarm-tune: `_tuned_wc<bandwidth>_pm<phase margin>`; rrarm-sim writes
+  runs/<name>/: the copy's run does not replace the original's), and `description` says which
+  gains these are (the source's spoke of its own, e.g. "PID (Table II)");
 - `expect:` is dropped: its bounds were measured with the old gains;
 - a relative `robot:` path is rewritten relative to the new file's folder (it is read relative
   to the scenario file, docs/design.md §4);
 - YAML comments are not kept (PyYAML does not read them); a header comment says where the copy
   comes from.
 
-The copy is validated (parse_scenario, naming OUT) before anything is written; then written to
-a hidden temporary file beside OUT, loaded again with load_scenario and moved into place (os.link,
-which refuses an existing OUT, or os.replace with force).  On any failure nothing is left behind.
+The copy is validated (parse_scenario, naming OUT) before anything is written; the command line
+writes it with rrarm.cli.outfile (a temporary file beside OUT, loaded again here with
+load_scenario by check_written, then moved into place).  On any failure nothing is left behind.
 """
 from __future__ import annotations
 
-import errno
 import os
-import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -28,17 +28,9 @@ import yaml
 from rrarm.scenario.schema import ScenarioError, load_scenario, parse_scenario
 from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
 
-__all__ = ["TunedScenarioError", "check_written", "commit", "prepare", "tuned_scenario"]
+__all__ = ["RunCheck", "TunedScenarioError", "check_runs", "check_written", "tuned_scenario"]
 
 PID_TYPES = ("pid", "hybrid")
-# A file system without hard links (some network and FUSE mounts) answers os.link so.
-_NO_LINKS = (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV, errno.EMLINK)
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 class TunedScenarioError(ValueError):
@@ -49,10 +41,12 @@ class TunedScenarioError(ValueError):
         self.option = option
 
 
-def tuned_scenario(source: Path, target: Path, gains: dict, header: str) -> tuple[dict, str]:
+def tuned_scenario(source: Path, target: Path, gains: dict, header: str, suffix: str = "_tuned",
+                   description: str | None = None) -> tuple[dict, str]:
     """(data, YAML text) of the copy of `source` with `gains` (q1..qn, qd1..qdn -> Kp, Ki, Kd, N),
-    checked to load as `target` would.  TunedScenarioError on a scenario that does not load, has
-    no PID controller or is for a robot of another number of joints."""
+    named `name + suffix` and described by `description` (the source's description spoke of its
+    own gains), checked to load as `target` would.  TunedScenarioError on a scenario that does not
+    load, has no PID controller or is for a robot of another number of joints."""
     try:
         original = load_scenario(source)
         data = load_mapping(source)
@@ -69,7 +63,9 @@ def tuned_scenario(source: Path, target: Path, gains: dict, header: str) -> tupl
                                  f"{' or '.join(PID_TYPES)} to take the PID gains")
     for c in with_pid:
         c["gains"] = {block: dict(values) for block, values in gains.items()}
-    data["name"] = f"{data['name']}_tuned"
+    data["name"] = f"{data['name']}{suffix}"
+    if description is not None:
+        data["description"] = description
     data.pop("expect", None)
     robot = data.get("robot")
     if isinstance(robot, str) and not Path(robot).is_absolute() and (source.parent / robot).exists():
@@ -83,31 +79,6 @@ def tuned_scenario(source: Path, target: Path, gains: dict, header: str) -> tupl
     return data, text
 
 
-def prepare(target: Path, text: str, force: bool, option: str) -> Path:
-    """Write `text` into a hidden temporary file beside `target`; its path.  Refuses an existing
-    target without `force`; TunedScenarioError(option) when the folder cannot be written."""
-    if target.is_dir():
-        raise TunedScenarioError(option, f"{target} is a folder")
-    if not force and (target.exists() or target.is_symlink()):
-        raise TunedScenarioError(option, f"{target} exists (give --force to replace it)")
-    fd, tmp = None, None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp's 0600 would make OUT private
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fd = None
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-    except OSError as exc:
-        if fd is not None:
-            os.close(fd)
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        raise TunedScenarioError(option, f"cannot write {target}: {exc.strerror or exc}") from None
-    return Path(tmp)
-
-
 def check_written(tmp: Path, target: Path) -> None:
     """The temporary copy loads with load_scenario (it is the file that will be OUT)."""
     try:
@@ -117,24 +88,35 @@ def check_written(tmp: Path, target: Path) -> None:
         raise TunedScenarioError("write", f"{target}: the written copy does not load: {exc}") from None
 
 
-def commit(tmp: Path, target: Path, force: bool, option: str) -> None:
-    """Move the temporary file onto `target`: os.replace with force, else os.link (which fails if
-    target appeared meanwhile); the temporary file is gone afterwards either way."""
+@dataclass(frozen=True)
+class RunCheck:
+    """The written scenario simulated over its whole horizon: `diverged` the one-line reason (with
+    the controller's label in a compare scenario) or None; `t_final` [s]; `max_abs_e` the largest
+    |q - q_d| after the first `settle` seconds over every joint and controller; `max_dq` the
+    largest |q - q0| reached (how far the run goes from the linearisation's rest point q0)."""
+
+    diverged: str | None
+    t_final: float
+    max_abs_e: float
+    max_dq: float
+
+
+def check_runs(tmp: Path, q0=None, settle: float = 12.0) -> RunCheck:
+    """Simulate the written copy (rrarm.scenario.runner, all its controllers) over its horizon."""
+    import numpy as np
+
+    from rrarm.scenario.runner import run_scenario
+    from rrarm.sim.simulate import SimulationDiverged
+    scenario = load_scenario(tmp)
+    t_final = float(scenario.simulation.t_final)
     try:
-        if force:
-            os.replace(tmp, target)
-        else:
-            try:
-                os.link(tmp, target)
-            except OSError as exc:
-                if exc.errno not in _NO_LINKS:
-                    raise
-                if target.exists() or target.is_symlink():    # no hard links here: check, then replace
-                    raise FileExistsError from None
-                os.replace(tmp, target)
-    except FileExistsError:
-        raise TunedScenarioError(option, f"{target} exists (give --force to replace it)") from None
-    except OSError as exc:
-        raise TunedScenarioError(option, f"cannot write {target}: {exc.strerror or exc}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
+        results = run_scenario(scenario)
+    except SimulationDiverged as exc:
+        return RunCheck(str(exc), t_final, float("nan"), float("nan"))
+    max_e, max_dq = 0.0, 0.0
+    for result in results.values():
+        late = result.t >= min(settle, result.t[-1])
+        max_e = max(max_e, float(np.max(np.abs(result.e[late]))))
+        if q0 is not None:
+            max_dq = max(max_dq, float(np.max(np.abs(result.q - np.asarray(q0, float)))))
+    return RunCheck(None, t_final, max_e, max_dq if q0 is not None else float("nan"))

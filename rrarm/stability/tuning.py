@@ -63,9 +63,21 @@ def _finite(option: str, value) -> float:
     return float(value)
 
 
+# The ranges of the target's numbers (docs/tuning.md §3): beyond them the loop's polynomials
+# (products such as Kd N, Kp / Ti) leave what double precision represents, or the design is no
+# longer a PID (Ti/Td of 1e6: no integral action left to speak of).
+BANDWIDTH_MAX = 1e6            # rad/s
+N_MAX = 1e9                    # 1/s
+TI_TD_RANGE = (1e-3, 1e3)
+# The largest coefficient of a joint model 1/(m s^2 + d s + k): far outside, the loop's
+# polynomials under- or overflow (b = 1e-100 in eq. 25 already does).
+PLANT_SCALE = (1e-30, 1e30)
+
+
 @dataclass(frozen=True)
 class Target:
-    """bandwidth: crossover w_c [rad/s] > 0; phase_margin [deg] in (0, 90); N > 0; ti_td = Ti/Td > 0."""
+    """bandwidth: crossover w_c [rad/s] in (0, BANDWIDTH_MAX]; phase_margin [deg] in (0, 90);
+    N in (0, N_MAX]; ti_td = Ti/Td in TI_TD_RANGE."""
 
     bandwidth: float
     phase_margin: float
@@ -81,6 +93,11 @@ class Target:
                     raise TuningError(option, f"must be between 0 and 90 degrees (exclusive), got {value:g}")
             elif value <= 0.0:
                 raise TuningError(option, f"must be positive, got {value:g}")
+            top = {"bandwidth": BANDWIDTH_MAX, "N": N_MAX, "ti_td": TI_TD_RANGE[1]}.get(name)
+            if name == "ti_td" and value < TI_TD_RANGE[0]:
+                raise TuningError(option, f"must be at least {TI_TD_RANGE[0]:g}, got {value:g}")
+            if top is not None and value > top:
+                raise TuningError(option, f"must be at most {top:g}, got {value:g}")
             object.__setattr__(self, name, value)
 
 
@@ -261,13 +278,45 @@ def _coupled_poles(lin: ArmLinearisation, pids) -> np.ndarray:
     return np.sort_complex(control.feedback(L, np.eye(lin.n)).poles())
 
 
-def tune(plants, target: Target, description: str = "", linearisation: ArmLinearisation | None = None) -> Tuning:
-    """Tune one PID per joint plant; Table II is compared on joints 1 and 2 when there are two."""
+def _representable(plant: JointPlant, option: str, joint: int) -> None:
+    """TuningError(option) for a plant whose numbers are not finite or whose gain at every
+    frequency is beyond double precision (b = 1e-300 in eq. 25: 1/(1e300 s^2 + ...))."""
+    coefficients = (plant.m, plant.d, plant.k)
+    if not all(math.isfinite(c) for c in coefficients) or not plant.m > 0:
+        raise TuningError(option, f"joint {joint}: the plant {plant.text()} is not a finite model with a positive "
+                          "inertia")
+    scale = max(abs(c) for c in coefficients)
+    if not PLANT_SCALE[0] <= scale <= PLANT_SCALE[1]:
+        raise TuningError(option, f"joint {joint}: the plant {plant.text()} has coefficients of magnitude "
+                          f"{scale:.3g}: the gains it needs are beyond double precision")
+
+
+def _measured(pid: PIDBlock, Td: float, plant: JointPlant, option: str, joint: int) -> Loop:
+    """The loop of a tuned joint; TuningError(option) when the gains or the loop are not finite."""
+    gains = (pid.Kp, pid.Ki, pid.Kd, Td)
+    why = None
+    if all(math.isfinite(g) and g > 0 for g in gains):
+        try:
+            measured = loop(pid.tf() * plant.tf())
+            if np.all(np.isfinite(measured.poles)):
+                return measured
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    raise TuningError(option, f"joint {joint}: the plant {plant.text()} needs gains (Kp {pid.Kp:.3g}, Ki "
+                      f"{pid.Ki:.3g}, Kd {pid.Kd:.3g}) whose loop cannot be evaluated in double precision"
+                      + (f" ({why})" if why else ""))
+
+
+def tune(plants, target: Target, description: str = "", linearisation: ArmLinearisation | None = None,
+         option: str = "plant") -> Tuning:
+    """Tune one PID per joint plant; Table II is compared on joints 1 and 2 when there are two.
+    `option` names where the plants come from (TuningError when they cannot be tuned)."""
     plants = tuple(plants)
     joints = []
     for i, plant in enumerate(plants, start=1):
+        _representable(plant, option, i)
         pid, Td = tune_joint(plant, target, i)
-        measured = loop(pid.tf() * plant.tf())
+        measured = _measured(pid, Td, plant, option, i)
         _check(measured, target, i, plant)
         joints.append(JointTuning(joint=i, plant=plant, pid=pid, Ti=target.ti_td * Td, Td=Td, loop=measured,
                                   table_ii=table_ii_loop(plant, i) if len(plants) == 2 else None))

@@ -68,7 +68,9 @@ def test_write_copies_the_scenario_with_the_gains_and_it_simulates(tmp_path, cap
     assert listing(tmp_path) == ["n.json", "pid_tuned.yaml"]          # no temporary file left
     doc = json.loads((tmp_path / "n.json").read_text())
     scenario = rrarm.load_scenario(out_file)
-    assert scenario.name == "pid_tuned"
+    assert scenario.name == "pid_tuned_wc10_pm60"                   # named for the gains it holds
+    assert "Table II" not in scenario.description and "crossover 10 rad/s, phase margin 60 deg" in scenario.description
+    assert out.err.startswith(f"checked: {out_file} simulated over its 400 s without diverging")
     gains = {b: spec.model_dump() for b, spec in scenario.controller.gains.items()}
     assert gains == doc["scenario_gains"]
     assert gains["q1"]["Kp"] < 0 and gains["qd2"] == {"Kp": 0.0, "Ki": 0.0, "Kd": 0.0, "N": 100.0}
