@@ -45,10 +45,12 @@ def chain_of(result, robot) -> Chain:
 
 
 def _desired_tip_path(result, chain: Chain) -> np.ndarray | None:
-    """(N, 2): the task-space reference x_d when the run has one, else the tip path of q_d."""
+    """(N, 2): the tip position of the task-space reference x_d when the run has one, else the tip
+    path of q_d.  Task coordinates begin with the tip position (x, y; derive/task.py), followed by
+    the orientation where there is one (planar3's phi): only the position is drawn."""
     desired = getattr(result, "desired", {}) or {}
     if "x_d" in desired:
-        return np.asarray(desired["x_d"], float)
+        return np.asarray(desired["x_d"], float).reshape(len(result.t), -1)[:, :2]
     if "q_d" in desired:
         return chain.points(desired["q_d"])[1][:, -1]
     return None
@@ -201,16 +203,17 @@ def _frame_limits(ax, origins, tips, desired) -> None:
     ax.set_ylim(center[1] - half, center[1] + half)
 
 
-def write_animations(results: dict, folder) -> list[Path]:
+def write_animations(results: dict, folder, warn: bool = True) -> list[Path]:
     """animation.gif of a single run (LABEL_animation.gif per run of a compare scenario, as the
     figures are named) into folder.  A run without an arm (linear or mass-spring plant) gets one
-    warning line on stderr instead: the other outputs are still worth writing."""
+    warning line on stderr instead (unless warn=False): the other outputs are still worth writing."""
     written = []
     for label, result in results.items():
         robot = robot_of(result)
         if robot is None:
-            print(f"warning: --animate: run {label!r} has no arm to draw (plant "
-                  f"{result.meta.get('plant')!r}); no animation written", file=sys.stderr)
+            if warn:
+                print(f"warning: --animate: run {label!r} has no arm to draw (plant "
+                      f"{result.meta.get('plant')!r}); no animation written", file=sys.stderr)
             continue
         name = "animation.gif" if len(results) == 1 else f"{label}_animation.gif"
         written.append(write_animation(result, Path(folder) / name, robot=robot))

@@ -127,6 +127,8 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         try:
+            if args.animate:             # a drawing that cannot be made fails before the long run
+                _preview_animation(scenario, stage.path)
             results = run_scenario(scenario, progress=not args.no_progress and sys.stderr.isatty())
         except SimulationDiverged as exc:
             print(f"error: {args.scenario}: {exc}", file=sys.stderr)
@@ -135,7 +137,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             report = write_outputs(scenario, results, stage.run, figures=not args.no_figures)
             if args.animate:             # before the marker, which lists every file of the run
                 from rrarm.analysis.animation import write_animations
-                write_animations(results, stage.run)
+                write_animations(results, stage.run, warn=False)    # warned by the preview
             write_marker(stage.run, scenario.name)
             text, failure = _render(summary, scenario, report)
             stage.install(shown)             # the last step that changes any file
@@ -147,6 +149,22 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             stage.discard()
     _print(text, failure, shown)
     return EXIT_OK
+
+
+def _preview_animation(scenario, folder: Path) -> None:
+    """--animate drawn on a preview of the run (rrarm.scenario.preview: a few samples, nothing
+    compiled) into `folder` (the stage, not the run) and removed: whatever the drawing cannot do
+    is found before the whole horizon is simulated.  A run without an arm is one warning line here."""
+    from rrarm.analysis.animation import write_animations
+    from rrarm.scenario.preview import run_preview
+    preview = folder / "animation-preview"
+    preview.mkdir()
+    try:
+        write_animations(run_preview(scenario), preview)
+    finally:
+        for path in preview.iterdir():
+            path.unlink()
+        preview.rmdir()
 
 
 def _render(summary, scenario, report) -> tuple:

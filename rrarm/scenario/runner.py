@@ -6,9 +6,10 @@ from rrarm.sim.simulate import SimulationDiverged
 from rrarm.sim.simulate import simulate as simulate_loop
 
 
-def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
+def run_scenario(scenario: Scenario, progress: bool = False, compiled: bool = True) -> dict:
     """Run every controller of the scenario on its plant and reference; {label: SimResult}
-    (label 'controller' for a single-controller scenario, the compare keys otherwise)."""
+    (label 'controller' for a single-controller scenario, the compare keys otherwise).
+    compiled=False: CasADi evaluates the loop (nothing is compiled; for short previews)."""
     plant = scenario.build_plant()
     reference = scenario.reference.build()
     sim = scenario.simulation
@@ -19,7 +20,7 @@ def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
         try:
             out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
                                        output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
-                                       state_bound=sim.state_bound, progress=progress, name=name,
+                                       state_bound=sim.state_bound, progress=progress, name=name, compiled=compiled,
                                        max_memory_mb=scenario.max_memory_mb)
         except SimulationDiverged as exc:
             if label == "controller":
