@@ -18,7 +18,7 @@ import json
 import os
 import shutil
 import tempfile
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from rrarm.cli.interrupts import signals_deferred
@@ -141,10 +141,11 @@ class Stage:
             self.discard()
             raise
 
-    def install(self, shown: str) -> None:
+    def install(self, shown: str, held: bool = False) -> None:
         """Swap the finished run into place (the previous run ends up in the stage and is
-        removed with it).  Signals wait until the swap is complete."""
-        with _locked(self.target), signals_deferred():
+        removed with it).  Signals wait until the swap is complete.  held: the caller holds the
+        target's lock already (FolderLock)."""
+        with (nullcontext() if held else _locked(self.target)), signals_deferred():
             check_replaceable(self.target, shown)
             if not self.target.exists():
                 os.rename(self.run, self.target)
@@ -175,13 +176,18 @@ class Stage:
                 self._remove_created()
 
     def _remove_created(self) -> None:
-        for p in self.created:         # innermost first; stops at a folder someone else filled
-            try:
-                p.rmdir()
-            except FileNotFoundError:
-                continue
-            except OSError:
-                break
+        remove_empty(self.created)
+
+
+def remove_empty(folders) -> None:
+    """rmdir the folders (innermost first); stops at one that someone else filled."""
+    for p in folders:
+        try:
+            p.rmdir()
+        except FileNotFoundError:
+            continue
+        except OSError:
+            break
 
 
 def _home() -> Path | None:
@@ -209,17 +215,20 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-@contextmanager
-def _locked(target: Path):
-    """An exclusive flock on `.NAME.rrarm-lock` beside the target, deleted by its holder on
-    release.  A waiter that wakes up holding a deleted file's lock (its path no longer names the
-    same file) starts over, so at most one process ever holds the lock of the current file."""
+def _acquire(target: Path, wait: bool):
+    """The fd of an exclusive flock on `.NAME.rrarm-lock` beside the target, or None when another
+    process holds it and wait is False.  A waiter that wakes up holding a deleted file's lock
+    (its path no longer names the same file) starts over, so at most one process ever holds the
+    lock of the current file."""
     path = lock_path(target)
     while True:
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
             st, now = os.fstat(fd), os.stat(path)
+        except BlockingIOError:        # held by another process (wait=False)
+            os.close(fd)
+            return None
         except FileNotFoundError:      # deleted by the holder we waited for: start over
             os.close(fd)
             continue
@@ -231,11 +240,56 @@ def _locked(target: Path):
         os.close(fd)
     if st.st_size == 0:
         os.write(fd, LOCK_MARKER)      # what _is_our_lock recognises
+    return fd
+
+
+def _release(target: Path, fd: int) -> None:
+    try:
+        os.unlink(lock_path(target))   # while still locked: the next opener makes a new file
+    except FileNotFoundError:
+        pass
+    os.close(fd)
+
+
+@contextmanager
+def _locked(target: Path):
+    """The lock of the target, waited for (two rrarm-sim runs onto one folder follow one another)."""
+    fd = _acquire(target, wait=True)
     try:
         yield
     finally:
-        try:
-            os.unlink(path)            # while still locked: the next opener makes a new file
-        except FileNotFoundError:
-            pass
-        os.close(fd)
+        _release(target, fd)
+
+
+class FolderLock:
+    """The target's lock held for a whole command (rrarm-sweep: from before it reads the folder
+    until its tables are written), taken without waiting: a second command onto the same folder
+    is refused at once (OutDirError) instead of writing into it.  Stage.install(held=True) swaps
+    under it."""
+
+    def __init__(self, target: Path, shown: str, tool: str):
+        self.target, self.fd = target, None
+        # The lock file lives beside the target: parent folders are made for it, and removed
+        # again on release when nothing was written into them.
+        self.created = [p for p in (target.parent, *target.parent.parents) if not p.exists()]
+        with signals_deferred():
+            try:
+                target.parent.mkdir(parents=True, exist_ok=True)
+                self.fd = _acquire(target, wait=False)
+            except BaseException:
+                self._remove_created()
+                raise
+        if self.fd is None:
+            self._remove_created()
+            raise OutDirError(f"{shown} is in use by another {tool} or rrarm-sim (it holds {lock_path(target)}); "
+                              "wait for it to finish or choose another folder")
+
+    def release(self) -> None:
+        with signals_deferred():
+            if self.fd is not None:
+                _release(self.target, self.fd)
+                self.fd = None
+                self._remove_created()
+
+    def _remove_created(self) -> None:
+        remove_empty(self.created)

@@ -33,7 +33,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", help="output folder (default: runs/<sweep name>/)")
     ap.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: the file's cluster: "
                                                             "key, else a local cluster on all cores)")
-    ap.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: cores)")
+    ap.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default and "
+                                                             "most: the cores this process may use)")
+    ap.add_argument("--oversubscribe", action="store_true", help="allow --workers above the number of cores")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted sweep: skip the chunks written")
     ap.add_argument("--yes", action="store_true", help="allow more runs than the default limit (10000)")
     ap.add_argument("--dry-run", action="store_true", help="check the sweep and print its plan; run nothing")
@@ -67,13 +69,18 @@ def _error(line: str) -> int:
 
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
-    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrarm.cli.outdir import FolderLock, OutDirError, resolve_target
     from rrarm.cli.sim import _reason
+    from rrarm.sweep.execute import usable_cores
     from rrarm.sweep.folder import SweepFolder
     from rrarm.sweep.plan import make_plan
     from rrarm.sweep.spec import SweepError
     if args.workers is not None and args.workers < 1:
         return _error(f"{args.sweep}: --workers: must be at least 1, got {args.workers}")
+    cores = usable_cores()
+    if args.workers is not None and args.workers > cores and not args.oversubscribe:
+        return _error(f"{args.sweep}: --workers: at most the {cores} cores this process may use, got {args.workers} "
+                      "(each worker is a process of its own, ~100 MB; --oversubscribe starts more anyway)")
     try:
         plan = make_plan(args.sweep, yes=args.yes)
     except SweepError as exc:
@@ -84,17 +91,27 @@ def _main(argv, state: dict) -> int:
         return EXIT_OK
     raw = args.out if args.out is not None else os.path.join("runs", plan.name)
     state["shown"] = shown = raw.rstrip("/") or raw
+    lock = None
     try:
         target = resolve_target(raw, shown)
-    except (OutDirError, OSError) as exc:
-        return _error(f"{args.sweep}: --out: {exc}")
-    folder = SweepFolder(target, plan)
-    recorded = folder.recorded_digest() if target.is_dir() else None
-    resuming = args.resume and recorded is not None
-    if resuming and recorded != plan.digest:
-        return _error(f"{args.sweep}: --resume: {shown} holds a sweep of another plan (the sweep file or its base "
-                      "scenario changed); run without --resume to start it over")
+        lock = FolderLock(target, shown, "rrarm-sweep")     # held to the end: one sweep per folder
+        return _locked_main(args, plan, SweepFolder(target, plan), target, shown, state)
+    except (OutDirError, OSError) as exc:         # an unwritable --out, a full disk: one line
+        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
+    finally:
+        if lock is not None:
+            lock.release()
 
+
+def _locked_main(args, plan, folder, target: Path, shown: str, state: dict) -> int:
+    from rrarm.sweep.inputs import changed_inputs
+    recorded = folder.recorded() if target.is_dir() else None
+    resuming = args.resume and recorded is not None
+    if resuming and recorded["digest"] != plan.digest:
+        changed = changed_inputs(recorded.get("inputs"), plan.inputs)
+        what = "; ".join(changed) if changed else "the plan (its runs, chunks or metrics)"
+        return _error(f"{args.sweep}: --resume: {shown} holds a sweep of another plan, changed since: {what}; "
+                      "run without --resume to start it over")
     from rrarm.sweep.execute import SchedulerError, connect
     address = args.scheduler or plan.cluster
     try:
@@ -104,12 +121,10 @@ def _main(argv, state: dict) -> int:
     try:
         state["folder"] = folder if resuming else None
         if not resuming:
-            _start(folder, target, shown, args)
+            _start(folder, target, shown)
             state["folder"] = folder
-        _marker(folder, args)
+        _marker(folder)
         failed = _execute(plan, folder, client, progress=not args.no_progress and sys.stderr.isatty())
-    except (OutDirError, OSError) as exc:         # an unwritable --out, a full disk: one line
-        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
     finally:
         client.close()
         if cluster is not None:
@@ -120,14 +135,12 @@ def _main(argv, state: dict) -> int:
         print(f"error: {len(failed)} of {len(plan.chunks)} chunks missing; rrarm-sweep {args.sweep} --resume "
               "computes them", file=sys.stderr)
         return EXIT_FAILED
-    try:
-        return _finish(plan, folder, args, shown)
-    except OSError as exc:
-        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
+    return _finish(plan, folder, args, shown)
 
 
-def _start(folder, target: Path, shown: str, args) -> None:
-    """A new sweep folder holding plan.json and the marker, swapped in place of an earlier run."""
+def _start(folder, target: Path, shown: str) -> None:
+    """A new sweep folder holding plan.json and the marker, swapped in place of an earlier run
+    (under the folder's lock, which the caller holds)."""
     from rrarm.cli.outdir import Stage
     from rrarm.cli.interrupts import signals_deferred
     from rrarm.sweep.folder import SweepFolder
@@ -137,20 +150,21 @@ def _start(folder, target: Path, shown: str, args) -> None:
             stage = Stage(target)
         staged = SweepFolder(stage.run, folder.plan)
         staged.write_plan()
-        _marker(staged, args)
-        stage.install(shown)
+        _marker(staged)
+        stage.install(shown, held=True)
     finally:
         if stage is not None:
             stage.discard()
 
 
-def _marker(folder, args) -> None:
-    """rrarm.cli.outdir's marker, listing every file the sweep may write (temporaries included)."""
+def _marker(folder) -> None:
+    """rrarm.cli.outdir's marker, listing every file a sweep of this plan may write, whatever the
+    flags (--no-figures, --resume: figures written by an earlier run of the plan stay listed),
+    temporaries included -- so the folder is rrarm's in every state it can be left in."""
     from rrarm import __version__
     from rrarm.cli.outdir import MARKER, TOOL
-    from rrarm.sweep.figures import figure_names
     from rrarm.sweep.folder import atomic_write, temp_name
-    names = folder.files(() if args.no_figures else figure_names(folder.plan)) + [temp_name(MARKER)]
+    names = folder.files() + [temp_name(MARKER)]
     text = json.dumps({"tool": TOOL, "version": __version__, "scenario": folder.plan.name,
                        "sweep": folder.plan.digest, "files": sorted(names)}, indent=1) + "\n"
     atomic_write(folder.path / MARKER, lambda p: p.write_text(text))

@@ -60,29 +60,103 @@ def run_chunk(runs: list, metrics: tuple, source: str) -> list:
 
 
 class SchedulerError(Exception):
-    """The scheduler named by --scheduler / cluster: does not answer."""
+    """The scheduler named by --scheduler / cluster: does not answer, or is not a Dask scheduler."""
 
 
-def connect(address: str | None, workers: int | None = None, timeout: float = 3.0):
-    """(client, cluster or None): a distributed.Client of the scheduler at `address` (SchedulerError
-    when it does not answer within `timeout` s), or of a new LocalCluster on loopback with one
-    single-threaded worker process per core (or `workers` of them)."""
+CONNECT_TIMEOUT = 3.0          # s: the handshake with a scheduler, the raw check and the Client's
+HANDSHAKE_MAX_BYTES = 65536    # a Dask handshake is a small dict (about 60 bytes)
+
+
+def _read_exactly(sock, n: int, deadline: float) -> bytes:
+    import socket
+    import time
+    data = b""
+    while len(data) < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise socket.timeout
+        sock.settimeout(left)
+        got = sock.recv(n - len(data))
+        if not got:
+            raise ConnectionResetError("the connection was closed")
+        data += got
+    return data
+
+
+def check_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """The raw check before distributed connects (SchedulerError, one line): `address` is
+    tcp://HOST:PORT (or HOST:PORT), something listens there, and within `timeout` seconds it sends
+    what a Dask comm sends first -- distributed.comm.tcp's frames: an 8-byte length, a prelude of
+    frame sizes, and a msgpack handshake dict with the peer's Python version.  Without it, an HTTP
+    server keeps distributed waiting and a server with a banner makes it read the banner as a
+    length (exabytes)."""
+    import socket
+    import struct
+    import time
+
+    import msgpack
+    scheme, _, rest = address.rpartition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("", "tcp") or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SchedulerError(f"{address!r} is not a scheduler address tcp://HOST:PORT")
+    host = host.strip("[]")
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout) as sock:
+            (size,) = struct.unpack("<Q", _read_exactly(sock, 8, deadline))
+            if not 16 <= size <= HANDSHAKE_MAX_BYTES:
+                raise SchedulerError(f"scheduler {address} is not a Dask scheduler (its first bytes are not a Dask "
+                                     "handshake)")
+            body = _read_exactly(sock, size, deadline)
+    except socket.timeout:
+        raise SchedulerError(f"scheduler {address} does not answer (no Dask handshake within {timeout:g} s: "
+                             "not a Dask scheduler, or too slow)") from None
+    except OSError as exc:
+        raise SchedulerError(f"scheduler {address} does not answer ({exc.strerror or exc})") from None
+    (n,) = struct.unpack_from("<Q", body)
+    try:
+        sizes = struct.unpack_from(f"<{n}Q", body, 8) if 1 <= n <= 64 else None
+        start = 8 + 8 * n
+        handshake = msgpack.loads(body[start:start + sizes[0]], raw=False) if sizes else None
+    except Exception:                         # noqa: BLE001 -- whatever it sent, it is not a handshake
+        handshake = None
+    if not isinstance(handshake, dict) or "python" not in handshake:
+        raise SchedulerError(f"scheduler {address} is not a Dask scheduler (its first message is not a Dask "
+                             "handshake)")
+
+
+def connect(address: str | None, workers: int | None = None, timeout: float = CONNECT_TIMEOUT):
+    """(client, cluster or None): a distributed.Client of the scheduler at `address` (checked by
+    check_scheduler first; SchedulerError when it does not answer within `timeout` s), or of a new
+    LocalCluster on loopback with one single-threaded worker process per core (or `workers` of
+    them)."""
     import logging
 
+    import dask
     from distributed import Client, LocalCluster
     if address is not None:
+        check_scheduler(address, timeout)
         try:
-            return Client(address, timeout=timeout), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            why = _first_line(exc) if not isinstance(exc, TimeoutError) else f"no answer within {timeout:g} s"
+            with dask.config.set({"distributed.comm.timeouts.connect": f"{timeout}s"}):
+                return Client(address, timeout=timeout), None
+        except Exception as exc:              # noqa: BLE001 -- whatever distributed raises: one line
+            why = f"no answer within {timeout:g} s" if isinstance(exc, TimeoutError) else _first_line(exc)
             raise SchedulerError(f"scheduler {address} does not answer ({why})") from None
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+    cluster = LocalCluster(n_workers=workers or usable_cores(), threads_per_worker=1, processes=True,
                            host="127.0.0.1", dashboard_address=":0", silence_logs=logging.ERROR)
     try:
         return Client(cluster), cluster
     except BaseException:
         cluster.close()
         raise
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity; os.cpu_count() where there is none)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def execute(plan, folder, client, advance=lambda n: None) -> list:

@@ -1,7 +1,7 @@
 """The files of a sweep folder, each written atomically (a temporary file beside it, then
 os.replace), so that an interruption at any moment leaves only whole files:
 
-    plan.json              the plan's digest and chunk ids (what --resume checks)
+    plan.json              the plan's digest, its inputs' digests and chunk ids (what --resume checks)
     chunks/<id>.parquet    one per finished chunk (rrarm.sweep.table's columns)
     table.parquet, table.csv, figures/*.png   at the end
 
@@ -47,25 +47,29 @@ class SweepFolder:
     def chunk_path(self, chunk) -> Path:
         return self.path / "chunks" / f"{chunk.id}.parquet"
 
-    def files(self, figures=()) -> list:
-        """Every file this sweep may write (relative names), temporaries included."""
+    def files(self) -> list:
+        """Every file a sweep of this plan may write (relative names), figures and temporaries
+        included, whichever flags a run of it is given."""
+        from rrarm.sweep.figures import figure_names
         names = [PLAN_FILE, *TABLES, *(f"chunks/{c.id}.parquet" for c in self.plan.chunks),
-                 *(f"figures/{f}" for f in figures)]
+                 *(f"figures/{f}" for f in figure_names(self.plan))]
         return names + [temp_name(n) for n in names]
 
     def plan_record(self) -> dict:
         return {"tool": "rrarm-sweep", "name": self.plan.name, "digest": self.plan.digest,
-                "runs": len(self.plan.runs), "chunks": [c.id for c in self.plan.chunks]}
+                "inputs": self.plan.inputs, "runs": len(self.plan.runs), "chunks": [c.id for c in self.plan.chunks]}
 
     def write_plan(self) -> None:
         text = json.dumps(self.plan_record(), indent=1) + "\n"
         atomic_write(self.path / PLAN_FILE, lambda p: p.write_text(text))
 
-    def recorded_digest(self) -> str | None:
-        """The digest in plan.json, or None when there is none readable."""
+    def recorded(self) -> dict | None:
+        """plan.json's record (plan_record of the plan that made the folder), or None when there is
+        none readable."""
         try:
-            return json.loads((self.path / PLAN_FILE).read_text())["digest"]
-        except (OSError, ValueError, KeyError, TypeError):
+            record = json.loads((self.path / PLAN_FILE).read_text())
+            return record if isinstance(record, dict) and isinstance(record.get("digest"), str) else None
+        except (OSError, ValueError):
             return None
 
     def has_chunk(self, chunk) -> bool:

@@ -23,7 +23,9 @@ import numpy as np
 
 from rrarm.scenario.schema import ScenarioError, parse_scenario
 from rrarm.sweep import paths
-from rrarm.sweep.spec import DEFAULT_MAX_RUNS, Axis, Draw, SweepError, load_sweep
+from rrarm.sweep.inputs import plan_inputs
+from rrarm.sweep.metric_check import check_metrics
+from rrarm.sweep.spec import DEFAULT_MAX_RUNS, MAX_PLANNED_RUNS, Axis, Draw, SweepError, grid_count, load_sweep
 
 TARGET_CHUNK_STEPS = 2.0e6     # RK4 steps per chunk: a few seconds of compiled work on one core
 MAX_CHUNK_RUNS = 50
@@ -59,6 +61,7 @@ class Plan:
     chunks: tuple
     cluster: str | None
     digest: str
+    inputs: dict               # plan_inputs: the digests of what the runs depend on
 
     def chunk_runs(self, chunk: Chunk) -> list:
         return [self.runs[i] for i in chunk.runs]
@@ -181,6 +184,9 @@ def _draws(spec, base: _Base, rng) -> list:
         value = base.value(where, parts)
         b = _numeric(base, where, value) if d.within_pct is not None else None
         _check_support(base, where, parts, *d.support(b))
+        if d.size is not None and isinstance(value, list) and len(value) != d.size:
+            raise SweepError(f"{base.sweep}: {where}.size: {d.size} entries, but {paths.text(parts)} has "
+                             f"{len(value)} in the base scenario")
         shape = (mc.draws,) + ((d.size,) if d.size else ())
         if d.uniform is not None:
             samples = list(rng.uniform(*d.uniform, size=shape))
@@ -224,18 +230,25 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
     """The plan of a sweep file; SweepError (one line naming the file and the field) for bad input.
     More runs than the file's max_runs, or than DEFAULT_MAX_RUNS without yes=True, are refused."""
     sweep_path = Path(sweep_path)
-    spec, base_path, base_data = load_sweep(sweep_path)
+    spec, base_path, base_data, sweep_data = load_sweep(sweep_path)
     base = _Base(sweep_path, base_path, base_data, spec.overrides)
     labels = _controllers(spec, base)
+    # Counted from the file alone, before any value is made (a linspace of 10^12 points is a
+    # number here, never an array).
     if spec.grid is not None:
-        counts = [len(a.values()) if isinstance(a, Axis) else len(a) for a in spec.grid.values()]
-        n_points, where = math.prod(counts), "grid"
+        n_points, where = grid_count(spec), "grid"
     else:
         n_points, where = spec.monte_carlo.draws, "monte_carlo.draws"
     n_runs = n_points * len(labels)
-    limit = spec.max_runs if spec.max_runs is not None else (math.inf if yes else DEFAULT_MAX_RUNS)
-    if n_runs > limit:
-        why = "max_runs" if spec.max_runs is not None else f"the default limit of {DEFAULT_MAX_RUNS} (--yes to run them)"
+    if n_runs > MAX_PLANNED_RUNS:
+        why = (f"the most one sweep file plans ({MAX_PLANNED_RUNS}, --yes or not: each run is planned in memory); "
+               "split it into several sweep files")
+    elif spec.max_runs is not None:
+        why = "max_runs" if n_runs > spec.max_runs else None
+    else:
+        why = f"the default limit of {DEFAULT_MAX_RUNS} (--yes to run them)" if n_runs > DEFAULT_MAX_RUNS and not yes \
+            else None
+    if why is not None:
         raise SweepError(f"{sweep_path}: {where}: {n_runs} runs ({n_points} x {len(labels)} controllers) is over {why}")
 
     if spec.grid is not None:
@@ -250,6 +263,7 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
         axes = ()
     points = list(points)
     columns = tuple(c for _, _, values in fields for c in values[0][1])
+    check_metrics(base, labels, spec.metrics, sweep_path)
 
     runs = []
     for label in labels:
@@ -269,6 +283,7 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
         part = runs[start:start + size]
         h = _digest([spec.metrics, [(r.run, r.controller, r.scenario) for r in part]])
         chunks.append(Chunk(f"{k:05d}-{h[:12]}", tuple(r.run for r in part)))
-    digest = _digest([spec.metrics, [c.id for c in chunks], list(columns)])
+    inputs = plan_inputs(sweep_data, base_path, base_data, runs)
+    digest = _digest([spec.metrics, [c.id for c in chunks], list(columns), inputs])
     return Plan(spec.name, sweep_path, base_path, spec.grid and "grid" or "monte_carlo", tuple(spec.metrics), columns,
-                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest)
+                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest, inputs)

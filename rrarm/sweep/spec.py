@@ -29,6 +29,10 @@ from rrarm.sweep import paths
 from rrarm.sweep.metric_names import check_metric
 
 DEFAULT_MAX_RUNS = 10_000      # more runs than this need --yes (or the file's max_runs)
+# Every run is planned in memory before any starts (its scenario data, ~4 KB): no sweep file
+# plans more than this, --yes or not (split a larger study into several sweep files).
+MAX_PLANNED_RUNS = 250_000
+MAX_DRAW_SIZE = 1_000          # entries of one drawn vector (size:); it must also match a vector the base gives
 
 
 class SweepError(ValueError):
@@ -49,7 +53,8 @@ class Draw(Spec):
     within_pct: Optional[Number] = Field(None, gt=0, lt=100, description="x: the base value times 1 + U(-x, x) / 100, "
                                          "entry by entry")
     choice: Optional[list[Union[Number, Vector]]] = Field(None, description="values drawn with equal probability")
-    size: Optional[StrictInt] = Field(None, ge=1, description="draw a vector of this many entries (uniform, normal)")
+    size: Optional[StrictInt] = Field(None, ge=1, le=MAX_DRAW_SIZE, description="draw a vector of this many entries "
+                                      "(uniform, normal)")
 
     @model_validator(mode="after")
     def _one(self):
@@ -114,6 +119,12 @@ class Axis(Spec):
         if self.scale is not None and not self.scale:
             raise ValueError("scale: empty range (no factors)")
         return self
+
+    def count(self) -> int:
+        """The number of values, from the rule alone (nothing built: a linspace of 10^12 points is
+        counted, not made)."""
+        rule = self.linspace or self.geomspace
+        return int(rule[2]) if rule is not None else len(self.scale)
 
     def values(self) -> list[float]:
         if self.linspace is not None:
@@ -208,8 +219,14 @@ def parse_sweep(data, source: str) -> SweepSpec:
         raise SweepError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
 
 
-def load_sweep(path) -> tuple[SweepSpec, Path, dict]:
-    """(spec, base scenario path, base scenario data) of a sweep file; SweepError (one line)."""
+def grid_count(spec: SweepSpec) -> int:
+    """Grid points: the product of the axes' sizes, in integers (no axis is built)."""
+    return math.prod(a.count() if isinstance(a, Axis) else len(a) for a in spec.grid.values())
+
+
+def load_sweep(path) -> tuple[SweepSpec, Path, dict, dict]:
+    """(spec, base scenario path, base scenario data, the sweep file's own data) of a sweep file;
+    SweepError (one line)."""
     path = Path(path)
     try:
         data = load_mapping(path)
@@ -221,4 +238,4 @@ def load_sweep(path) -> tuple[SweepSpec, Path, dict]:
         base_data = load_mapping(base)
     except YAMLRefused as exc:
         raise SweepError(f"{path}: base: {base}: {exc}") from None
-    return spec, base, base_data
+    return spec, base, base_data, data
