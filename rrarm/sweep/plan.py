@@ -106,7 +106,7 @@ class _Base:
             what = " (with the sweep's overrides)" if overrides else ""
             raise SweepError(f"{sweep_path}: base{what}: {exc}") from None
         self.data = data
-        self.defaults = self.scenario.model_dump(mode="json")
+        self.defaults = self.scenario.model_dump(mode="json", warnings=False)
         self.robot = self.scenario.robot_model
 
     def value(self, where: str, parts: tuple):
@@ -215,6 +215,30 @@ def _controllers(spec, base: _Base) -> tuple:
     return tuple(labels)
 
 
+PARSE_PROBE = 20             # runs of a controller parsed in the parent before any starts
+
+
+def _check_runs_parse(sweep_path: Path, base_path: Path, labels, runs) -> None:
+    """SweepError when the first PARSE_PROBE runs of a controller (every run, when it has fewer)
+    are all refused by the scenario parser: a sweep whose varied values never make a valid
+    scenario (a drawn vector of the wrong size, a value of the wrong type) would otherwise run to
+    a table of refused rows.  Stops at the first run that parses (one parse per controller)."""
+    for label in labels:
+        mine = [r for r in runs if r.controller == label][:PARSE_PROBE]
+        first = None
+        for r in mine:
+            try:
+                parse_scenario(r.scenario, str(base_path))
+                break
+            except ScenarioError as exc:
+                first = first or (r.run, str(exc))
+        else:
+            which = "every run" if len(mine) < PARSE_PROBE else f"the first {PARSE_PROBE} runs"
+            who = f" of controller {label}" if len(labels) > 1 else ""
+            raise SweepError(f"{sweep_path}: {which}{who} would be refused by the scenario parser, e.g. run "
+                             f"{first[0]}: {first[1]}")
+
+
 def _chunk_size(spec, base: _Base, n_runs: int) -> int:
     """Runs per chunk: the file's chunk_runs, else about TARGET_CHUNK_STEPS RK4 steps of work, but
     at most n_runs / MIN_CHUNKS -- a function of the plan only, so chunk ids do not depend on the
@@ -277,6 +301,7 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
                 data["controller"] = data.pop("compare")[label]
             runs.append(Run(len(runs), k, label, inputs, data))
 
+    _check_runs_parse(sweep_path, base_path, labels, runs)
     size = _chunk_size(spec, base, len(runs))
     chunks = []
     for k, start in enumerate(range(0, len(runs), size)):

@@ -78,6 +78,46 @@ CASES = {
                                r"grid: 10100 runs .* over the default limit of 10000 \(--yes"),
     "over max_runs": (ADAPTIVE + "grid: {controller.K_D: [1.0, 2.0, 3.0, 4.0]}\n" + METRICS + "max_runs: 3\n",
                       r"grid: 4 runs .* over max_runs"),
+    "a linspace of 10^12 points": (ADAPTIVE + "grid: {controller.lam: {linspace: [1.0, 2.0, 1000000000000]}}\n"
+                                   + METRICS, r"grid: 1000000000000 runs .* over the most one sweep file plans \(250000"),
+    "10^4 x 10^4 x 10^4": (ADAPTIVE + "grid: {controller.lam: {linspace: [1.0, 2.0, 10000]}, controller.K_D: "
+                           "{geomspace: [1.0, 2.0, 10000]}, controller.Gamma: {linspace: [1.0, 2.0, 10000]}}\n"
+                           + METRICS, r"grid: 1000000000000 runs"),
+    "10^9 draws": (COMPARE + _mc("events[0].mass: {uniform: [1.0, 2.0]}", draws=10**9) + METRICS,
+                   r"monte_carlo\.draws: 3000000000 runs \(1000000000 x 3 controllers\)"),
+    "a drawn vector of another length": (COMPARE + _mc("plant.q0: {normal: [0.0, 0.1], size: 3}") + METRICS
+                                         + "controllers: [pid]\n",
+                                         r"every run would be refused by the scenario parser, e.g. run 0: .*plant\.q0"),
+    "a drawn vector of another length than the base's": (
+        COMPARE.replace("events:", "plant: {type: rr_arm, q0: [0.0, 0.0]}\n  events:")
+        + _mc("plant.q0: {normal: [0.0, 0.1], size: 3}") + METRICS,
+        r"monte_carlo\.vary\.plant\.q0\.size: 3 entries, but plant\.q0 has 2"),
+    "every value refused": (ADAPTIVE + "grid: {simulation.output_dt: [0.0035, 0.0015]}\n" + METRICS,
+                            r"every run would be refused .* run 0: .*output_dt \(0\.0035\) must be a multiple of dt"),
+    "a huge drawn vector": (COMPARE + _mc("compare.mrac.adaptive.theta_hat0: {uniform: [0.0, 1.0], size: 100000000}")
+                            + METRICS, r"monte_carlo\.vary\..*size: .*less than or equal to 1000"),
+    # metrics that no run of the sweep can have (read off a preview of the base)
+    "a joint the robot does not have": (ADAPTIVE + GRID + "metrics: [\"joints[5].iae\"]\n",
+                                        r"metrics: joints\[5\]\.iae: no run of this sweep has it .*joints has 2 entries: "
+                                        r"joints\[0\] to joints\[1\] \(robot rr has 2 joints\)"),
+    "theta of a PID": (COMPARE + _mc("events[0].mass: {uniform: [1.0, 2.0]}") + "metrics: [theta.error_norm]\n"
+                       + "controllers: [pid]\n", r"metrics: theta\.error_norm: .*controller pid .*no theta metrics"),
+    "a segment past the events": (COMPARE + _mc("events[0].mass: {uniform: [1.0, 2.0]}")
+                                  + "metrics: [\"segments[2].max_abs_e_settled\"]\n",
+                                  r"segments has 2 entries: segments\[0\] to segments\[1\]"),
+    "segments without events": (ADAPTIVE + GRID + "metrics: [\"segments[0].max_abs_e_settled\"]\n",
+                                r"metrics: segments\[0\].*no segments metrics"),
+    "task space of a joint-space law": (ADAPTIVE + GRID + "metrics: [task_space.max_abs_x_e_settled]\n",
+                                        r"no task_space metrics"),
+    "force of a joint-space law": (ADAPTIVE + GRID + "metrics: [force.rms_force_error]\n", r"no force metrics"),
+    "a step past the switches": (COMPARE + _mc("events[0].mass: {uniform: [1.0, 2.0]}")
+                                 + "metrics: [\"steps[3].overshoot_pct\"]\n",
+                                 r"reference switches 1 time on its horizon \(steps\[0\] to steps\[0\]\)"),
+    "steps of a reference without switches": (ADAPTIVE + GRID + "metrics: [\"steps[0].overshoot_pct\"]\n",
+                                              r"reference has no switches on its horizon"),
+    "a task axis past the task": ("name: bad\nbase: {scenarios}/opspace.yaml\noverrides: {simulation.t_final: 1.0, events: []}\n"
+                                  + "grid: {controller.K_D: [50.0, 100.0]}\n"
+                                  + "metrics: [\"task_space.axes[2].iae\"]\n", r"task_space\.axes has 2 entries"),
 }
 
 
