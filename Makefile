@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install sim test derive check-generated bench clean
+.PHONY: install sim test derive check-generated bench sweep-report clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,18 @@ check-generated: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+# The sweep numbers the README and docs/sweeps.md quote: run the shipped sweeps, keep their tables
+# in docs/data/ (tests/sweep/test_docs_numbers.py checks the docs against them) and their figures in
+# docs/figures/, and rewrite the docs' sweep-report blocks from the tables (rrarm.sweep.report).
+sweep-report: $(STAMP)
+	$(VENV)/bin/rrarm-sweep scenarios/sweep_payload.yaml --out runs/sweep_payload --no-progress
+	$(VENV)/bin/rrarm-sweep scenarios/sweep_gains.yaml --out runs/sweep_gains --no-progress
+	cp runs/sweep_payload/table.csv docs/data/sweep_payload.csv
+	cp runs/sweep_gains/table.csv docs/data/sweep_gains.csv
+	cp runs/sweep_payload/figures/distributions.png docs/figures/sweep_payload.png
+	cp runs/sweep_payload/figures/binned.png docs/figures/sweep_payload_binned.png
+	$(PY) -m rrarm.sweep.report README.md docs/sweeps.md
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -31,3 +31,6 @@ metrics:
   - joints[1].iae
   - joints[0].max_abs_tau
   - joints[1].max_abs_tau
+binned:                              # per payload bin: medians, and paired counts on the same draw
+  input: events[0].mass
+  edges: [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from rrarm.sweep.folder import atomic_write
-from rrarm.sweep.table import worst
+from rrarm.sweep.table import summary_of, worst
 
 
 def _heat(plan) -> bool:
@@ -18,7 +18,8 @@ def _heat(plan) -> bool:
 
 
 def figure_names(plan) -> list:
-    return ["distributions.png", *(["heatmap.png"] if _heat(plan) else []), "worst_run.png"]
+    return ["distributions.png", *(["heatmap.png"] if _heat(plan) else []),
+            *(["binned.png"] if plan.binned is not None else []), "worst_run.png"]
 
 
 def _pyplot():
@@ -71,6 +72,48 @@ def heatmap(plan, table):
     return fig
 
 
+def binned(plan, table, summary: dict):
+    """Per metric (a row each): the metric against the binned input, one colour per controller
+    (every ok run a dot, the bins' medians a line), and beside it, per pair of controllers, the
+    share of the bin's points on which the later one is below the earlier (rrarm.sweep.binned)."""
+    plt = _pyplot()
+    x_name, metrics = summary["input"], plan.metrics
+    fig, axes = plt.subplots(len(metrics), 2, figsize=(11, 2.8 * len(metrics)), squeeze=False,
+                             gridspec_kw={"width_ratios": [3, 2]})
+    ok = table[table["status"] == "ok"]
+    for row, metric in zip(axes, metrics):
+        m = summary["metrics"][metric]
+        centers = [(b["low"] + b["high"]) / 2 for b in m["bins"]]
+        for k, c in enumerate(plan.controllers):
+            part = ok[ok["controller"] == c]
+            row[0].plot(part[x_name], part[metric], ".", color=f"C{k}", alpha=0.35, markersize=3)
+            medians = [b["controllers"][c]["median"] for b in m["bins"]]
+            row[0].plot(centers, [np.nan if v is None else v for v in medians], "o-", color=f"C{k}", label=c)
+        values = ok[metric].to_numpy(float)
+        values = values[np.isfinite(values)]
+        if len(values) and values.min() > 0 and values.max() > 20 * values.min():
+            row[0].set_yscale("log")
+        row[0].set_ylabel(metric, fontsize=8)
+        for k, pair in enumerate(m["all"]["pairs"]):
+            share = [b["pairs"][k]["b_below"] / b["pairs"][k]["n"] if b["pairs"][k]["n"] else np.nan for b in m["bins"]]
+            row[1].plot(centers, share, "s^vDo"[k % 5] + "-", markersize=9 - 2 * (k % 4), color=f"C{k + 3}",
+                        label=f"{pair['b']} < {pair['a']}")
+        row[1].set_ylim(-0.05, 1.05)
+        row[1].axhline(0.5, color="k", linewidth=0.6, alpha=0.4)
+        row[1].set_ylabel("share of points", fontsize=8)
+        for ax in row:
+            ax.set_xticks([b["low"] for b in m["bins"]] + [m["bins"][-1]["high"]])
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].legend(fontsize=8)
+    axes[0, 0].set_title(f"{plan.name}: medians per bin of {x_name} (dots: the runs)", fontsize=9)
+    axes[0, 1].set_title("on the same point: how often one controller is below another", fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel(x_name)
+    fig.tight_layout()
+    return fig
+
+
 def worst_run(plan, table):
     """q vs q_d and tau of the run with the largest first metric (None when no run is ok)."""
     row, metric = worst(plan, table)
@@ -110,6 +153,8 @@ def write_figures(plan, table, folder: Path) -> list:
     made = {"distributions.png": distributions(plan, table)}
     if _heat(plan):
         made["heatmap.png"] = heatmap(plan, table)
+    if plan.binned is not None:
+        made["binned.png"] = binned(plan, table, summary_of(plan, table))
     fig = worst_run(plan, table)
     if fig is not None:
         made["worst_run.png"] = fig

@@ -3,7 +3,7 @@ os.replace), so that an interruption at any moment leaves only whole files:
 
     plan.json              the plan's digest, its inputs' digests and chunk ids (what --resume checks)
     chunks/<id>.parquet    one per finished chunk (rrarm.sweep.table's columns)
-    table.parquet, table.csv, figures/*.png   at the end
+    table.parquet, table.csv, summary.json (binned:), figures/*.png   at the end
 
 Every file the sweep may write -- temporaries included, with fixed names -- is listed up front by
 the `listed` callback (the command line writes rrarm.cli.outdir's marker with it), so the folder is
@@ -18,6 +18,7 @@ from rrarm.sweep import table as tables
 
 PLAN_FILE = "plan.json"
 TABLES = ("table.parquet", "table.csv")
+SUMMARY = "summary.json"       # the binned summary and its statements (a sweep file with binned:)
 
 
 def temp_name(name: str) -> str:
@@ -51,8 +52,8 @@ class SweepFolder:
         """Every file a sweep of this plan may write (relative names), figures and temporaries
         included, whichever flags a run of it is given."""
         from rrarm.sweep.figures import figure_names
-        names = [PLAN_FILE, *TABLES, *(f"chunks/{c.id}.parquet" for c in self.plan.chunks),
-                 *(f"figures/{f}" for f in figure_names(self.plan))]
+        names = [PLAN_FILE, *TABLES, *([SUMMARY] if self.plan.binned is not None else []),
+                 *(f"chunks/{c.id}.parquet" for c in self.plan.chunks), *(f"figures/{f}" for f in figure_names(self.plan))]
         return names + [temp_name(n) for n in names]
 
     def plan_record(self) -> dict:
@@ -94,5 +95,11 @@ class SweepFolder:
         return tables.assemble(self.plan, [tables.read_parquet(self.chunk_path(c)) for c in self.plan.chunks])
 
     def write_tables(self, table) -> None:
+        """table.parquet, table.csv and (with binned:) summary.json."""
         atomic_write(self.path / "table.parquet", lambda p: tables.write_parquet(table, p))
         atomic_write(self.path / "table.csv", lambda p: tables.write_csv(table, p))
+        summary = tables.summary_of(self.plan, table)
+        if summary is not None:
+            from rrarm.sweep.binned import statements
+            text = json.dumps({**summary, "statements": statements(summary)}, indent=1) + "\n"
+            atomic_write(self.path / SUMMARY, lambda p: p.write_text(text))

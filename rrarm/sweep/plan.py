@@ -62,6 +62,7 @@ class Plan:
     cluster: str | None
     digest: str
     inputs: dict               # plan_inputs: the digests of what the runs depend on
+    binned: object = None      # the file's binned: (rrarm.sweep.spec.Binned), or None
 
     def chunk_runs(self, chunk: Chunk) -> list:
         return [self.runs[i] for i in chunk.runs]
@@ -287,6 +288,9 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
         axes = ()
     points = list(points)
     columns = tuple(c for _, _, values in fields for c in values[0][1])
+    if spec.binned is not None and spec.binned.input not in columns:
+        raise SweepError(f"{sweep_path}: binned.input: {spec.binned.input!r} is not an input column of the table "
+                         f"(the inputs are {', '.join(columns)})")
     check_metrics(base, labels, spec.metrics, sweep_path)
 
     runs = []
@@ -311,4 +315,4 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
     inputs = plan_inputs(sweep_data, base_path, base_data, runs)
     digest = _digest([spec.metrics, [c.id for c in chunks], list(columns), inputs])
     return Plan(spec.name, sweep_path, base_path, spec.grid and "grid" or "monte_carlo", tuple(spec.metrics), columns,
-                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest, inputs)
+                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest, inputs, spec.binned)

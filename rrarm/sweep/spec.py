@@ -10,6 +10,7 @@ scenario's data); SweepError is one line 'FILE: field: reason', like ScenarioErr
       controller.lam: {linspace: [2.0, 10.0, 5]}
       controller.Gamma: {scale: [0.1, 1.0, 10.0]}   # factors of the base value
     metrics: [max_abs_e_settled, "joints[0].iae"]
+    binned: {input: controller.lam, edges: [2.0, 6.0, 10.0]}   # per-bin medians and pairwise counts
 
     monte_carlo: {seed: 1, draws: 200, vary: {events[0].mass: {uniform: [0.1, 5.0]},
                                               plant.params.m2: {within_pct: 10}}}
@@ -134,6 +135,22 @@ class Axis(Spec):
         return list(self.scale)
 
 
+class Binned(Spec):
+    """The table summarised by one input: its values cut into bins, per bin the median of each
+    metric per controller and, on the same grid point or draw, how often one controller's value
+    is below another's (rrarm.sweep.binned; summary.json, figures/binned.png)."""
+
+    input: str = Field(description="an input column of the table (a varied field: events[0].mass, plant.q0[1])")
+    edges: list[Number] = Field(min_length=2, description="bin edges, increasing: [e0, e1) ... [e_k-1, e_k]")
+
+    @field_validator("edges")
+    @classmethod
+    def _increasing(cls, v):
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError(f"must increase strictly, got {v}")
+        return v
+
+
 # A list of values or a rule, told apart by the value's shape (not by trying both: the error
 # reported is then the one of what was meant).
 _AXIS_TAGS = ("axis-values", "axis-rule")
@@ -159,6 +176,7 @@ class SweepSpec(Spec):
     max_runs: Optional[StrictInt] = Field(None, ge=1, description=f"refuse more runs (default {DEFAULT_MAX_RUNS}, "
                                           "which --yes lifts)")
     chunk_runs: Optional[StrictInt] = Field(None, ge=1, description="runs per chunk; default a few seconds of work")
+    binned: Optional[Binned] = Field(None, description="summarise the table by one input cut into bins")
 
     @field_validator("overrides")
     @classmethod

@@ -81,4 +81,16 @@ def summary(plan, table: pd.DataFrame) -> str:
             v = part[m].dropna()
             stats.append(f"{m} median {v.median():.4g} max {v.max():.4g}" if len(v) else f"{m} -")
         lines.append(f"  {label}: " + "; ".join(stats))
+    binned = summary_of(plan, table)
+    if binned is not None:
+        from rrarm.sweep.binned import statements
+        lines += statements(binned)
     return "\n".join(lines)
+
+
+def summary_of(plan, table: pd.DataFrame) -> dict | None:
+    """The binned summary of the table (rrarm.sweep.binned) when the sweep file asks for one."""
+    if plan.binned is None:
+        return None
+    from rrarm.sweep.binned import summarise
+    return summarise(table, plan.controllers, plan.metrics, plan.binned.input, plan.binned.edges)
