@@ -1,20 +1,23 @@
 """rrarm-sweep SWEEP.yaml [--out DIR] [--scheduler ADDRESS] [--resume]: run a sweep (docs/sweeps.md)
 -- a base scenario over a grid of values or Monte-Carlo draws, every run on Dask -- and write
 into DIR (default runs/<sweep name>/) chunks/*.parquet as the chunks finish, then table.parquet,
-table.csv and figures/*.png.
+table.csv, summary.json (a file with binned:) and figures/*.png.
 
 Exit codes: 0 done (diverged and refused runs are rows of the table, not failures); 2 bad input
 (one line naming the file and the field, before any run starts and with nothing written): the
 sweep file, its base scenario, the plan (an unknown dotted path, an empty range, a physical
-parameter whose values reach zero or below, too many runs), --out, a scheduler that does not
-answer; 1 chunks that could not be computed (a worker lost: the others are written, --resume
-computes the rest); 128 + the signal number when interrupted (the chunks written stay; --resume
-continues from them).
+parameter whose values reach zero or below, too many runs, a metric no run can have, runs the
+parser would all refuse), --workers above the cores, --out (not rrarm's, or in use by another
+sweep), a scheduler that does not answer or is not a Dask scheduler, a --resume of a folder
+whose inputs changed; 1 chunks that could not be computed (a worker lost: the others are
+written, --resume computes the rest); 128 + the signal number when interrupted (the chunks
+written stay; --resume continues from them).
 
 The folder follows rrarm.cli.outdir's rules (never a folder of the user's, no links, not the
-current or home folder): a new sweep replaces an earlier rrarm folder in one swap before its
-first run; the marker lists every file the sweep may write, so the folder stays recognisably
-rrarm's while chunks are added one atomic rename at a time.
+current or home folder) and is locked for the whole command (outdir.FolderLock: a second sweep
+into it is refused at once): a new sweep replaces an earlier rrarm folder in one swap before its
+first run; the marker lists every file a sweep of the plan may write, whatever the flags, so the
+folder stays recognisably rrarm's while chunks are added one atomic rename at a time.
 """
 from __future__ import annotations
 
@@ -107,6 +110,9 @@ def _locked_main(args, plan, folder, target: Path, shown: str, state: dict) -> i
     from rrarm.sweep.inputs import changed_inputs
     recorded = folder.recorded() if target.is_dir() else None
     resuming = args.resume and recorded is not None
+    if args.resume and recorded is None:
+        why = "holds no sweep plan" if target.is_dir() else "does not exist"
+        print(f"warning: --resume: {shown} {why}; the sweep starts from its first run", file=sys.stderr)
     if resuming and recorded["digest"] != plan.digest:
         changed = changed_inputs(recorded.get("inputs"), plan.inputs)
         what = "; ".join(changed) if changed else "the plan (its runs, chunks or metrics)"

@@ -4,6 +4,10 @@ plant, executed on Dask (docs/sweeps.md).  Between the stability and the command
 - rrarm.sweep.spec: the sweep file (pydantic, unknown keys are errors) and SweepError;
 - rrarm.sweep.paths: dotted paths into a scenario's data (``plant.params.m2``, ``events[0].mass``);
 - rrarm.sweep.plan: the runs (expansion, draws from one seeded generator, checks, chunks);
+- rrarm.sweep.inputs: the digests of what the runs depend on (what --resume checks);
+- rrarm.sweep.metric_check: metric names against what the base's runs have (a preview);
 - rrarm.sweep.execute: one run (run_one), chunks of runs on a Dask cluster, resume;
 - rrarm.sweep.table, rrarm.sweep.figures: the results table and its figures;
+- rrarm.sweep.binned: the table by one input in bins (medians, paired counts, statements);
+- rrarm.sweep.report: the docs' sweep numbers regenerated from the tables;
 - rrarm.sweep.folder: the output folder (rrarm.cli.outdir's rules, chunks written atomically)."""

@@ -26,6 +26,8 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from tests.mutations import KINDS, mutate, paths_of  # noqa: E402
+
 from rrarm.cli.sim import main  # noqa: E402
 
 SCENARIOS = sorted(p for p in (Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml")
@@ -47,17 +49,6 @@ def _short(data: dict) -> dict:
 BASES = [_short(yaml.safe_load(p.read_text())) for p in SCENARIOS]
 
 
-def _paths(value, prefix=()):
-    """Every path (tuple of keys / indices) to a value inside the nested data."""
-    yield prefix
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            yield from _paths(v, (*prefix, i))
-
-
 def _deep(depth: int):
     out = 1.0
     for _ in range(depth):
@@ -76,37 +67,19 @@ REPLACEMENTS = st.one_of(
 )
 
 
-def _mutate(data, path, kind, new):
-    if not path:
-        return new if kind == "replace" else data
-    parent = data
-    for key in path[:-1]:
-        parent = parent[key]
-    last = path[-1]
-    if kind == "replace":
-        parent[last] = new
-    elif kind == "delete":
-        del parent[last]
-    elif kind == "unknown_key" and isinstance(parent[last], dict):
-        parent[last]["no_such_field"] = new
-    elif kind == "duplicate_text":
-        return None                                      # handled as text below
-    return data
-
-
 @st.composite
 def mutated_scenarios(draw):
     index = draw(st.integers(0, len(BASES) - 1))
     data = yaml.safe_load(yaml.safe_dump(BASES[index]))            # a deep copy
-    paths = list(_paths(data))
+    paths = list(paths_of(data))
     path = draw(st.sampled_from(paths))
-    kind = draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown_key", "duplicate_text"]))
+    kind = draw(st.sampled_from(KINDS))
     new = draw(REPLACEMENTS)
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     if kind == "duplicate_text":
         # A key given twice: append the first top-level line again.
         return text + text.splitlines()[0] + "\n"
-    data = _mutate(data, path, kind, new)
+    data = mutate(data, path, kind, new)
     try:
         return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     except (yaml.YAMLError, ValueError):

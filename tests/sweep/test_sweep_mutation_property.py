@@ -26,6 +26,8 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from tests.mutations import KINDS, mutate, paths_of  # noqa: E402
+
 from rrarm.cli.sweep import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -49,16 +51,6 @@ def _short(name: str) -> dict:
 BASES = [_short("sweep_payload.yaml"), _short("sweep_gains.yaml")]
 
 
-def _paths(value, prefix=()):
-    yield prefix
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            yield from _paths(v, (*prefix, i))
-
-
 REPLACEMENTS = st.one_of(
     st.sampled_from([None, "", "100", "[/bold]", True, False, 0, -1, 1, 2, 10**12, 1e308, -1e308, 1e-300,
                      math.inf, math.nan, [], {}, [1.0, 2.0], [[1.0]], {"x": 1}, {"linspace": [1.0, 2.0, 10**12]},
@@ -71,33 +63,17 @@ REPLACEMENTS = st.one_of(
 )
 
 
-def _mutate(data, path, kind, new):
-    if not path:
-        return new if kind == "replace" else data
-    parent = data
-    for key in path[:-1]:
-        parent = parent[key]
-    last = path[-1]
-    if kind == "replace":
-        parent[last] = new
-    elif kind == "delete":
-        del parent[last]
-    elif kind == "unknown_key" and isinstance(parent[last], dict):
-        parent[last]["no_such_field"] = new
-    return data
-
-
 @st.composite
 def mutated_sweeps(draw):
     data = yaml.safe_load(yaml.safe_dump(BASES[draw(st.integers(0, len(BASES) - 1))]))
-    path = draw(st.sampled_from(list(_paths(data))))
-    kind = draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown_key", "duplicate_text"]))
+    path = draw(st.sampled_from(list(paths_of(data))))
+    kind = draw(st.sampled_from(KINDS))
     new = draw(REPLACEMENTS)
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     if kind == "duplicate_text":
         return text + text.splitlines()[0] + "\n"
     try:
-        return yaml.safe_dump(_mutate(data, path, kind, new), sort_keys=False, allow_unicode=True)
+        return yaml.safe_dump(mutate(data, path, kind, new), sort_keys=False, allow_unicode=True)
     except (yaml.YAMLError, ValueError):
         return text + "\n: [unbalanced\n"
 

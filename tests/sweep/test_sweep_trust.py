@@ -287,3 +287,13 @@ def test_an_address_that_is_not_one(address, finished, cli, tmp_path):
     assert code == 2
     (line,) = err.strip().splitlines()
     assert line == f"error: {path}: --scheduler: {address!r} is not a scheduler address tcp://HOST:PORT"
+
+
+def test_a_resume_with_nothing_to_resume_says_so(finished, tmp_path, cli, cluster):
+    _, path, _ = finished
+    code, _, err = cli(path, "--out", tmp_path / "new", "--resume", "--scheduler", cluster, "--no-progress",
+                       "--no-figures")
+    assert code == 0, err
+    assert err.strip().splitlines() == [f"warning: --resume: {tmp_path / 'new'} does not exist; the sweep starts "
+                                        "from its first run"]
+    assert (tmp_path / "new" / "table.parquet").is_file()
