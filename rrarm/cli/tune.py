@@ -247,7 +247,7 @@ def _prepare_outputs(args, tuning, lin) -> tuple[list, object]:
             tmp = prepare(args.write, text, args.force, "write")
             outputs.append((tmp, args.write))
             check_written(tmp, args.write)
-            check = check_runs(tmp, None if lin is None else lin.q0)
+            check = check_runs(tmp, None if lin is None else lin.q0, target=args.write)
             if check.diverged is not None and not args.allow_diverging:
                 raise _Diverges(f"--write: {args.write} simulated over its {check.t_final:g} s: {check.diverged}; "
                                 "not written (a lower --bandwidth or a larger --phase-margin, or --allow-diverging "

@@ -101,8 +101,9 @@ class RunCheck:
     max_dq: float
 
 
-def check_runs(tmp: Path, q0=None, settle: float = 12.0) -> RunCheck:
-    """Simulate the written copy (rrarm.scenario.runner, all its controllers) over its horizon."""
+def check_runs(tmp: Path, q0=None, settle: float = 12.0, target: Path | None = None) -> RunCheck:
+    """Simulate the written copy (rrarm.scenario.runner, all its controllers) over its horizon;
+    TunedScenarioError('write') when it cannot be run at all (a limit of simulate())."""
     import numpy as np
 
     from rrarm.scenario.runner import run_scenario
@@ -113,6 +114,8 @@ def check_runs(tmp: Path, q0=None, settle: float = 12.0) -> RunCheck:
         results = run_scenario(scenario)
     except SimulationDiverged as exc:
         return RunCheck(str(exc), t_final, float("nan"), float("nan"))
+    except ValueError as exc:                # simulate()'s limits, named by argument
+        raise TunedScenarioError("write", f"{target or tmp}: cannot be simulated: {exc}") from None
     max_e, max_dq = 0.0, 0.0
     for result in results.values():
         late = result.t >= min(settle, result.t[-1])
