@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from pathlib import Path
 
 
@@ -24,7 +25,6 @@ def plan_inputs(sweep_data: dict, base_path: Path, base_data: dict, runs) -> dic
     the sweep file's content, the base scenario's content and the description files its runs'
     `robot:` values name, each robot's generated manifest.json (it hashes the robot's inputs; a
     robot derived again with another mass has another), and rrarm's version."""
-    from rrarm import __version__
     from rrarm.model.spec_robot import DEFAULT
     from rrarm.scenario.robots import load_robot
     robots, files = {}, {}
@@ -39,8 +39,9 @@ def plan_inputs(sweep_data: dict, base_path: Path, base_data: dict, runs) -> dic
             if where.is_file():                # a description that the run derives
                 files[value] = _bytes_digest(where)
                 break
+    version = sys.modules["rrarm"].__version__          # the package (a parent: always imported)
     return {"sweep": _content_digest(sweep_data), "base": _content_digest([base_data, files]), "robots": robots,
-            "rrarm": __version__}
+            "rrarm": version}
 
 
 INPUT_WHAT = {"sweep": "the sweep file", "base": "the base scenario (or a file it names)",
