@@ -39,10 +39,7 @@ NOT_RUN = {
     "--scheduler tcp://": "needs a Dask scheduler at that address",
 }
 # a substring of the command -> why it fails today (the test expects the failure, and fails once it passes)
-KNOWN_FAILING = {
-    "rrarm-tune --robot rr --q0=-1.2,0.4 --bandwidth 8":
-        "exits 2: 60 degrees of phase margin at 8 rad/s is unreachable for joint 2 of the arm linearised there",
-}
+KNOWN_FAILING: dict = {}
 # a substring of the command -> (what is appended by default, why)
 LONG = {
     "rrarm-sweep": ("--dry-run", "a sweep starts a Dask cluster and draws its figures (about 12 s of CPU each "

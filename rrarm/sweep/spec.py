@@ -10,6 +10,7 @@ scenario's data); SweepError is one line 'FILE: field: reason', like ScenarioErr
       controller.lam: {linspace: [2.0, 10.0, 5]}
       controller.Gamma: {scale: [0.1, 1.0, 10.0]}   # factors of the base value
     metrics: [max_abs_e_settled, "joints[0].iae"]
+    binned: {input: controller.lam, edges: [2.0, 6.0, 10.0]}   # per-bin medians and pairwise counts
 
     monte_carlo: {seed: 1, draws: 200, vary: {events[0].mass: {uniform: [0.1, 5.0]},
                                               plant.params.m2: {within_pct: 10}}}
@@ -29,6 +30,10 @@ from rrarm.scenario import paths
 from rrarm.sweep.metric_names import check_metric
 
 DEFAULT_MAX_RUNS = 10_000      # more runs than this need --yes (or the file's max_runs)
+# Every run is planned in memory before any starts (its scenario data, ~4 KB): no sweep file
+# plans more than this, --yes or not (split a larger study into several sweep files).
+MAX_PLANNED_RUNS = 250_000
+MAX_DRAW_SIZE = 1_000          # entries of one drawn vector (size:); it must also match a vector the base gives
 
 
 class SweepError(ValueError):
@@ -49,7 +54,8 @@ class Draw(Spec):
     within_pct: Optional[Number] = Field(None, gt=0, lt=100, description="x: the base value times 1 + U(-x, x) / 100, "
                                          "entry by entry")
     choice: Optional[list[Union[Number, Vector]]] = Field(None, description="values drawn with equal probability")
-    size: Optional[StrictInt] = Field(None, ge=1, description="draw a vector of this many entries (uniform, normal)")
+    size: Optional[StrictInt] = Field(None, ge=1, le=MAX_DRAW_SIZE, description="draw a vector of this many entries "
+                                      "(uniform, normal)")
 
     @model_validator(mode="after")
     def _one(self):
@@ -115,12 +121,34 @@ class Axis(Spec):
             raise ValueError("scale: empty range (no factors)")
         return self
 
+    def count(self) -> int:
+        """The number of values, from the rule alone (nothing built: a linspace of 10^12 points is
+        counted, not made)."""
+        rule = self.linspace or self.geomspace
+        return int(rule[2]) if rule is not None else len(self.scale)
+
     def values(self) -> list[float]:
         if self.linspace is not None:
             return [float(x) for x in np.linspace(*self.linspace)]
         if self.geomspace is not None:
             return [float(x) for x in np.geomspace(*self.geomspace)]
         return list(self.scale)
+
+
+class Binned(Spec):
+    """The table summarised by one input: its values cut into bins, per bin the median of each
+    metric per controller and, on the same grid point or draw, how often one controller's value
+    is below another's (rrarm.sweep.binned; summary.json, figures/binned.png)."""
+
+    input: str = Field(description="an input column of the table (a varied field: events[0].mass, plant.q0[1])")
+    edges: list[Number] = Field(min_length=2, description="bin edges, increasing: [e0, e1) ... [e_k-1, e_k]")
+
+    @field_validator("edges")
+    @classmethod
+    def _increasing(cls, v):
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError(f"must increase strictly, got {v}")
+        return v
 
 
 # A list of values or a rule, told apart by the value's shape (not by trying both: the error
@@ -148,6 +176,7 @@ class SweepSpec(Spec):
     max_runs: Optional[StrictInt] = Field(None, ge=1, description=f"refuse more runs (default {DEFAULT_MAX_RUNS}, "
                                           "which --yes lifts)")
     chunk_runs: Optional[StrictInt] = Field(None, ge=1, description="runs per chunk; default a few seconds of work")
+    binned: Optional[Binned] = Field(None, description="summarise the table by one input cut into bins")
 
     @field_validator("overrides")
     @classmethod
@@ -208,8 +237,14 @@ def parse_sweep(data, source: str) -> SweepSpec:
         raise SweepError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
 
 
-def load_sweep(path) -> tuple[SweepSpec, Path, dict]:
-    """(spec, base scenario path, base scenario data) of a sweep file; SweepError (one line)."""
+def grid_count(spec: SweepSpec) -> int:
+    """Grid points: the product of the axes' sizes, in integers (no axis is built)."""
+    return math.prod(a.count() if isinstance(a, Axis) else len(a) for a in spec.grid.values())
+
+
+def load_sweep(path) -> tuple[SweepSpec, Path, dict, dict]:
+    """(spec, base scenario path, base scenario data, the sweep file's own data) of a sweep file;
+    SweepError (one line)."""
     path = Path(path)
     try:
         data = load_mapping(path)
@@ -221,4 +256,4 @@ def load_sweep(path) -> tuple[SweepSpec, Path, dict]:
         base_data = load_mapping(base)
     except YAMLRefused as exc:
         raise SweepError(f"{path}: base: {base}: {exc}") from None
-    return spec, base, base_data
+    return spec, base, base_data, data
