@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-JOINT_REFERENCES = ("sinusoid", "setpoint")
+JOINT_REFERENCES = ("sinusoid", "setpoint", "fourier")
 PULSES = ("pulses",)
 
 

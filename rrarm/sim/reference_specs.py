@@ -10,8 +10,8 @@ from pydantic import Field, ValidationInfo, create_model, field_validator, model
 
 from rrarm.model.spec_types import Number, Pair, Spec, Vector
 from rrarm.model.spec_robot import robot_of, vector
-from rrarm.sim.references import (Circle, ForceProfile, ForceRamp, ForceSine, ForceStep, Pulse, PulseTrains,
-                                  Setpoint, Sinusoid)
+from rrarm.sim.references import (Circle, ForceProfile, ForceRamp, ForceSine, ForceStep, Fourier, Pulse,
+                                  PulseTrains, Setpoint, Sinusoid)
 from rrarm.sim.registry import ReferenceEntry, register_reference
 
 EQ23 = {"amplitude": (0.4, -0.5), "omega": (0.4 * math.pi, 0.5 * math.pi)}
@@ -55,6 +55,42 @@ class SetpointSpec(Spec):
 
     def build(self):
         return Setpoint(tuple(self.q_d))
+
+
+class FourierSpec(Spec):
+    """A finite Fourier series per joint (rrarm.sim.references.Fourier); `rrarm-identify --design`
+    writes one optimised for identification (docs/identification.md)."""
+
+    type: Literal["fourier"]
+    period: Number = Field(gt=0, description="base period 2 pi / w_f [s]")
+    q0: Vector = Field(description="offset of each joint [rad, or m for a prismatic joint]")
+    a: list[Vector] = Field(description="n rows of L coefficients a_il of qd_d,i: cos(w_f l t) [rad/s]")
+    b: list[Vector] = Field(description="n rows of L coefficients b_il of qd_d,i: sin(w_f l t) [rad/s]")
+
+    @field_validator("q0")
+    @classmethod
+    def _per_joint(cls, v, info: ValidationInfo):
+        robot = robot_of(info)
+        return vector("q0", v, robot.n, robot)
+
+    @field_validator("a", "b")
+    @classmethod
+    def _rows(cls, v, info: ValidationInfo):
+        robot = robot_of(info)
+        if len(v) != robot.n:
+            raise ValueError(f"must have one row per joint of robot {robot.name} ({robot.n}), got {len(v)}")
+        if not v[0] or any(len(row) != len(v[0]) for row in v):
+            raise ValueError("every row must have the same number (>= 1) of harmonics")
+        return v
+
+    @model_validator(mode="after")
+    def _same_harmonics(self):
+        if len(self.a[0]) != len(self.b[0]):
+            raise ValueError(f"b: {len(self.b[0])} harmonics per row, a has {len(self.a[0])}")
+        return self
+
+    def build(self):
+        return Fourier(tuple(self.q0), tuple(tuple(r) for r in self.a), tuple(tuple(r) for r in self.b), self.period)
 
 
 class PulseSpec(Spec):
@@ -171,6 +207,8 @@ def _pulses(n: int, plant_kind: str) -> dict:
 
 register_reference(ReferenceEntry("sinusoid", Sinusoid, SinusoidSpec, example=lambda n, plant: {} if n == 2 else {
     "amplitude": [0.4 / (i + 1) for i in range(n)], "omega": [1.0 + 0.5 * i for i in range(n)]}))
+register_reference(ReferenceEntry("fourier", Fourier, FourierSpec, example=lambda n, plant: {
+    "period": 10.0, "q0": [0.0] * n, "a": [[0.2, -0.2]] * n, "b": [[0.1, -0.05]] * n}))
 register_reference(ReferenceEntry("setpoint", Setpoint, SetpointSpec, example=lambda n, plant: {"q_d": [0.1] * n}))
 register_reference(ReferenceEntry("pulses", PulseTrains, PulsesSpec, example=_pulses))
 register_reference(ReferenceEntry("circle", Circle, CircleSpec, task=True,

@@ -40,6 +40,56 @@ class Sinusoid:
 
 
 @dataclass(frozen=True)
+class Fourier:
+    """A finite Fourier series per joint (Swevers, Ganseman, Tukel, De Schutter, Van Brussel 1997),
+    the excitation trajectory of identification (rrarm.identify.excitation, docs/identification.md):
+
+        q_d,i(t)   = q0_i + sum_l [ a_il / (w l) sin(w l t) - b_il / (w l) cos(w l t) ]
+        qd_d,i(t)  = sum_l [ a_il cos(w l t) + b_il sin(w l t) ]
+        qdd_d,i(t) = sum_l w l [ -a_il sin(w l t) + b_il cos(w l t) ]
+
+    w = 2 pi / period, l = 1..L harmonics; a and b are n rows of L coefficients [rad/s] (m/s for a
+    prismatic joint).  Periodic with `period`, so a measurement over whole periods can be averaged."""
+
+    q0: tuple
+    a: tuple
+    b: tuple
+    period: float = 10.0
+    parametric = True        # q0, coefficients and period may be symbols (rrarm.sim.twin)
+
+    def __post_init__(self):
+        n, L = len(self.q0), len(self.a[0]) if self.a else 0
+        if len(self.a) != n or len(self.b) != n or L == 0 or any(len(r) != L for r in (*self.a, *self.b)):
+            raise ValueError(f"a and b must be {n} rows (one per joint) of the same number of harmonics")
+        if not self.period > 0:
+            raise ValueError(f"period must be positive, got {self.period}")
+
+    @property
+    def n(self) -> int:
+        return len(self.q0)
+
+    @property
+    def harmonics(self) -> int:
+        return len(self.a[0])
+
+    def signals(self, t) -> dict:
+        L = self.harmonics
+        w = 2 * np.pi / as_ca(self.period)
+        q, qd, qdd = as_ca(self.q0) + 0 * t, 0 * t, 0 * t
+        for l in range(1, L + 1):
+            a = ca.vertcat(*(row[l - 1] for row in self.a))
+            b = ca.vertcat(*(row[l - 1] for row in self.b))
+            c, s = ca.cos(w * l * t), ca.sin(w * l * t)
+            q = q + (a * s - b * c) / (w * l)
+            qd = qd + a * c + b * s
+            qdd = qdd + w * l * (b * c - a * s)
+        return {"q_d": q, "qd_d": qd, "qdd_d": qdd}
+
+    def time_scales(self) -> list:
+        return [("period", self.period / self.harmonics, "period of the highest harmonic (period / L)")]
+
+
+@dataclass(frozen=True)
 class Setpoint:
     """A constant desired position (regulation, PD of eqs. 1-4)."""
 
