@@ -1,8 +1,8 @@
 """rrarm: symbolic dynamics of robot arms compiled to fast numeric code, and the adaptive
 controllers of the paper running on it.  See docs/design.md §4 for the public contract.
 
-Layers (docs/design.md §1), imports pointing down only: model < control < sim < analysis <
-scenario < stability < sweep < cli.
+Layers (docs/design.md §1), imports pointing down only: model < control < sim < identify <
+analysis < scenario < stability < sweep < cli.
 
 The public names below are imported on first use (PEP 562), so that `import rrarm` -- which
 every command line runs before its main() -- costs little: rrarm-sim installs its signal

@@ -1,7 +1,7 @@
 """The runtime's layers (docs/design.md §1): every import inside rrarm/ -- at module level or
 inside a function -- points to the same layer or one below it, and no module is over 400 lines.
 
-    model < control < sim < analysis < scenario < stability < sweep < cli
+    model < control < sim < identify < analysis < scenario < stability < sweep < cli
 
 (rrarm/__init__.py and rrarm/__main__.py are the package's front door and may import any layer.)
 """
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 RRARM = Path(__file__).resolve().parent.parent / "rrarm"
-LAYERS = ["model", "control", "sim", "analysis", "scenario", "stability", "sweep", "cli"]
+LAYERS = ["model", "control", "sim", "identify", "analysis", "scenario", "stability", "sweep", "cli"]
 MAX_LINES = 400
 
 

@@ -25,6 +25,7 @@ from rrarm.cli.interrupts import signals_deferred
 
 MARKER = ".rrarm-run"
 TOOL = "rrarm-sim"
+TOOLS = (TOOL, "rrarm-identify")     # the tools whose marked folders may be replaced
 
 
 class OutDirError(Exception):
@@ -99,7 +100,7 @@ def foreign_files(folder: Path) -> list[str]:
         return []
     try:
         marker = json.loads((folder / MARKER).read_text())
-        listed = set(marker["files"]) if marker.get("tool") == TOOL else None
+        listed = set(marker["files"]) if marker.get("tool") in TOOLS else None
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         listed = None
     if listed is None:
@@ -112,11 +113,11 @@ def foreign_files(folder: Path) -> list[str]:
     return sorted(f for f in foreign if f != MARKER)
 
 
-def write_marker(run: Path, scenario: str) -> None:
+def write_marker(run: Path, scenario: str, tool: str = TOOL) -> None:
     """The marker of a finished run folder, listing every file in it: written last."""
     from rrarm import __version__
     files = sorted(p.relative_to(run).as_posix() for p in run.rglob("*") if p.is_file())
-    (run / MARKER).write_text(json.dumps({"tool": TOOL, "version": __version__, "scenario": scenario,
+    (run / MARKER).write_text(json.dumps({"tool": tool, "version": __version__, "scenario": scenario,
                                           "files": files}, indent=1) + "\n")
 
 
