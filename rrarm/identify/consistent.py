@@ -21,6 +21,7 @@ EPSILON keeps every inertia strictly positive definite (rrarm-derive refuses a s
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,7 +114,11 @@ def solve(robot, R: np.ndarray, z: np.ndarray, n_terms: int = 1) -> Consistent:
             failures.append(f"{solver}: not installed")
             continue
         try:
-            problem.solve(solver=solver, **OPTIONS[solver])
+            with warnings.catch_warnings():
+                # "optimal_inaccurate" (Clarabel's almost-solved at the tight tolerances) is
+                # accepted: its error is far below the data's (docs/identification.md)
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver=solver, **OPTIONS[solver])
         except cp.error.SolverError as exc:
             failures.append(f"{solver}: {exc}")
             continue
