@@ -37,12 +37,12 @@ def sampling_rate(meas: Measurements) -> float:
     steps = np.diff(meas.t)
     if steps.size < 2:
         raise DataError(f"{meas.source}: column t: too few samples to differentiate")
-    h = float(np.mean(steps))
+    h = float(np.median(steps))
     off = np.flatnonzero(np.abs(steps - h) > UNIFORM_TOL * h)
     if off.size:
         row = int(off[0]) + 2
         raise DataError(f"{meas.source}: column t, row {row}: the sampling is not uniform (step "
-                        f"{steps[off[0]]:.6g} s, mean {h:.6g} s), which filtered differentiation needs; "
+                        f"{steps[off[0]]:.6g} s, the others {h:.6g} s), which filtered differentiation needs; "
                         "give the qd and qdd columns")
     return 1.0 / h
 
