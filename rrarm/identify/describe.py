@@ -82,5 +82,5 @@ def _urdf(robot, params: dict) -> str:
         dyn.set("damping", repr(params[f"d{i}"]))
     ET.indent(tree)
     return ("<?xml version=\"1.0\"?>\n<!-- " + f"{robot.name} with the physically consistent estimate of "
-            f"rrarm-identify; derive it with rrarm-derive FILE --tip {tip} -->\n"
+            f"rrarm-identify; derive it with rrarm-derive, the chain's tip link {tip} -->\n"
             + ET.tostring(root, encoding="unicode") + "\n")
