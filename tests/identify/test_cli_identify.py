@@ -67,7 +67,8 @@ def test_identified_urdf_derives_and_matches_mujoco(panda_run, panda, tmp_path):
     assert np.abs(mj - tau).max() <= 1e-6 * np.abs(tau).max()
 
 
-def test_adaptive_scenario_loads_and_runs(panda_run, tmp_path):
+def test_adaptive_scenario_loads(panda_run, tmp_path):
+    """(It runs in test_planar_yaml_from_an_rrarm_sim_run: a 7-joint loop takes minutes to compile.)"""
     import shutil
 
     import rrarm
@@ -76,9 +77,10 @@ def test_adaptive_scenario_loads_and_runs(panda_run, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     assert derive([str(copy / "identified.urdf"), "--tip", PANDA_TIP]) == 0      # into the cache, as the header says
-    scenario = rrarm.load_scenario(copy / "adaptive.yaml").with_horizon(0.2)
-    result = rrarm.simulate(scenario)
-    assert np.all(np.isfinite(result.q)) and np.abs(result.q - result.desired["q_d"]).max() < 0.05
+    scenario = rrarm.load_scenario(copy / "adaptive.yaml")
+    (controller,) = scenario.build_controllers().values()
+    np.testing.assert_allclose(np.asarray(controller.initial_state(), float).ravel()[:70],
+                               json.loads((out / "parameters.json").read_text())["theta_hat0"]["values"])
 
 
 def test_rerun_replaces_its_own_folder(panda, tmp_path, capsys):
@@ -112,3 +114,7 @@ def test_planar_yaml_from_an_rrarm_sim_run(tmp_path):
     robot = rrarm.Robot.load(str(tmp_path / "gen"))
     np.testing.assert_allclose(robot.theta_b, est[:4], rtol=1e-9)
     assert robot.parameters["d1"] == pytest.approx(doc["physical_parameters"]["d1"])
+    derive([str(out / "identified.yaml")])                          # into the cache, for adaptive.yaml
+    result = rrarm.simulate(rrarm.load_scenario(out / "adaptive.yaml").with_horizon(1.0))
+    e = np.abs(result.q - result.desired["q_d"])
+    assert e.max() < 0.1 and e[-10:].max() < e.max()            # the start-up transient decays
