@@ -10,7 +10,10 @@
   is about the cut-off: f_c ~ (POLYORDER + 1) / (3.2 M - 4.6) * f_s / 2 (Schafer, "What is a
   Savitzky-Golay filter?", IEEE Signal Processing Magazine 2011).
 
-Both need uniform sampling (checked: every step within UNIFORM_TOL of the mean).  When a
+Both need uniform sampling (checked: every step within UNIFORM_TOL of the others').  The samples
+within TRIM_PERIODS periods of the cut-off of either end are then left out: there the zero-phase
+filter starts up from padding and the differences are one-sided (on MuJoCo's PUMA at 200 Hz, 8 Hz:
+base parameters to 9e-2 with the ends, 3e-5 without).  When a
 derivative is computed, the torques are filtered with the same filter (the regressor and the
 torque then see the same filter: a torque left unfiltered would carry noise that the filtered
 regressor cannot explain, and a filtered regressor lags an unfiltered torque in neither method).
@@ -29,6 +32,7 @@ ORDER = 4                     # Butterworth order
 POLYORDER = 4                 # Savitzky-Golay polynomial order
 DEFAULT_CUTOFF_HZ = 10.0      # the excitation of --design is below 1 Hz by default: well inside the pass band
 UNIFORM_TOL = 1e-6            # relative spread of the sampling steps
+TRIM_PERIODS = 3.0            # samples left out at each end: this many periods of the cut-off
 METHODS = ("butterworth", "savgol")
 
 
@@ -109,7 +113,8 @@ def complete(meas: Measurements, method: str = "butterworth", cutoff_hz: float =
     else:
         q, qd = diff.filter(meas.q), diff.filter(meas.qd)
         qdd = diff.derivative(meas.qd)
-    return dataclasses.replace(meas, q=q, qd=qd, qdd=qdd, tau=diff.filter(meas.tau))
+    done = dataclasses.replace(meas, q=q, qd=qd, qdd=qdd, tau=diff.filter(meas.tau))
+    return trimmed(done, math.ceil(TRIM_PERIODS * fs / cutoff_hz - 1e-6))
 
 
 def trimmed(meas: Measurements, samples: int) -> Measurements:
