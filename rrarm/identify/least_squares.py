@@ -22,7 +22,8 @@ from scipy.linalg import solve_triangular
 
 from rrarm.identify.regressor import Compressed
 
-RANK_TOL = 1e-9
+RANK_TOL = 1e-6           # of the scaled singular values (the Gram matrices resolve them to ~1e-8)
+SIGMA_FLOOR = 1e-7         # relative to a joint's RMS torque
 NULL_SHOWN = 1e-6          # a parameter is named when its share of a null vector exceeds this
 
 
@@ -71,7 +72,7 @@ def check_identifiable(comp: Compressed, names: list[str]) -> tuple[float, float
         raise NotIdentifiable(list(names), f"{comp.samples} samples give {comp.samples * comp.R.shape[0]} "
                               f"equations, fewer than the {p} parameters")
     norms = np.linalg.norm(Rw, axis=0)
-    zero = [names[k] for k in range(p) if norms[k] <= 1e-300 or norms[k] < 1e-14 * norms.max()]
+    zero = [names[k] for k in range(p) if norms[k] <= 1e-300 or norms[k] < 1e-7 * norms.max()]
     if zero:
         raise NotIdentifiable(zero, f"not identifiable from this trajectory (their columns are zero): "
                               f"{', '.join(zero)}")
@@ -103,8 +104,10 @@ def ordinary(comp: Compressed, names: list[str]) -> Estimate:
 def weighted(comp: Compressed, names: list[str], ols: Estimate | None = None) -> Estimate:
     ols = ols if ols is not None else ordinary(comp, names)
     p = len(names)
-    floor = max(float(ols.sigma.max()) * 1e-6, 1e-300)
-    sigma = np.maximum(ols.sigma, floor)
+    # A joint's noise is never taken below SIGMA_FLOOR of its RMS torque: noise-free data leaves
+    # residuals of rounding (of the Gram matrices, rrarm.identify.regressor), whose ratios mean nothing.
+    rms = np.linalg.norm(comp.R[:, :, -1], axis=1) / np.sqrt(max(comp.samples, 1))
+    sigma = np.maximum(ols.sigma, np.maximum(SIGMA_FLOOR * rms, 1e-300))
     R, z, rho = _stack(comp.R, 1.0 / sigma)
     x = solve_triangular(R, z)
     Rinv = solve_triangular(R, np.eye(p))
