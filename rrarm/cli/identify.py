@@ -88,7 +88,7 @@ def _robot(value: str, option: str):
     if not value:
         raise BadInput(f"{option}: name the robot")
     try:
-        return Robot.load(value)
+        return Robot.load(Path(value) if Path(value).exists() else value)   # panda.urdf: a file, not a name
     except Exception as exc:            # GeneratedCodeError, a bad folder: one line
         raise BadInput(f"{option}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
 

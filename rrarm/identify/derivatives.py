@@ -13,7 +13,7 @@
 Both need uniform sampling (checked: every step within UNIFORM_TOL of the others').  The samples
 within TRIM_PERIODS periods of the cut-off of either end are then left out: there the zero-phase
 filter starts up from padding and the differences are one-sided (on MuJoCo's PUMA at 200 Hz, 8 Hz:
-base parameters to 9e-2 with the ends, 3e-5 without).  When a
+base parameters to 9e-2 with the ends, 4e-5 without).  When a
 derivative is computed, the torques are filtered with the same filter (the regressor and the
 torque then see the same filter: a torque left unfiltered would carry noise that the filtered
 regressor cannot explain, and a filtered regressor lags an unfiltered torque in neither method).

@@ -1,0 +1,56 @@
+"""The commands of docs/identification.md, run as written: the planar3 flow (design, rrarm-sim,
+identify, rrarm-derive, the adaptive scenario) and the panda measured by MuJoCo, each block of
+lines in an empty folder with the environment's commands first on the PATH."""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "identification.md"
+
+
+def blocks(marker: str, lang: str) -> list[str]:
+    text = DOC.read_text()
+    return re.findall(rf"<!-- {re.escape(marker)} -->\n```{lang}\n(.*?)```", text, re.S)
+
+
+def run_lines(lines: str, cwd: Path) -> None:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", "MPLBACKEND": "Agg"}
+    for line in lines.strip().splitlines():
+        done = subprocess.run(line, shell=True, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)
+        assert done.returncode == 0, f"{line}\n{done.stderr[-2000:]}"
+
+
+def test_the_doc_has_its_blocks():
+    assert len(blocks("flow: planar3", "sh")) == 1 and len(blocks("flow: panda", "sh")) == 1
+    assert len(blocks("file: measure.py", "python")) == 1 and len(blocks("python: after planar3", "python")) == 1
+
+
+def test_planar3_flow(tmp_path):
+    (flow,) = blocks("flow: planar3", "sh")
+    run_lines(flow, tmp_path)
+    assert (tmp_path / "runs" / "adaptive" / "metrics.json").is_file()
+    (snippet,) = blocks("python: after planar3", "python")
+    (tmp_path / "snippet.py").write_text(snippet)
+    run_lines("python snippet.py", tmp_path)
+
+
+def test_panda_flow_measured_by_mujoco(tmp_path):
+    from tests.identify.mujoco_models import panda_urdf
+    panda_urdf(tmp_path / "panda.urdf")
+    (script,) = blocks("file: measure.py", "python")
+    (tmp_path / "measure.py").write_text(script)
+    (flow,) = blocks("flow: panda", "sh")
+    run_lines(flow, tmp_path)
+    import json
+    doc = json.loads((tmp_path / "runs" / "panda" / "parameters.json").read_text())
+    assert all(link["physical"]["consistent"] for link in doc["links"])
+
+
+if __name__ == "__main__":
+    pytest.main([__file__])
