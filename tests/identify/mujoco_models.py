@@ -6,7 +6,6 @@ which includes the joint damping and armature)."""
 from __future__ import annotations
 
 import math
-import re
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -14,6 +13,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import yaml
+
+from tests.spatial.pin_models import angle          # the DH table's angles ('pi/2')
 
 ROOT = Path(__file__).resolve().parents[2]
 PANDA_TIP = "panda_hand"
@@ -55,14 +56,6 @@ def panda_model(urdf: Path) -> mujoco.MjModel:
     return model
 
 
-def _angle(v) -> float:
-    if isinstance(v, str):
-        m = re.fullmatch(r"(-)?(?:(\d+(?:\.\d+)?)\*)?pi(?:/(\d+))?", v.replace(" ", ""))
-        k = float(m.group(2) or 1) / float(m.group(3) or 1) * math.pi
-        return -k if m.group(1) else k
-    return float(v)
-
-
 def _quat_of(R: np.ndarray) -> np.ndarray:
     q = np.empty(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
@@ -78,7 +71,7 @@ def puma_model(damping=None, description: Path = ROOT / "robots" / "puma560.yaml
     spec.option.gravity = data.get("gravity", [0, 0, -9.81])
     parent = spec.worldbody
     for i, row in enumerate(data["dh"]):
-        al, a, th, d = _angle(row["alpha"]), float(row["a"]), _angle(row.get("theta", 0.0)), float(row["d"])
+        al, a, th, d = angle(row["alpha"]), float(row["a"]), angle(row.get("theta", 0.0)), float(row["d"])
         ca_, sa = math.cos(al), math.sin(al)
         Rx = np.array([[1, 0, 0], [0, ca_, -sa], [0, sa, ca_]])
         ct, st = math.cos(th), math.sin(th)

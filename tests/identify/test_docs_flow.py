@@ -1,4 +1,4 @@
-"""The commands of docs/identification.md, run as written: the planar3 flow (design, rrarm-sim,
+"""The commands of docs/identification.md (and the README's identification block), run as written: the planar3 flow (design, rrarm-sim,
 identify, rrarm-derive, the adaptive scenario) and the panda measured by MuJoCo, each block of
 lines in an empty folder with the environment's commands first on the PATH."""
 from __future__ import annotations
@@ -11,11 +11,12 @@ from pathlib import Path
 
 import pytest
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "identification.md"
+ROOT = Path(__file__).resolve().parents[2]
+DOC = ROOT / "docs" / "identification.md"
 
 
-def blocks(marker: str, lang: str) -> list[str]:
-    text = DOC.read_text()
+def blocks(marker: str, lang: str, doc: Path = DOC) -> list[str]:
+    text = doc.read_text()
     return re.findall(rf"<!-- {re.escape(marker)} -->\n```{lang}\n(.*?)```", text, re.S)
 
 
@@ -38,6 +39,12 @@ def test_planar3_flow(tmp_path):
     (snippet,) = blocks("python: after planar3", "python")
     (tmp_path / "snippet.py").write_text(snippet)
     run_lines("python snippet.py", tmp_path)
+
+
+def test_readme_flow(tmp_path):
+    (flow,) = blocks("flow: readme identification", "sh", ROOT / "README.md")
+    run_lines(flow, tmp_path)
+    assert (tmp_path / "runs" / "adaptive" / "metrics.json").is_file()
 
 
 def test_panda_flow_measured_by_mujoco(tmp_path):
