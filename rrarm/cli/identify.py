@@ -283,6 +283,9 @@ def _write_file(target: Path, text: str, shown: str) -> None:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
         try:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.fchmod(fd, 0o666 & ~umask)          # a file's usual mode, not mkstemp's 0600
             with os.fdopen(fd, "w") as fh:
                 fh.write(text)
             os.replace(tmp, target)
