@@ -58,7 +58,8 @@ def validation_figure(result: Identification, meas: Measurements, path: Path) ->
     for i, ax in enumerate(axes[:, 0]):
         ax.plot(meas.t, meas.tau[:, i], lw=1.0, label="measured")
         ax.plot(meas.t, predicted[:, i], lw=1.0, ls="--", label="predicted (consistent)")
-        ax.set_ylabel(f"tau{i + 1}")
+        unit = "N" if result.robot.joint_types[i] == "prismatic" else "N m"
+        ax.set_ylabel(f"tau{i + 1} [{unit}]")
     axes[0, 0].legend(loc="upper right", fontsize="small")
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle(f"{result.robot.name}: validation torque, measured vs predicted")
