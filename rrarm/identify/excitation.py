@@ -13,8 +13,11 @@ on a grid of GRID_PER_HARMONIC points per period of the highest harmonic, the li
 MARGIN (a sinusoid sampled 20 times a period peaks at most 1 - cos(pi / 20) = 1.2 % above its
 samples, so the limits hold between the points).  The trajectory starts at rest: a_i1 and b_i1
 are eliminated by qd_i(0) = sum_l a_il = 0 and qdd_i(0) = w sum_l l b_il = 0, so a scenario
-starts its plant at q(0) with no transient.  q, qd and qdd are linear in the coefficients, so the
-limits are linear constraints (SLSQP, exact Jacobians); the cost's gradient is by differences.
+starts its plant at q(0) with no transient, and each joint swings about the middle of its range
+(q0_i fixed there).  q, qd and qdd are linear in the coefficients: L-BFGS-B minimises log cond
+plus a penalty on the grid's excess over the limits, with the cost's gradient from the extreme
+singular vectors, and the result is scaled per joint into the limits exactly (they are
+homogeneous in the joint's coefficients).
 
 Limits: a robot derived from a URDF has its joints' lower/upper/velocity; accelerations, and
 every limit of a planar or DH description (which state none), default to DEFAULT_LIMITS; each
@@ -154,8 +157,8 @@ def _design(robot, limits, harmonics, period, seed, maxiter) -> Design:
     def cost(x):
         return _log_condition(layout, states(x, cs))[0]
 
-    def gradient(x):
-        """d log cond / dx: the singular vectors' first-order change, sum over the samples of
+    def cost_and_gradient(x):
+        """log cond and d log cond / dx: the singular vectors' first-order change, sum over the samples of
         u^T (dW/d state) v / s for the largest and smallest singular values; dW / d state of joint i's
         q, qd or qdd at every sample at once by a difference of one batch call (W is linear in qdd,
         and each sample's rows depend on its own state only)."""
@@ -174,7 +177,7 @@ def _design(robot, limits, harmonics, period, seed, maxiter) -> Design:
                 g[i * k:(i + 1) * k] += per_sample @ S
                 if which == 0:
                     g[n * k + i] += per_sample.sum()
-        return g
+        return value, g
 
     # The limits, per joint and signal: |M_s c_i| <= lim on the grid (q about its middle; the
     # offset is held there).  A penalty rho sum relu(|M c| / lim - 1)^2 keeps the search inside;
@@ -198,7 +201,8 @@ def _design(robot, limits, harmonics, period, seed, maxiter) -> Design:
 
     def total(x):
         pv, pg = penalty(x)
-        return cost(x) + pv, gradient(x) + pg
+        value, g = cost_and_gradient(x)
+        return value + pv, g + pg
 
     rng = np.random.default_rng(seed)
     x0 = into_limits(np.concatenate([rng.normal(size=n * k) * 10.0, mid]))
