@@ -66,21 +66,24 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
-    with raising_on_signals(), one_line_warnings():
-        try:
-            args = _parser().parse_args(argv)
-            if args.design is not None:
-                return _design(args)
-            return _identify(args)
-        except BadInput as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            print(f"{TOOL}: interrupted ({name})", file=sys.stderr)
-            return code
+
+    def body() -> int:
+        with one_line_warnings():
+            try:
+                args = _parser().parse_args(argv)
+                if args.design is not None:
+                    return _design(args)
+                return _identify(args)
+            except BadInput as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+
+    def interrupted(name: str, code: int) -> int:
+        print(f"{TOOL}: interrupted ({name})", file=sys.stderr)
+        return code
+    return run_interruptibly(body, interrupted)
 
 
 def _robot(value: str, option: str):

@@ -62,17 +62,31 @@ def raising_on_signals():
         raise Interrupted(signum)
 
     previous = {}
-    for sig in HANDLED:
-        old = signal.getsignal(sig)
-        if old == signal.SIG_IGN:
-            continue
-        previous[sig] = signal.SIG_DFL if old is None else old   # None: set outside Python
-        signal.signal(sig, handler)
     try:
+        # Inside the try: a signal that arrives while the handlers are being installed raises out of
+        # the `with` line, and the ones installed so far are restored all the same.
+        for sig in HANDLED:
+            old = signal.getsignal(sig)
+            if old == signal.SIG_IGN:
+                continue
+            previous[sig] = signal.SIG_DFL if old is None else old   # None: set outside Python
+            signal.signal(sig, handler)
         yield
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+def run_interruptibly(body, interrupted) -> int:
+    """``body()`` under raising_on_signals; a signal -- also one that arrives while the handlers are
+    being installed, before ``body`` starts -- ends it as ``interrupted(name, exit code)`` (which
+    prints the command's one line and returns the code).  The try is outside the `with`: a signal
+    in the `with` line itself would otherwise escape as a traceback."""
+    try:
+        with raising_on_signals():
+            return body()
+    except (Interrupted, KeyboardInterrupt) as exc:
+        return interrupted(*interruption(exc))
 
 
 @contextmanager

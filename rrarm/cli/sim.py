@@ -55,19 +55,21 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
     state = {}                                       # what the message on a signal needs to know
-    with raising_on_signals(), one_line_warnings():
-        try:
+
+    def body() -> int:
+        with one_line_warnings():
             return _main(argv, state)
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            # A signal during the swap is held back until it is complete: then say so.
-            stage = state.get("stage")
-            done = f"; {state['shown']} was written" if stage is not None and stage.installed else ""
-            print(f"rrarm-sim: interrupted ({name}){done}", file=sys.stderr)
-            return code
+
+    def interrupted(name: str, code: int) -> int:
+        # A signal during the swap is held back until it is complete: then say so.
+        stage = state.get("stage")
+        done = f"; {state['shown']} was written" if stage is not None and stage.installed else ""
+        print(f"rrarm-sim: interrupted ({name}){done}", file=sys.stderr)
+        return code
+    return run_interruptibly(body, interrupted)
 
 
 def _main(argv, state: dict) -> int:

@@ -48,21 +48,23 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
     state = {}
-    with raising_on_signals(), one_line_warnings():
-        try:
+
+    def body() -> int:
+        with one_line_warnings():
             return _main(argv, state)
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            folder = state.get("folder")
-            where = ""
-            if folder is not None and folder.path.is_dir():
-                where = (f"; {folder.chunks_written()} of {len(folder.plan.chunks)} chunks are in "
-                         f"{state['shown']}/chunks, --resume continues")
-            print(f"rrarm-sweep: interrupted ({name}){where}", file=sys.stderr)
-            return code
+
+    def interrupted(name: str, code: int) -> int:
+        folder = state.get("folder")
+        where = ""
+        if folder is not None and folder.path.is_dir():
+            where = (f"; {folder.chunks_written()} of {len(folder.plan.chunks)} chunks are in "
+                     f"{state['shown']}/chunks, --resume continues")
+        print(f"rrarm-sweep: interrupted ({name}){where}", file=sys.stderr)
+        return code
+    return run_interruptibly(body, interrupted)
 
 
 def _error(line: str) -> int:

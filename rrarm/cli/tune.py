@@ -65,18 +65,21 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
-    with raising_on_signals(), one_line_warnings():
-        try:
-            return _main(argv)
-        except _UsageError as exc:
-            print(f"rrarm-tune: error: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            print(f"rrarm-tune: interrupted ({name}); nothing written", file=sys.stderr)
-            return code
+
+    def body() -> int:
+        with one_line_warnings():
+            try:
+                return _main(argv)
+            except _UsageError as exc:
+                print(f"rrarm-tune: error: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+
+    def interrupted(name: str, code: int) -> int:
+        print(f"rrarm-tune: interrupted ({name}); nothing written", file=sys.stderr)
+        return code
+    return run_interruptibly(body, interrupted)
 
 
 def _q0(text: str | None, robot) -> "list[float]":

@@ -141,18 +141,21 @@ def _subject(rec: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings, silence_stdout
-    with raising_on_signals(), one_line_warnings():
-        try:
-            return _main(argv)
-        except BrokenPipeError:              # `rrarm-verify | head`: the reader has what it wanted
-            silence_stdout()
-            return EXIT_OK
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            print(f"rrarm-verify: interrupted ({name})", file=sys.stderr)
-            return code
+
+    def body() -> int:
+        with one_line_warnings():
+            try:
+                return _main(argv)
+            except BrokenPipeError:              # `rrarm-verify | head`: the reader has what it wanted
+                silence_stdout()
+                return EXIT_OK
+
+    def interrupted(name: str, code: int) -> int:
+        print(f"rrarm-verify: interrupted ({name})", file=sys.stderr)
+        return code
+    return run_interruptibly(body, interrupted)
 
 
 def _main(argv) -> int:

@@ -56,3 +56,26 @@ def test_rrarm_verify_signal(tmp_path, paths, sig):
     code, err = _run_and_signal(["-m", "rrarm.cli.verify", str(paths.scenarios / "hybrid.yaml")], sig, tmp_path)
     assert code == EXPECTED[sig], (code, err)
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_signal_while_the_handlers_are_installed_is_one_line(monkeypatch):
+    """The race the start-up tests can hit: SIGINT arrives right after its own handler is installed,
+    while the others are still being installed.  The command returns 130 with its one line (no
+    traceback out of the `with` line), and every handler is the one from before."""
+    import os
+
+    import rrarm.cli.interrupts as interrupts
+    before = {s: signal.getsignal(s) for s in EXPECTED}
+    install = signal.signal
+
+    def install_then_signal(sig, handler):
+        old = install(sig, handler)
+        if sig == signal.SIGINT and callable(handler) and handler not in before.values():
+            os.kill(os.getpid(), signal.SIGINT)          # delivered at the next bytecode boundary
+        return old
+    monkeypatch.setattr(interrupts.signal, "signal", install_then_signal)
+    ran, said = [], []
+    code = interrupts.run_interruptibly(lambda: ran.append(1) or 0, lambda name, code: said.append(name) or code)
+    monkeypatch.undo()
+    assert (code, said, ran) == (130, ["SIGINT"], [])
+    assert {s: signal.getsignal(s) for s in EXPECTED} == before
