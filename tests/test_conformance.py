@@ -391,7 +391,7 @@ def test_a_registered_controller_is_a_scenario_type_and_a_verify_row(toy, tmp_pa
     # its fields' errors are one line with the tag dropped from the path; its kinds are checked
     with pytest.raises(ScenarioError, match=r"^<scenario>: controller\.scale: must be a number, got the string 'x'$"):
         scenario("rr", "toy", {"scale": "x"}, "arm")
-    with pytest.raises(ScenarioError, match="type toy needs a sinusoid or setpoint or fourier reference, got pulses"):
+    with pytest.raises(ScenarioError, match=r"type toy needs a sinusoid, fourier or setpoint reference, got pulses"):
         scenario("rr", "toy", {}, "arm", "pulses")
     with pytest.raises(ScenarioError, match="type toy runs on plant arm, got linear"):
         scenario("rr", "toy", {}, "linear")

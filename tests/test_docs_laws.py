@@ -37,9 +37,9 @@ def certified_law(c):
 # -- the controllers: registry examples, other gains, scenario files ---------------------------------------
 def example_scenario(robot: str, ctype: str, spec: dict, plant: str):
     n, entry, p = ROBOTS[robot], controllers()[ctype], plants()[plant]
-    ref = entry.references[0]
+    ref = next(k for k, e in references().items() if entry.tracks(e))
     return parse_scenario({"name": "c", "robot": robot, "plant": {"type": p.types[0], **p.example(n)},
-                           "reference": {"type": ref, **references()[ref].example(n, plant)},
+                           "reference": {"type": ref, **references()[ref].example(n, p)},
                            "controller": {"type": ctype, **spec}, "simulation": {"t_final": 0.1}})
 
 
@@ -61,10 +61,10 @@ def controller_cases():
     out = []
     for name, entry in controllers().items():
         for robot, n in ROBOTS.items():
-            for plant in entry.plants:
+            for plant in (k for k, e in plants().items() if entry.runs_on(e)):
                 if plant == "mass_spring" and robot != "rr":
                     continue
-                for k, spec in enumerate(entry.examples(n, plant)):
+                for k, spec in enumerate(entry.examples(n, plants()[plant])):
                     out.append((f"{robot}-{name}{k}-{plant}", example_scenario(robot, name, spec, plant)))
     for k, (name, spec, plant) in enumerate(OTHER_GAINS):
         out.append((f"rr-{name}-gains{k}-{plant}", example_scenario("rr", name, spec, plant)))

@@ -37,7 +37,12 @@ NOT_RUN = {
     "pip install -e '.[derive]'": "installs into the venv the tests run in; the derive extra's packages "
                                "(SymPy, yourdfpy) are in `dev`, checked by test_the_derive_extra_is_installed",
     "--scheduler tcp://": "needs a Dask scheduler at that address",
+    "make sweep-report": "runs both sweeps in full (minutes of CPU) and rewrites docs/; "
+                         "tests/sweep/test_docs_numbers.py checks the blocks it writes against the committed tables",
 }
+# blocks after one of these markers are run by a test of their own, in the folder their flow needs
+OWN_TEST = {"<!-- flow: ": "tests/identify/test_docs_flow.py", "<!-- file: ": "tests/identify/test_docs_flow.py",
+            "<!-- python: ": "tests/identify/test_docs_flow.py"}
 # a substring of the command -> why it fails today (the test expects the failure, and fails once it passes)
 KNOWN_FAILING: dict = {}
 # a substring of the command -> (what is appended by default, why)
@@ -56,6 +61,11 @@ class Block:
     line: int            # of the opening fence
     language: str
     text: str
+    marker: str = ""     # the line before the opening fence
+
+    @property
+    def own_test(self) -> str | None:
+        return next((test for m, test in OWN_TEST.items() if self.marker.startswith(m)), None)
 
     @property
     def where(self) -> str:
@@ -64,12 +74,14 @@ class Block:
 
 def fenced_blocks(path: Path) -> list[Block]:
     out, opening, body = [], None, []
-    for k, line in enumerate(path.read_text().splitlines(), 1):
+    lines = path.read_text().splitlines()
+    for k, line in enumerate(lines, 1):
         if line.startswith("```"):
             if opening is None:
                 opening, body = (k, line[3:].split(" ", 1)[0].strip()), []
             else:
-                out.append(Block(path, opening[0], opening[1], "\n".join(body) + "\n"))
+                out.append(Block(path, opening[0], opening[1], "\n".join(body) + "\n",
+                                 lines[opening[0] - 2] if opening[0] > 1 else ""))
                 opening = None
         elif opening is not None:
             body.append(line)
@@ -194,12 +206,12 @@ def test_the_command_splitter():
     assert commands(block) == ["a  # x", "cat > f <<'EOF'\nx: 1\nEOF", "b"]
 
 
-PYTHON_FILES = sorted({b.path for b in BLOCKS if b.language == "python"})
+PYTHON_FILES = sorted({b.path for b in BLOCKS if b.language == "python" and not b.own_test})
 
 
 @pytest.mark.parametrize("path", PYTHON_FILES, ids=[p.name for p in PYTHON_FILES])
 def test_python_blocks_run(path, folder):
-    blocks = [b for b in BLOCKS if b.path == path and b.language == "python"]
+    blocks = [b for b in BLOCKS if b.path == path and b.language == "python" and not b.own_test]
     runner = "ns = {}\n" + "".join(
         f"exec(compile({b.text!r}, {b.where!r}, 'exec'), ns)\n" for b in blocks)
     run = subprocess.run([str(Path(sys.prefix) / "bin" / "python"), "-c", runner], cwd=folder, env=environment(),
@@ -207,7 +219,14 @@ def test_python_blocks_run(path, folder):
     assert run.returncode == 0, f"{path.name}'s python blocks failed:\n{run.stderr[-3000:]}"
 
 
-SH_BLOCKS = [b for b in BLOCKS if b.language == "sh"]
+SH_BLOCKS = [b for b in BLOCKS if b.language == "sh" and not b.own_test]
+
+
+def test_blocks_with_a_test_of_their_own_are_run_by_it():
+    for b in BLOCKS:
+        if b.own_test:
+            name = b.marker.removeprefix("<!-- ").removesuffix(" -->")
+            assert f'"{name}"' in (ROOT / b.own_test).read_text(), f"{b.where}: {b.own_test} does not run {name!r}"
 
 
 def as_run(command: str) -> str:

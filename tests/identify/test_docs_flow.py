@@ -21,6 +21,9 @@ def blocks(marker: str, lang: str, doc: Path = DOC) -> list[str]:
 
 
 def run_lines(lines: str, cwd: Path) -> None:
+    """Each line in bash in `cwd`, which holds `.venv` (this interpreter's), as the docs' commands expect."""
+    if not (cwd / ".venv").exists():
+        (cwd / ".venv").symlink_to(Path(sys.prefix))
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", "MPLBACKEND": "Agg"}
     for line in lines.strip().splitlines():
         done = subprocess.run(line, shell=True, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)

@@ -137,11 +137,11 @@ def _examples():
     from rrarm.sim.registry import plants, references
     out, seen = [], set()
     for kind, entry in references().items():
-        for plant in plants():
+        for name, plant in plants().items():
             fields = entry.example(2, plant)
             if (kind, repr(fields)) not in seen:     # one case per distinct example
                 seen.add((kind, repr(fields)))
-                out.append(pytest.param(kind, fields, id=f"{kind}-{plant}"))
+                out.append(pytest.param(kind, fields, id=f"{kind}-{name}"))
     return out
 
 
