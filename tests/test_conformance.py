@@ -393,7 +393,7 @@ def test_a_registered_controller_is_a_scenario_type_and_a_verify_row(toy, tmp_pa
         scenario("rr", "toy", {"scale": "x"}, "arm")
     with pytest.raises(ScenarioError, match=r"type toy needs a sinusoid, fourier or setpoint reference, got pulses"):
         scenario("rr", "toy", {}, "arm", "pulses")
-    with pytest.raises(ScenarioError, match="type toy runs on plant arm, got linear"):
+    with pytest.raises(ScenarioError, match="type toy runs on plant arm or mujoco, got linear"):
         scenario("rr", "toy", {}, "linear")
     path = tmp_path / "toy.yaml"
     path.write_text(TOY_FILE.format(robot="planar3", reference="{type: setpoint, q_d: [0.1, 0.2, 0.3]}"))

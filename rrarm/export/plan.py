@@ -41,6 +41,8 @@ class ExportPlan:
     with_reference: bool = True       # False: the reference's signals are inputs of the step
 
     def __post_init__(self):
+        # The controller of a scenario on a MuJoCo plant is the one it runs on rrarm's model of the robot.
+        object.__setattr__(self, "plant", getattr(self.plant, "model_plant", self.plant))
         object.__setattr__(self, "sampling", self.sampling.sized(self.plant.n))
 
     @cached_property

@@ -198,6 +198,7 @@ class Scenario(Spec):
         self._check_event_parameters()
         plant = self.build_plant()
         n = plant.n
+        getattr(self.plant, "check_simulation", lambda *_: None)(self.simulation, self.robot_model)   # MuJoCo: dt
         if self.simulation.control is not None:
             try:
                 self.simulation.control.build(plant)
@@ -376,7 +377,8 @@ def parse_scenario(data, source: str = "<scenario>", max_memory_mb: float | None
         except ValueError as exc:
             raise ScenarioError(f"{source}: robot: {exc}") from None
     try:
-        scenario = scenario_class().model_validate(data, context={"max_memory_mb": budget, "robot": robot})
+        context = {"max_memory_mb": budget, "robot": robot, "folder": folder}    # folder: relative model files
+        scenario = scenario_class().model_validate(data, context=context)
     except ValidationError as exc:
         where, msg = one_line(exc, tags())
         raise ScenarioError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None

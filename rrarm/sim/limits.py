@@ -71,6 +71,7 @@ class LimitExceeded(ValueError):
 def stored_columns(plant, controller, reference) -> int:
     """float64 values stored per sample by simulate() (ClosedLoop.stored_columns; milliseconds)."""
     from rrarm.sim.closed_loop import ClosedLoop
+    plant = getattr(plant, "model_plant", plant)    # a MuJoCo plant's results are laid out as rrarm's plant's
     return ClosedLoop(plant, controller, reference).stored_columns
 
 

@@ -328,3 +328,6 @@ register_plant(PlantEntry("arm_wall", ArmOnWallPlant, ArmWallPlantSpec, space="t
                           inputs=Inputs(z0=("q0", "qd0")),
                           types=("arm_wall", "rr_arm_wall"), payload=True,
                           example=lambda n: {"wall_x": 1.1, "k_e": 5000.0, "q0": WALL_EXAMPLE_Q0[n]}))
+
+# MuJoCo as the plant (its own module: the model file's checks and MuJoCo's bindings, imported lazily).
+from rrarm.sim import mujoco_plant  # noqa: E402,F401  (registers plant type mujoco)

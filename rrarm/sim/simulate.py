@@ -71,6 +71,14 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     limits.check_steps(t_final, dt)
     limits.check_reference(reference, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
+    if getattr(plant, "engine", None) == "mujoco":
+        # MuJoCo steps the plant through its bindings, the compiled controller once per period.
+        from rrarm.sim.mujoco_run import simulate_mujoco
+        result = simulate_mujoco(plant, controller, reference, t_final, dt, output_dt, n_samples, control=control,
+                                 events=events, tau_max=tau_max, state_bound=state_bound, name=name,
+                                 compiled=compiled)
+        result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
+        return result
     # One compiled loop per structure (rrarm.sim.loop_cache): a run that changes only numbers
     # (gains, belief, reference amplitudes, torque limits) reuses it, with its numbers as input w.
     loop = _loop(plant, controller, reference, dt, output_dt, k, min(samples_per_chunk, n_samples), tau_max,
