@@ -1,4 +1,4 @@
-# What the controller does not know (docs/mujoco.md): motor armature.  robots/mujoco/rr_armature.xml
+# What the controller does not know (docs/mujoco.md): motor armature.  scenarios/mujoco/rr_armature.xml
 # is the paper's arm with a reflected rotor inertia of 0.5 kg m^2 on each joint (MuJoCo's
 # `armature`, added to the mass matrix's diagonal), integrated by MuJoCo's semi-implicit Euler.
 # Computed torque believes the arm without it; Slotine-Li adapts theta (I1 absorbs joint 1's
@@ -7,7 +7,7 @@ name: mujoco_armature
 description: Computed torque vs Slotine-Li on MuJoCo's RR arm with 0.5 kg m^2 armature, 1 kHz
 plant:
   type: mujoco
-  model: ../robots/mujoco/rr_armature.xml
+  model: mujoco/rr_armature.xml
 reference:
   type: sinusoid
 compare:

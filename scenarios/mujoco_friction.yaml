@@ -1,4 +1,4 @@
-# What the controller does not know (docs/mujoco.md): Coulomb friction.  robots/mujoco/rr_friction.xml
+# What the controller does not know (docs/mujoco.md): Coulomb friction.  scenarios/mujoco/rr_friction.xml
 # is the paper's arm with MuJoCo's `frictionloss` of 2 N m on each joint (dry friction, solved as a
 # constraint).  PD with gravity compensation (as scenarios/pd.yaml) stops wherever the position
 # error's torque K_P |e| falls below the friction: |e| up to 2 / K_P = 0.02 rad on each joint
@@ -7,7 +7,7 @@ name: mujoco_friction
 description: PD set-point regulation on MuJoCo's RR arm with 2 N m Coulomb friction, 1 kHz
 plant:
   type: mujoco
-  model: ../robots/mujoco/rr_friction.xml
+  model: mujoco/rr_friction.xml
 reference:
   type: setpoint
   q_d: [0.5, -0.3]

@@ -1,4 +1,4 @@
-# What the controller does not know (docs/mujoco.md): a joint limit.  robots/mujoco/rr_limits.xml
+# What the controller does not know (docs/mujoco.md): a joint limit.  scenarios/mujoco/rr_limits.xml
 # limits the elbow to q2 in [-0.3, 0.3] rad (MuJoCo's limit constraint); eq. 23 asks q2 to swing
 # to +-0.5 rad.  Computed torque, which believes a free elbow, tracks joint 1 and pushes joint 2
 # into its stop: the elbow's error is the 0.2 rad the stop takes off each swing.
@@ -6,7 +6,7 @@ name: mujoco_limits
 description: Computed torque on MuJoCo's RR arm with the elbow limited to +-0.3 rad, 1 kHz
 plant:
   type: mujoco
-  model: ../robots/mujoco/rr_limits.xml
+  model: mujoco/rr_limits.xml
 reference:
   type: sinusoid          # q_d2 = -0.5 sin(0.5 pi t): beyond the stop
 controller:

@@ -1,4 +1,4 @@
-# What the controller does not know (docs/mujoco.md): a payload.  robots/mujoco/rr_payload.xml
+# What the controller does not know (docs/mujoco.md): a payload.  scenarios/mujoco/rr_payload.xml
 # carries a 1 kg point mass at the tip of link 2 from the start, a body of MuJoCo's model that the
 # controllers' model of the arm does not have.  Computed torque keeps the nominal model;
 # Slotine-Li adapts theta to the arm with its payload (a payload is of the regressor's form).
@@ -6,7 +6,7 @@ name: mujoco_payload
 description: Computed torque vs Slotine-Li on MuJoCo's RR arm carrying a 1 kg payload, 1 kHz
 plant:
   type: mujoco
-  model: ../robots/mujoco/rr_payload.xml
+  model: mujoco/rr_payload.xml
 reference:
   type: sinusoid
 compare:

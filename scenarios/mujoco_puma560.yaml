@@ -1,4 +1,4 @@
-# What the controller does not know, on the PUMA 560 (docs/mujoco.md): robots/mujoco/puma560_payload.xml
+# What the controller does not know, on the PUMA 560 (docs/mujoco.md): scenarios/mujoco/puma560_payload.xml
 # is robots/puma560.yaml with the three large motors' reflected rotor inertia as armature
 # (Armstrong, Khatib & Burdick 1986: 1.14, 4.71, 0.83 kg m^2 on joints 1-3) and a 2 kg point mass
 # at the wrist centre, neither of which the controllers' model has; MuJoCo's semi-implicit Euler
@@ -11,7 +11,7 @@ description: Computed torque vs Slotine-Li on MuJoCo's PUMA 560 with armature an
 robot: puma560
 plant:
   type: mujoco
-  model: ../robots/mujoco/puma560_payload.xml
+  model: mujoco/puma560_payload.xml
 reference:
   type: sinusoid
   amplitude: [0.5, -0.4, 0.4, 0.6, -0.5, 0.6]        # [rad]

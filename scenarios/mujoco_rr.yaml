@@ -1,5 +1,5 @@
 # rrarm's controller on MuJoCo's physics (docs/mujoco.md): Slotine-Li adaptive tracking of eq. 23
-# (as scenarios/adaptive.yaml) at a 1 kHz control rate, the plant robots/mujoco/rr.xml -- the
+# (as scenarios/adaptive.yaml) at a 1 kHz control rate, the plant scenarios/mujoco/rr.xml -- the
 # paper's arm as MuJoCo sees it, nothing rrarm's model lacks, MuJoCo's RK4 at dt -- stepped by
 # MuJoCo, one compiled controller call per period.  The same run on rrarm's plant agrees to the
 # integrators' round-off (tests/mujoco/test_mujoco_agrees.py).
@@ -7,7 +7,7 @@ name: mujoco_rr
 description: Slotine-Li on the RR arm simulated by MuJoCo (exact model, RK4), 1 kHz
 plant:
   type: mujoco
-  model: ../robots/mujoco/rr.xml
+  model: mujoco/rr.xml
 reference:
   type: sinusoid
 controller:

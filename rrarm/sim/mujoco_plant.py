@@ -29,7 +29,8 @@ MJCF_SUFFIXES = (".xml", ".mjcf")
 JOINT_TYPES = {"revolute": (3, "hinge"), "prismatic": (2, "slide")}
 # Two timesteps are the same within this relative tolerance (written in decimal in the file).
 TIMESTEP_RTOL = 1e-9
-MODELS = Path(__file__).resolve().parents[2] / "robots" / "mujoco"
+# The shipped models (scenarios/mujoco/, beside the scenarios that name them): the registry example.
+MODELS = Path(__file__).resolve().parents[2] / "scenarios" / "mujoco"
 
 
 class ModelError(ValueError):

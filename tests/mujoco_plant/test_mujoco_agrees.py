@@ -1,6 +1,6 @@
 """MuJoCo as the plant (rrarm.sim.mujoco_plant, docs/mujoco.md).
 
-Agreement: when MuJoCo's model is rrarm's (robots/mujoco/{rr,planar3,puma560}.xml: no armature,
+Agreement: when MuJoCo's model is rrarm's (scenarios/mujoco/{rr,planar3,puma560}.xml: no armature,
 friction, limits or contacts, MuJoCo's RK4 at the scenario's dt), the same compiled controller on
 MuJoCo's physics and on rrarm's plant (the sampled-data loop, same rate) gives the same run up to
 the round-off of the two dynamics codes.  The tolerance, from that reasoning: both take the same
@@ -147,3 +147,24 @@ def test_meta_names_the_model():
     r = rrarm.simulate(s)
     assert r.meta["model"] == str(MODELS / "rr_limits.xml") and r.meta["integrator"] == "EULER"
     assert re.fullmatch(r"[0-9.]+", str(r.meta["timestep"]))
+
+
+def test_a_urdf_plant_converges_to_rrarm_at_first_order(tmp_path):
+    """robots/elbow3.urdf read by MuJoCo's own URDF parser (its timestep set to dt; MuJoCo's
+    default semi-implicit Euler, since a URDF names no integrator): its difference from rrarm's
+    RK4 plant is Euler's O(dt) error, so halving dt halves it -- ratio 2 + O(dt) (measured 1.997
+    for 1 -> 0.5 ms); a difference that did not shrink (a wrong model) fails."""
+    import yaml
+    diffs = []
+    for dt in (0.001, 0.0005):
+        data = {"name": "u", "robot": "elbow3",
+                "plant": {"type": "mujoco", "model": str(ROOT / "robots" / "elbow3.urdf")},
+                "reference": {"type": "setpoint", "q_d": [0.4, 0.3, -0.5]},
+                "controller": {"type": "pd", "K_P": 100.0, "K_D": 20.0, "gravity_compensation": True},
+                "simulation": {"t_final": 2.0, "dt": dt, "control": {"rate": 500.0}}}
+        (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
+        s = rrarm.load_scenario(tmp_path / "s.yaml")
+        mj, ours = rrarm.simulate(s), rrarm.simulate(s.with_overrides({"plant": {"type": "arm"}}))
+        assert mj.meta["integrator"] == "EULER" and mj.meta["timestep"] == dt and np.abs(mj.q).max() > 0.4
+        diffs.append(np.abs(mj.q - ours.q).max())
+    assert 1.8 <= diffs[0] / diffs[1] <= 2.2, diffs
