@@ -161,16 +161,21 @@ def sample_signals(scenario, result, k: int) -> dict:
 def test_docstring_law_is_the_torque_the_loop_applied(path):
     """At samples of the scenario's regression run (its expect horizon, so the compiled loop is the
     one tests/scenarios compiles), tau of the docstring's law at the logged (t, q, qd, xc) is the
-    logged torque."""
+    logged torque.  A sampled-data run's law reads what its sensors gave (q_meas, qd_meas: delayed,
+    noisy, quantised) and its torque is held saturated (docs/sampled.md)."""
     scenario = rrarm.load_scenario(path)
     short = scenario.with_horizon(scenario.expect.horizon or scenario.simulation.t_final)
     results = run_scenario(short)
     built = short.build_controllers()
     for label, result in results.items():
         c = built[label]
+        q, qd = result.signals.get("q_meas", result.q), result.signals.get("qd_meas", result.qd)
+        limit = (result.meta.get("control") or {}).get("saturation")
         for k in np.linspace(0, len(result.t) - 1, 7).astype(int):
-            tau, _ = L.evaluate(c, result.t[k], result.q[k], result.qd[k], result.xc[k],
-                                sample_signals(short, result, k), blocks=BLOCKS)
+            tau, _ = L.evaluate(c, result.t[k], q[k], qd[k], result.xc[k], sample_signals(short, result, k),
+                                blocks=BLOCKS)
+            if limit is not None:
+                tau = np.clip(np.ravel(tau), -np.asarray(limit), np.asarray(limit))
             assert_close(tau, result.tau[k], f"{path.name} [{label}] at t = {result.t[k]:g} s")
 
 
