@@ -205,7 +205,8 @@ def cases():
     out = []
     for name, entry in controllers().items():
         for robot in ROBOTS:
-            for plant in (k for k, e in plants().items() if entry.runs_on(e)):
+            # a MuJoCo plant has no compiled loop of its own (tests/mujoco_plant/ runs its loop)
+            for plant in (k for k, e in plants().items() if entry.runs_on(e) and k != "mujoco"):
                 for k, spec in enumerate(entry.examples(ROBOTS[robot], plants()[plant])):
                     out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
     return out

@@ -44,7 +44,7 @@ def test_animate_every_shipped_scenario(path, tmp_path):
     assert code == 0, err
     assert "Traceback" not in err
     gifs = sorted(p.name for p in (tmp_path / "out").glob("*.gif"))
-    if "arm" in plant:
+    if "arm" in plant or plant == "mujoco":          # a MuJoCo plant is the scenario's arm
         expected = ["animation.gif"] if len(labels) == 1 else sorted(f"{label}_animation.gif" for label in labels)
         assert gifs == expected
         n_samples = len(__import__("pandas").read_csv(tmp_path / "out" / "timeseries.csv", usecols=["t"]))
