@@ -60,6 +60,7 @@ def simulate_mujoco(plant, controller, reference, t_final: float, dt: float, out
     n, w = loop.n, np.ascontiguousarray(loop.w)
     sensor = Sensor(loop)
     p = plant.parameter_vector()
+    unstable = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
 
     B = np.tile(sensor.read(data.qpos, data.qvel, 0), d + 1)       # before t = 0: the first measurement
     ny = loop.n_y
@@ -78,6 +79,9 @@ def simulate_mujoco(plant, controller, reference, t_final: float, dt: float, out
         for _ in range(m):
             mujoco.mj_step(model, data)
         count += m
+        if any(data.warning[w].number for w in unstable):
+            # MuJoCo resets an unstable state to the model's qpos0: a divergence, not a new start.
+            raise SimulationDiverged(count * dt, f"MuJoCo reports the simulation unstable (MuJoCo plant {plant.model})")
         B = np.concatenate([B[ny:], sensor.read(data.qpos, data.qvel, k + 1)])
     last = k // per_sample
     try:
