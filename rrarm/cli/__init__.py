@@ -1,2 +1,2 @@
-"""The command lines: rrarm-sim (cli/sim.py) and rrarm-verify (cli/verify.py), with the output
-folder rules (outdir.py) and signal handling (interrupts.py)."""
+"""The command lines: rrarm-sim (cli/sim.py), rrarm-verify, rrarm-tune and rrarm-sweep; the output
+folder rules and signal handling they share with rrarm-derive are rrfiles.outdir and rrfiles.interrupts."""

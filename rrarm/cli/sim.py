@@ -10,7 +10,7 @@ as `nohup` does SIGHUP, stays ignored).  A summary table that cannot be printed 
 line and exit 0: the outputs are complete by then.  Any other exception is a bug and keeps its
 traceback, but the temporary folder is removed first.
 
-The rules that keep the user's files safe (rrarm/cli/outdir.py):
+The rules that keep the user's files safe (rrfiles/outdir.py):
 - rrarm writes a marker `.rrarm-run` into every run folder, listing the files of the run.  An
   existing DIR is replaced only if it is empty or holds the marker and nothing it does not
   list; otherwise exit 2 and nothing is touched.  DIR may not be "", the current folder or a
@@ -55,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings
     state = {}                                       # what the message on a signal needs to know
     with raising_on_signals(), one_line_warnings():
@@ -82,7 +82,7 @@ def _main(argv, state: dict) -> int:
         print("rrarm-sim: error: a scenario file is required", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrfiles.outdir import OutDirError, resolve_target
     from rrarm.scenario.schema import ScenarioError, load_scenario
     try:
         scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
@@ -111,8 +111,8 @@ def _main(argv, state: dict) -> int:
 
 
 def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
-    from rrarm.cli.interrupts import signals_deferred
-    from rrarm.cli.outdir import OutDirError, Stage, write_marker
+    from rrfiles.interrupts import signals_deferred
+    from rrfiles.outdir import OutDirError, Stage, write_marker
     from rrarm.analysis.report import summary, write_outputs
     from rrarm.scenario.runner import run_scenario
     from rrarm.sim.simulate import SimulationDiverged
@@ -136,7 +136,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             if args.animate:             # before the marker, which lists every file of the run
                 from rrarm.analysis.animation import write_animations
                 write_animations(results, stage.run)
-            write_marker(stage.run, scenario.name)
+            write_marker(stage.run, scenario=scenario.name)
             text, failure = _render(summary, scenario, report)
             stage.install(shown)             # the last step that changes any file
         except (OutDirError, OSError) as exc:

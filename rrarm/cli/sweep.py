@@ -11,7 +11,7 @@ answer; 1 chunks that could not be computed (a worker lost: the others are writt
 computes the rest); 128 + the signal number when interrupted (the chunks written stay; --resume
 continues from them).
 
-The folder follows rrarm.cli.outdir's rules (never a folder of the user's, no links, not the
+The folder follows rrfiles.outdir's rules (never a folder of the user's, no links, not the
 current or home folder): a new sweep replaces an earlier rrarm folder in one swap before its
 first run; the marker lists every file the sweep may write, so the folder stays recognisably
 rrarm's while chunks are added one atomic rename at a time.
@@ -43,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings
     state = {}
     with raising_on_signals(), one_line_warnings():
@@ -67,7 +67,7 @@ def _error(line: str) -> int:
 
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
-    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrfiles.outdir import OutDirError, resolve_target
     from rrarm.cli.sim import _reason
     from rrarm.sweep.folder import SweepFolder
     from rrarm.sweep.plan import make_plan
@@ -128,8 +128,8 @@ def _main(argv, state: dict) -> int:
 
 def _start(folder, target: Path, shown: str, args) -> None:
     """A new sweep folder holding plan.json and the marker, swapped in place of an earlier run."""
-    from rrarm.cli.outdir import Stage
-    from rrarm.cli.interrupts import signals_deferred
+    from rrfiles.outdir import Stage
+    from rrfiles.interrupts import signals_deferred
     from rrarm.sweep.folder import SweepFolder
     stage = None
     try:
@@ -145,13 +145,13 @@ def _start(folder, target: Path, shown: str, args) -> None:
 
 
 def _marker(folder, args) -> None:
-    """rrarm.cli.outdir's marker, listing every file the sweep may write (temporaries included)."""
+    """rrfiles.outdir's marker, listing every file the sweep may write (temporaries included)."""
     from rrarm import __version__
-    from rrarm.cli.outdir import MARKER, TOOL
+    from rrfiles.outdir import MARKER, RUN_TOOL
     from rrarm.sweep.figures import figure_names
     from rrarm.sweep.folder import atomic_write, temp_name
     names = folder.files(() if args.no_figures else figure_names(folder.plan)) + [temp_name(MARKER)]
-    text = json.dumps({"tool": TOOL, "version": __version__, "scenario": folder.plan.name,
+    text = json.dumps({"tool": RUN_TOOL, "version": __version__, "scenario": folder.plan.name,
                        "sweep": folder.plan.digest, "files": sorted(names)}, indent=1) + "\n"
     atomic_write(folder.path / MARKER, lambda p: p.write_text(text))
 

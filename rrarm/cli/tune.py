@@ -55,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings
     with raising_on_signals(), one_line_warnings():
         try:
@@ -143,7 +143,7 @@ def _main(argv) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     from rrarm.stability.tuned_scenario import commit
-    from rrarm.cli.interrupts import signals_deferred
+    from rrfiles.interrupts import signals_deferred
     try:
         with signals_deferred():                    # both files, or (on the first failure) what came before
             for tmp, path in outputs:

@@ -140,7 +140,7 @@ def _subject(rec: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings, silence_stdout
     with raising_on_signals(), one_line_warnings():
         try:

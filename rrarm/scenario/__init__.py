@@ -1,2 +1,2 @@
-"""The scenario layer: the schema of scenario files (pydantic), their YAML loader, and running a
-scenario.  Imports the control, simulation and model layers."""
+"""The scenario layer: the schema of scenario files (pydantic; the files are read by rrfiles.yaml12)
+and running a scenario.  Imports the control, simulation and model layers."""

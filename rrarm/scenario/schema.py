@@ -1,7 +1,7 @@
 """Scenario files: YAML mapped to frozen, validated pydantic models (unknown keys are errors;
 defaults live in the models).  ``load_scenario(path)`` raises ScenarioError with one line naming
 the file and the field; ``Scenario.build_*()`` turn a scenario into plant, controller(s), reference
-and simulation settings.  Around the models: rrarm.scenario.yaml_loader reads the file (duplicate
+and simulation settings.  Around the models: rrfiles.yaml12 reads the file (duplicate
 keys, nesting, sizes, aliases), rrarm.model.spec_types has the strict number types and the error
 line, rrarm.scenario.robots the `robot:` key (every spec is checked against the scenario's robot),
 rrarm.sim.grid the time grid, rrarm.sim.limits what a run may cost (memory, RK4 steps, reference
@@ -22,7 +22,7 @@ from pydantic import (Field, PrivateAttr, ValidationError, ValidationInfo, creat
 from rrarm.control.registry import controllers, refuse_on
 from rrarm.model.spec_types import Number, Pair, Spec, Vector, one_line
 from rrarm.scenario.robots import DEFAULT, load_robot, robot_of
-from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
+from rrfiles.yaml12 import YAMLRefused, load_mapping
 from rrarm.sim import grid, limits
 from rrarm.sim.registry import plants, references
 

@@ -20,13 +20,15 @@ Every limit is a module constant, documented here:
 - MIN_STEPS_PER_PERIOD: RK4 steps of dt per period of a reference (sinusoid 2 pi / omega, pulse
   period, width and low time, circle period, force sine period).
 - MAX_PULSE_SWITCHES: switches of one pulse train over the horizon.
-- the YAML shape of a scenario file (rrarm.scenario.yaml_loader): MAX_FILE_BYTES, MAX_DEPTH, MAX_ENTRIES,
-  MAX_NODES.
+- the YAML shape of a scenario file: MAX_FILE_BYTES, MAX_DEPTH, MAX_ENTRIES, MAX_NODES (defined by
+  rrfiles.yaml12, which reads scenarios and robot descriptions alike).
 """
 from __future__ import annotations
 
 import math
 import numbers
+
+from rrfiles.yaml12 import MAX_DEPTH, MAX_ENTRIES, MAX_FILE_BYTES, MAX_NODES  # noqa: F401 -- the limits, listed here
 
 # 2 GiB: a paper run (400 s at 100 Hz, ~45 columns) stores 14 MB, so this leaves two orders of
 # magnitude for long horizons while staying below the RAM of a small machine or CI runner.
@@ -52,10 +54,6 @@ MAX_FORCE_SEGMENTS = 100
 # peaked at 3.15 GB RSS with figures, 7x).  A scenario's budget is checked on stored samples x this.
 RUN_MEMORY_FACTOR = 8
 
-MAX_FILE_BYTES = 1 << 20        # scenario files are a few kB; 1 MiB takes PyYAML about a second
-MAX_DEPTH = 20                  # nesting of YAML collections; a scenario nests at most 6 deep
-MAX_ENTRIES = 10_000            # entries of one YAML list or mapping (a 11 x 11 Gamma has 11)
-MAX_NODES = 100_000             # YAML values in a file, aliases expanded (the alias "billion laughs")
 
 BYTES_PER_VALUE = 8             # float64
 

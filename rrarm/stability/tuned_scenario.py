@@ -26,7 +26,7 @@ from pathlib import Path
 import yaml
 
 from rrarm.scenario.schema import ScenarioError, load_scenario, parse_scenario
-from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
+from rrfiles.yaml12 import YAMLRefused, load_mapping
 
 __all__ = ["TunedScenarioError", "check_written", "commit", "prepare", "tuned_scenario"]
 

@@ -6,4 +6,4 @@ plant, executed on Dask (docs/sweeps.md).  Between the stability and the command
 - rrarm.sweep.plan: the runs (expansion, draws from one seeded generator, checks, chunks);
 - rrarm.sweep.execute: one run (run_one), chunks of runs on a Dask cluster, resume;
 - rrarm.sweep.table, rrarm.sweep.figures: the results table and its figures;
-- rrarm.sweep.folder: the output folder (rrarm.cli.outdir's rules, chunks written atomically)."""
+- rrarm.sweep.folder: the output folder (rrfiles.outdir's rules, chunks written atomically)."""

@@ -6,7 +6,7 @@ os.replace), so that an interruption at any moment leaves only whole files:
     table.parquet, table.csv, figures/*.png   at the end
 
 Every file the sweep may write -- temporaries included, with fixed names -- is listed up front by
-the `listed` callback (the command line writes rrarm.cli.outdir's marker with it), so the folder is
+the `listed` callback (the command line writes rrfiles.outdir's marker with it), so the folder is
 always one that rrarm recognises as its own, even right after a kill."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The sweep file (YAML, read by rrarm.scenario.yaml_loader): pydantic models, unknown keys are
+"""The sweep file (YAML, read by rrfiles.yaml12): pydantic models, unknown keys are
 errors, numbers are strict (rrarm.model.spec_types).  ``load_sweep(path)`` -> (SweepSpec, the base
 scenario's data); SweepError is one line 'FILE: field: reason', like ScenarioError.
 
@@ -24,7 +24,7 @@ import numpy as np
 from pydantic import Discriminator, Field, StrictInt, Tag, ValidationError, field_validator, model_validator
 
 from rrarm.model.spec_types import Number, Spec, Vector, location, message, most_relevant
-from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping
+from rrfiles.yaml12 import YAMLRefused, load_mapping
 from rrarm.sweep import paths
 from rrarm.sweep.metric_names import check_metric
 

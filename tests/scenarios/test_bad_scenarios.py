@@ -123,7 +123,7 @@ CASES = {
     "yaml_is_a_scalar": ("just a string\n", ["mapping"]),
     "empty_file": ("", []),
     "not_utf8": (b"\xff\xfe\x00name: bad\n", []),
-    # YAML that safe_load would accept silently or choke on (rrarm.scenario.yaml_loader)
+    # YAML that safe_load would accept silently or choke on (rrfiles.yaml12)
     "duplicate_key": (text_with("  K_D: 100\n  K_D: -5"), ["controller.K_D", "duplicate key 'K_D'", "line 5", "line 6"]),
     "duplicate_top_level_key": ("name: bad\nname: other\n", ["name", "duplicate key 'name'", "line 1", "line 2"]),
     "duplicate_key_in_flow_mapping": (text_with("  K_P: 1\n  model: {m1: 3, m1: 4}"), ["controller.model.m1", "twice on line 6"]),

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-import rrarm.cli.outdir as outdir
+import rrfiles.outdir as outdir
 from rrarm.cli.sim import main
 
 RRARM_SIM = Path(sys.executable).with_name("rrarm-sim")
@@ -137,8 +137,8 @@ def test_file_dropped_in_between_check_and_swap_is_kept(tmp_path, capsys, pd_yam
     before = snapshot(out)
     check = outdir.check_replaceable
 
-    def check_then_meddle(target, shown):
-        check(target, shown)
+    def check_then_meddle(target, shown, tool):
+        check(target, shown, tool)
         (target / "late.txt").write_text("just in time")
     monkeypatch.setattr(outdir, "check_replaceable", check_then_meddle)
     if not exchange:
@@ -406,7 +406,7 @@ def test_a_users_file_at_the_lock_name_is_refused_and_kept(capsys, paths, tmp_pa
     code = main([str(paths.scenarios / "pd.yaml"), "--out", str(out), "--t-final", "0.1", "--no-progress",
                  "--no-figures"])
     err = capsys.readouterr().err
-    assert code == 2 and len(err.strip().splitlines()) == 1 and "not written by rrarm-sim" in err, err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "not written by rrarm" in err, err
     assert not out.exists()
     assert (lock.read_text() == "my notes\n") if kind == "file" else lock.is_dir()
 

@@ -1,4 +1,4 @@
-"""rrarm.sim.limits, rrarm.scenario.yaml_loader and rrarm.model.spec_types through the Python API: the memory
+"""rrarm.sim.limits, rrfiles.yaml12 and rrarm.model.spec_types through the Python API: the memory
 budget of load_scenario(max_memory_mb=...) and simulate(), the step and time-scale limits of
 simulate(), with_horizon, the memory a run holds, the YAML shape limits at their boundaries, and
 the numbers that must stay accepted.  (The one-line messages of the CLI: test_bad_scenarios.py.)"""
@@ -19,7 +19,7 @@ from rrarm.sim.plants import ArmPlant
 from rrarm.sim.references import Circle, ForceProfile, ForceSine, Pulse, PulseTrains, Setpoint, Sinusoid
 from rrarm.scenario.schema import parse_scenario
 from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
-from rrarm.scenario.yaml_loader import YAMLRefused, load_yaml
+from rrfiles.yaml12 import YAMLRefused, load_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = {"name": "lim", "reference": {"type": "sinusoid"}, "controller": {"type": "computed_torque"},

@@ -8,7 +8,7 @@ import threading
 import pytest
 
 import rrarm
-from rrarm.scenario.yaml_loader import YAMLRefused, load_mapping, load_yaml
+from rrfiles.yaml12 import YAMLRefused, load_mapping, load_yaml
 
 
 @pytest.mark.parametrize("text, value", [

@@ -148,7 +148,7 @@ def test_a_full_disk_is_one_line(where, tmp_path, monkeypatch, sweep_file, cli):
     written: one line naming --out and the OS's reason, exit 2, no traceback."""
     import errno
 
-    import rrarm.cli.outdir as outdir
+    import rrfiles.outdir as outdir
     from rrarm.sweep.folder import SweepFolder
 
     def full(*args, **kwargs):

@@ -1,12 +1,14 @@
-"""The output folder of rrarm-sim: where it may write, and how a new run replaces an old one
-without ever deleting a file that rrarm did not write.
+"""The output folder of rrarm's tools (rrarm-sim and rrarm-sweep: run folders; rrarm-derive: robot
+folders): where they may write, and how a new folder replaces an old one without ever deleting a
+file that rrarm did not write.
 
-Every run folder holds a marker, `.rrarm-run`, a small JSON file naming the tool, its version
-and the files of the run.  An existing folder is replaced only when it is recognisably a run
-folder (the marker, and no file beyond those it lists) or empty.  The run is written into a
+Every folder holds a marker, `.rrarm-run`, a small JSON file naming the tool, its version and
+the files it wrote.  An existing folder is replaced only when it is recognisably the same tool's
+folder (its marker, and no file beyond those it lists) or empty: a run never replaces a robot
+folder, nor a robot a run.  The run is written into a
 hidden folder `.NAME.XXXXXXXX/run` beside the target and swapped into place at the end, under
-a lock `.NAME.rrarm-lock` in the same parent folder, so that two runs onto the same target follow
-one another; the lock file holds LOCK_MARKER and is removed on release.  A file of that name
+a lock `.NAME.rrarm-lock` in the same parent folder, so that two writers of the same target
+follow one another; the lock file holds LOCK_MARKER and is removed on release.  A file of that name
 that rrarm did not write (other content, a folder) is refused before any work, never deleted.
 """
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import ctypes
 import errno
 import fcntl
+import importlib.metadata
 import json
 import os
 import shutil
@@ -21,28 +24,31 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from rrarm.cli.interrupts import signals_deferred
+from rrfiles.interrupts import signals_deferred
 
 MARKER = ".rrarm-run"
-TOOL = "rrarm-sim"
+RUN_TOOL = "rrarm-sim"          # the marker's tool of run folders (rrarm-sim and rrarm-sweep)
+ROBOT_TOOL = "rrarm-derive"     # ... of generated robot folders
 
 
 class OutDirError(Exception):
     """The output folder may not be used; the message is one line naming it."""
 
 
-def resolve_target(raw: str, shown: str) -> Path:
+def resolve_target(raw: str, shown: str, tool: str = RUN_TOOL, protected=()) -> Path:
     """The absolute folder that `--out raw` names, or OutDirError before any work is done.
     Refused: "", the current folder or any parent of it (".", ".."), the home folder or a parent
-    of it, the root, an existing file, and a symbolic link of any kind: replacing a link would
-    either turn it into a folder or write into a folder the user did not name."""
+    of it, the root, an existing file, a symbolic link of any kind (replacing a link would either
+    turn it into a folder or write into a folder the user did not name), a folder inside one of
+    the ``protected`` folders (an installed package) or above one, and an existing folder that
+    is not ``tool``'s own (check_replaceable)."""
     if raw == "":
         raise OutDirError('"" is not a folder name')
     given = Path(raw)
     if given.is_symlink():
         dangling = "" if given.exists() else "dangling "
         raise OutDirError(f"{shown} is a {dangling}symbolic link (to {os.readlink(given)}); "
-                          "rrarm-sim does not write through links: name the folder itself")
+                          f"{tool} does not write through links: name the folder itself")
     # Links higher up the path are resolved; the last part stays the name that is replaced.
     target = given.resolve() if given.name in ("", "..") else given.parent.resolve() / given.name
     cwd = Path.cwd().resolve()
@@ -53,14 +59,20 @@ def resolve_target(raw: str, shown: str) -> Path:
     home = _home()
     if home is not None and (target == home or target in home.parents):
         raise OutDirError(f"{shown} is the home folder or a parent of it; name a folder of its own")
-    check_replaceable(target, shown)
+    for folder in protected:
+        folder = Path(folder).resolve()
+        if target == folder or folder in target.parents or target in folder.parents:
+            raise OutDirError(f"{shown} is inside {folder} (or holds it), which {tool} does not write into; "
+                              "name a folder of your own")
+    check_replaceable(target, shown, tool)
     lock = lock_path(target)
     if os.path.lexists(lock) and not _is_our_lock(lock):
-        raise OutDirError(f"{lock} exists and was not written by rrarm-sim; remove it or choose another folder")
+        raise OutDirError(f"{lock} exists and was not written by rrarm; remove it or choose another folder")
     return target
 
 
-LOCK_MARKER = b"rrarm-sim output lock\n"
+LOCK_MARKER = b"rrarm output lock\n"
+_OLD_LOCK_MARKER = b"rrarm-sim output lock\n"     # written by rrarm-sim before rrarm-derive shared the lock
 
 
 def lock_path(target: Path) -> Path:
@@ -73,33 +85,45 @@ def _is_our_lock(path: Path) -> bool:
         if path.is_symlink() or not path.is_file():
             return False
         with open(path, "rb") as fh:
-            return fh.read(len(LOCK_MARKER) + 1) in (b"", LOCK_MARKER)
+            return fh.read(len(_OLD_LOCK_MARKER) + 1) in (b"", LOCK_MARKER, _OLD_LOCK_MARKER)
     except OSError:
         return False
 
 
-def check_replaceable(target: Path, shown: str) -> None:
-    """OutDirError unless `target` is absent, an empty folder, or an rrarm run folder."""
+def check_replaceable(target: Path, shown: str, tool: str = RUN_TOOL) -> None:
+    """OutDirError unless `target` is absent, an empty folder, or a folder of ``tool``'s."""
     if target.is_symlink() or (target.exists() and not target.is_dir()):
         raise OutDirError(f"{shown} exists and is not a folder")
-    if foreign := foreign_files(target):
-        raise _foreign_error(shown, foreign)
+    if foreign := foreign_files(target, tool):
+        raise _foreign_error(shown, foreign, tool, marker_tool(target))
 
 
-def _foreign_error(shown: str, foreign: list[str]) -> OutDirError:
+def marker_tool(folder: Path) -> str | None:
+    """The tool named by the folder's marker, or None (no marker, or an unreadable one)."""
+    try:
+        tool = json.loads((folder / MARKER).read_text()).get("tool")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return tool if isinstance(tool, str) else None
+
+
+def _foreign_error(shown: str, foreign: list[str], tool: str, owner: str | None = None) -> OutDirError:
     names = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    if owner is not None and owner != tool:
+        return OutDirError(f"{shown} is a folder of {owner} ({names}), which {tool} does not replace; "
+                           "choose another folder")
     return OutDirError(f"{shown} exists and holds files rrarm did not write ({names}); "
                        "choose another folder or remove them")
 
 
-def foreign_files(folder: Path) -> list[str]:
+def foreign_files(folder: Path, tool: str = RUN_TOOL) -> list[str]:
     """Sorted relative paths in `folder` that its marker does not list (every entry when the
-    marker is missing or unreadable); [] for a missing or empty folder."""
+    marker is missing, unreadable or another tool's); [] for a missing or empty folder."""
     if not folder.is_dir():
         return []
     try:
         marker = json.loads((folder / MARKER).read_text())
-        listed = set(marker["files"]) if marker.get("tool") == TOOL else None
+        listed = set(marker["files"]) if marker.get("tool") == tool else None
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         listed = None
     if listed is None:
@@ -112,20 +136,29 @@ def foreign_files(folder: Path) -> list[str]:
     return sorted(f for f in foreign if f != MARKER)
 
 
-def write_marker(run: Path, scenario: str) -> None:
-    """The marker of a finished run folder, listing every file in it: written last."""
-    from rrarm import __version__
-    files = sorted(p.relative_to(run).as_posix() for p in run.rglob("*") if p.is_file())
-    (run / MARKER).write_text(json.dumps({"tool": TOOL, "version": __version__, "scenario": scenario,
-                                          "files": files}, indent=1) + "\n")
+def write_marker(folder: Path, tool: str = RUN_TOOL, **fields) -> None:
+    """The marker of a finished folder, naming ``tool`` and listing every file in it (written
+    last); ``fields`` add what the tool records (rrarm-sim: the scenario; rrarm-derive: the robot)."""
+    files = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    (folder / MARKER).write_text(json.dumps({"tool": tool, "version": version(), **fields, "files": files},
+                                            indent=1) + "\n")
+
+
+def version() -> str:
+    """The installed rrarm distribution's version (rrarm/__init__.py's __version__ comes from the same
+    pyproject.toml), without importing rrarm."""
+    try:
+        return importlib.metadata.version("rrarm")
+    except importlib.metadata.PackageNotFoundError:     # run from a checkout that was never installed
+        return "unknown"
 
 
 class Stage:
-    """The hidden folder `.NAME.XXXXXXXX` beside `target`; the run is written into `.run`.
-    Creating it is the test that --out is writable, before the simulation starts."""
+    """The hidden folder `.NAME.XXXXXXXX` beside `target`; the output is written into `.run`.
+    Creating it is the test that --out is writable, before any work starts."""
 
-    def __init__(self, target: Path):
-        self.target, self.installed = target, False
+    def __init__(self, target: Path, tool: str = RUN_TOOL):
+        self.target, self.tool, self.installed = target, tool, False
         # Parent folders this run creates are removed again if it writes nothing.
         self.created = [p for p in (target.parent, *target.parent.parents) if not p.exists()]
         try:
@@ -145,21 +178,21 @@ class Stage:
         """Swap the finished run into place (the previous run ends up in the stage and is
         removed with it).  Signals wait until the swap is complete."""
         with _locked(self.target), signals_deferred():
-            check_replaceable(self.target, shown)
+            check_replaceable(self.target, shown, self.tool)
             if not self.target.exists():
                 os.rename(self.run, self.target)
             elif _exchange(self.run, self.target):
                 # A file dropped into the old folder between the check and the swap is now in
                 # the stage: swap back and refuse rather than delete it.
-                if foreign := foreign_files(self.run):
+                if foreign := foreign_files(self.run, self.tool):
                     _exchange(self.run, self.target)
-                    raise _foreign_error(shown, foreign)
+                    raise _foreign_error(shown, foreign, self.tool)
             else:                      # no RENAME_EXCHANGE here: two renames, under the lock
                 old = self.path / "old"
                 os.rename(self.target, old)
                 try:
-                    if foreign := foreign_files(old):
-                        raise _foreign_error(shown, foreign)
+                    if foreign := foreign_files(old, self.tool):
+                        raise _foreign_error(shown, foreign, self.tool)
                     os.rename(self.run, self.target)
                 except BaseException:
                     os.rename(old, self.target)

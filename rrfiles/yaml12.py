@@ -1,8 +1,9 @@
-"""Scenario YAML -> plain Python data, refusing what yaml.safe_load accepts silently or chokes on:
+"""YAML files (scenarios, sweeps, robot descriptions) -> plain Python data, with numbers read as YAML
+1.2 reads them, refusing what yaml.safe_load accepts silently or chokes on:
 
 - a key given twice in one mapping (safe_load keeps the last: ``K_D: 100`` then ``K_D: -5``
   silently runs with -5);
-- collections nested deeper than rrarm.sim.limits.MAX_DEPTH (PyYAML's composer recurses once per
+- collections nested deeper than MAX_DEPTH (PyYAML's composer recurses once per
   level: a 5000-deep list is a RecursionError);
 - a list or mapping of more than MAX_ENTRIES entries, and more than MAX_NODES values in all with
   aliases expanded (an alias "billion laughs" is small as YAML but every later step walks the
@@ -11,6 +12,10 @@
 The checks run while the document is composed, so a huge file is refused at the first value over
 a limit, before it is all parsed.  Tags are those of yaml.SafeLoader: the standard YAML types only,
 so ``!!python/object`` and unknown tags stay refused (yaml.constructor.ConstructorError).
+
+Files are read by ``read_text``: regular files only (a FIFO or a device would block or never end),
+at most MAX_FILE_BYTES, UTF-8.  The limits are module constants (rrarm.sim.limits lists them with
+the runtime's other limits).
 """
 from __future__ import annotations
 
@@ -23,13 +28,18 @@ import yaml
 from yaml.events import AliasEvent, MappingStartEvent, SequenceStartEvent
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
-from rrarm.sim.limits import MAX_DEPTH, MAX_ENTRIES, MAX_FILE_BYTES, MAX_NODES
+# Scenario and description files are a few kB; the largest URDF of example-robot-data (tiago_dual)
+# is 211 kB.  1 MiB of YAML takes PyYAML about a second.
+MAX_FILE_BYTES = 1 << 20
+MAX_DEPTH = 20                  # nesting of YAML collections; a scenario nests at most 6 deep
+MAX_ENTRIES = 10_000            # entries of one YAML list or mapping (a 11 x 11 Gamma has 11)
+MAX_NODES = 100_000             # YAML values in a file, aliases expanded (the alias "billion laughs")
 
 _MERGE = "tag:yaml.org,2002:merge"
 
 
 class YAMLRefused(ValueError):
-    """A document refused by ScenarioLoader: `where` is the dotted path of the value ('' for the
+    """A document refused by StrictLoader: `where` is the dotted path of the value ('' for the
     top level), `reason` one line."""
 
     def __init__(self, where: str, reason: str):
@@ -37,7 +47,7 @@ class YAMLRefused(ValueError):
         self.where, self.reason = where, reason
 
 
-class ScenarioLoader(yaml.SafeLoader):
+class StrictLoader(yaml.SafeLoader):
     """yaml.SafeLoader with the checks above, and numbers read as YAML 1.2 reads them: `1e-3` is
     a float (YAML 1.1, PyYAML's default, needs a dot and makes it the string '1e-3'), and `1:30`
     is not the sexagesimal 90 (it stays a string, which the schema then refuses)."""
@@ -58,7 +68,7 @@ class ScenarioLoader(yaml.SafeLoader):
         if isinstance(parent, SequenceNode) or (isinstance(parent, MappingNode) and index is None):
             # A new entry of `parent` (an item, or a key): parent.value holds the finished ones.
             if len(parent.value) >= MAX_ENTRIES:
-                raise self._refuse(f"more than {MAX_ENTRIES} entries (rrarm.sim.limits.MAX_ENTRIES)", self.peek_event())
+                raise self._refuse(f"more than {MAX_ENTRIES} entries (rrfiles.yaml12.MAX_ENTRIES)", self.peek_event())
         if isinstance(parent, SequenceNode):
             segment = str(index)
         elif isinstance(parent, MappingNode) and index is not None:
@@ -84,7 +94,7 @@ class ScenarioLoader(yaml.SafeLoader):
             return node
         collection = isinstance(event, (SequenceStartEvent, MappingStartEvent))
         if collection and self._depth >= MAX_DEPTH:
-            raise self._refuse(f"nested deeper than {MAX_DEPTH} levels (rrarm.sim.limits.MAX_DEPTH)", event)
+            raise self._refuse(f"nested deeper than {MAX_DEPTH} levels (rrfiles.yaml12.MAX_DEPTH)", event)
         before = self._nodes
         self._count(1, event)
         self._depth += collection
@@ -102,7 +112,7 @@ class ScenarioLoader(yaml.SafeLoader):
         self._nodes += n
         if self._nodes > MAX_NODES:
             raise self._refuse(f"more than {MAX_NODES} values in the file, aliases expanded "
-                               "(rrarm.sim.limits.MAX_NODES)", event)
+                               "(rrfiles.yaml12.MAX_NODES)", event)
 
     def construct_object(self, node, deep=False):
         # An explicit tag with a value it cannot hold (`!!float "abc"`, `!!bool maybe`,
@@ -151,7 +161,7 @@ def _yaml12_numbers(loader_cls) -> None:
         list("-+0123456789."))
 
 
-_yaml12_numbers(ScenarioLoader)
+_yaml12_numbers(StrictLoader)
 
 
 def _construct_int(loader, node):
@@ -162,22 +172,21 @@ def _construct_int(loader, node):
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 
-ScenarioLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 def load_yaml(text: str):
     """The single document of `text` as Python data; YAMLRefused or yaml.YAMLError if refused."""
-    loader = ScenarioLoader(text)
+    loader = StrictLoader(text)
     try:
         return loader.get_single_data()
     finally:
         loader.dispose()
 
 
-def load_mapping(path) -> dict:
-    """The mapping of a scenario file; YAMLRefused (one line, without the file name) when the
-    file cannot be read, is larger than MAX_FILE_BYTES, is not UTF-8, not valid YAML, refused
-    above, or not a mapping."""
+def read_text(path, what: str = "file") -> str:
+    """The text of a regular file of at most MAX_FILE_BYTES, read with that bound; YAMLRefused
+    (one line, without the file name) otherwise.  ``what`` names the kind of file in the message."""
     try:
         # A FIFO or a device would block open() or read() forever: only regular files.
         if not stat.S_ISREG(os.stat(path).st_mode):
@@ -187,12 +196,18 @@ def load_mapping(path) -> dict:
     except OSError as exc:
         raise YAMLRefused("", f"cannot read: {exc.strerror}") from None
     if len(raw) > MAX_FILE_BYTES:
-        raise YAMLRefused("", f"larger than {MAX_FILE_BYTES} bytes (rrarm.sim.limits.MAX_FILE_BYTES); "
-                              "a scenario file is a few kB")
+        raise YAMLRefused("", f"larger than {MAX_FILE_BYTES} bytes (rrfiles.yaml12.MAX_FILE_BYTES); "
+                              f"a {what} is a few kB")
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError:
         raise YAMLRefused("", "not a UTF-8 text file") from None
+
+
+def load_mapping(path, what: str = "scenario file") -> dict:
+    """The mapping of a YAML file (read_text, then load_yaml); YAMLRefused (one line, without the
+    file name) when the file is refused above, not valid YAML, or not a mapping."""
+    text = read_text(path, what)
     try:
         data = load_yaml(text)
     except yaml.YAMLError as exc:
@@ -200,5 +215,6 @@ def load_mapping(path) -> dict:
         where = f" at line {mark.line + 1}" if mark else ""
         raise YAMLRefused("", f"not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     if not isinstance(data, dict):
-        raise YAMLRefused("", f"expected a mapping of scenario fields, got {type(data).__name__}")
+        noun = what.removesuffix(" file")
+        raise YAMLRefused("", f"expected a mapping of {noun} fields, got {type(data).__name__}")
     return data

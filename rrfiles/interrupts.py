@@ -1,9 +1,11 @@
-"""Signals as exceptions, for rrarm-sim: SIGINT, SIGTERM and SIGHUP unwind the stack like an
-exception, so the `finally` that removes the temporary output folder runs on every exit path.
+"""Signals as exceptions, for rrarm's command lines (rrarm-sim, rrarm-sweep, rrarm-derive, ...):
+SIGINT, SIGTERM and SIGHUP unwind the stack like an exception, so the `finally` that removes the
+temporary output folder runs on every exit path.
 
 Python raises KeyboardInterrupt for SIGINT by itself, but by default SIGTERM and SIGHUP end the
 process at once, without unwinding, and the hidden temporary folder stays behind.  The compiled
-simulation runs in chunks, so Python sees a signal between two chunks (milliseconds).
+simulation runs in chunks, so Python sees a signal between two chunks (milliseconds); a derivation
+sees it between two Python-level steps (CasADi and SymPy calls of up to a few seconds).
 """
 from __future__ import annotations
 

@@ -1,0 +1,115 @@
+"""The joint limit of rrarm-derive: derive time, generated C size and compile time per number of joints.
+
+For n joints, a planar chain (SymPy, derive/lagrange.py; standard theta, revolute links of
+alternating lengths) and a spatial one (CasADi SX, derive/spatial/; a standard-DH table of revolute
+joints with alternating alpha = +-pi/2 and non-zero a and d, the shape of a 7-DOF arm) are
+derived by derive.write.write_robot into a temporary folder -- what rrarm-derive does after
+reading the file -- and then compiled as the first Robot.load compiles them
+(rrarm.model.native.compile_extension: <prefix>dynamics.c + <prefix>module.c, gcc -O3).
+Each (kind, n) runs once in a fresh spawned process (imports not timed); a derivation or compile
+over the time limit is stopped and reported as '> limit'.  The descriptions are built here
+without derive's joint limit (derive.description.MAX_JOINTS), which this table chooses.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+import tempfile
+import time
+from pathlib import Path
+
+from ._common import ROOT, Section, markdown_table
+
+ORDER = 16
+
+PLANAR = (2, 3, 4, 5, 6, 7, 8, 9, 10)
+SPATIAL = (2, 4, 6, 7, 8, 9, 10, 12, 16)
+
+
+def add_arguments(group) -> None:
+    group.add_argument("--limit-timeout", type=float, default=300.0,
+                       help="stop one derivation plus compile after this many seconds (default 300)")
+
+
+def planar_description(n: int) -> dict:
+    return {"name": f"planar{n}", "links": [{"length": 0.5 if i % 2 else 0.4, "mass": 2.0 - 0.1 * i}
+                                            for i in range(n)]}
+
+
+def spatial_description(n: int) -> dict:
+    rows = []
+    for i in range(n):
+        rows.append({"a": 0.1 if i % 3 else 0.0, "alpha": "pi/2" if i % 2 else "-pi/2", "d": 0.3 if i % 2 else 0.05,
+                     "mass": 3.0 - 0.2 * i, "com": [0.01, -0.05, 0.02],
+                     "inertia": [[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.025]]})
+    return {"name": f"spatial{n}", "convention": "standard", "dh": rows}
+
+
+def _child(kind: str, n: int, out) -> None:
+    import sys
+    sys.path.insert(0, str(ROOT))
+    from derive.description import RobotDescription
+    from derive.spatial.dh import SpatialDescription, chain_of
+    from derive.write import write_robot
+    from rrarm.model.native import compile_extension
+
+    if kind == "planar":
+        desc = RobotDescription.model_validate(planar_description(n))
+    else:
+        desc = chain_of(SpatialDescription.model_validate(spatial_description(n)))
+    with tempfile.TemporaryDirectory(prefix="rrarm-bench-limits-") as tmp:
+        folder = Path(tmp) / desc.name
+        t0 = time.perf_counter()
+        write_robot(desc, b"bench", folder)
+        t_derive = time.perf_counter() - t0
+        c_bytes = sum(p.stat().st_size for p in folder.glob("*.c"))
+        out.put(("derived", t_derive, c_bytes))
+        t0 = time.perf_counter()
+        compile_extension(target=Path(tmp) / "lib.so", robot=folder)
+        out.put(("compiled", time.perf_counter() - t0))
+
+
+def measure(kind: str, n: int, timeout: float) -> tuple:
+    """(derive s, C bytes, compile s); None for a step that did not finish within ``timeout``."""
+    ctx = mp.get_context("spawn")
+    out = ctx.Queue()
+    proc = ctx.Process(target=_child, args=(kind, n, out))
+    proc.start()
+    deadline = time.monotonic() + timeout
+    derived = compiled = None
+    try:
+        derived = out.get(timeout=max(1.0, deadline - time.monotonic()))
+        compiled = out.get(timeout=max(1.0, deadline - time.monotonic()))
+    except queue.Empty:
+        pass
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+    return (derived[1] if derived else None, derived[2] if derived else None, compiled[1] if compiled else None)
+
+
+def _s(x, limit) -> str:
+    return f"> {limit:.0f} s" if x is None else f"{x:.2f}" if x < 10 else f"{x:.0f}"
+
+
+def run(args):
+    timeout = args.limit_timeout
+    rows = []
+    for kind, sizes in (("planar", PLANAR), ("spatial", SPATIAL)):
+        for n in sizes:
+            t_derive, size, t_cc = measure(kind, n, timeout)
+            total = None if t_derive is None or t_cc is None else t_derive + t_cc
+            rows.append([kind, n, _s(t_derive, timeout), "—" if size is None else f"{size / 2**20:.2f}",
+                         "—" if t_derive is None else _s(t_cc, timeout), _s(total, timeout)])
+            if t_derive is None or (total is not None and total > timeout):
+                break                   # a longer chain takes longer still
+    yield Section("rrarm-derive per number of joints",
+                  markdown_table(["kind", "joints", "derive s", "C MiB", "compile s", "total s"], rows, "lrrrrr"),
+                  ["One run per row, each in a fresh process; derive = write_robot (SymPy or CasADi SX derivation, "
+                   "base parameters, lemmas, C code generation, files); compile = the first Robot.load's gcc -O3 of "
+                   "<prefix>dynamics.c + <prefix>module.c.",
+                   "planar: revolute links, standard theta; spatial: a standard-DH table of revolute joints, "
+                   "alternating alpha = +-pi/2.",
+                   f"Rows stop at the first n past the time limit ({timeout:.0f} s)."])
+
