@@ -7,7 +7,9 @@ derived by derive.write.write_robot into a temporary folder -- what rrarm-derive
 reading the file -- and then compiled as the first Robot.load compiles them
 (rrarm.model.native.compile_extension: <prefix>dynamics.c + <prefix>module.c, gcc -O3).
 Each (kind, n) runs once in a fresh spawned process (imports not timed); a derivation or compile
-over the time limit is stopped and reported as '> limit'.  The descriptions are built here
+over the time limit is stopped and reported as '> limit'.  The times are CPU seconds (the
+process's own for the derivation, gcc's for the compile): on a shared machine the wall time is
+the CPU time stretched by the load, which says nothing about rrarm.  The descriptions are built here
 without derive's joint limit (derive.description.MAX_JOINTS), which this table chooses.
 """
 from __future__ import annotations
@@ -22,8 +24,8 @@ from ._common import ROOT, Section, markdown_table
 
 ORDER = 16
 
-PLANAR = (2, 3, 4, 5, 6, 7, 8, 9, 10)
-SPATIAL = (2, 4, 6, 7, 8, 9, 10, 12, 16)
+PLANAR = (2, 3, 4, 5, 6, 7, 8, 9)
+SPATIAL = (2, 4, 6, 7, 8, 9, 10, 12)
 
 
 def add_arguments(group) -> None:
@@ -46,6 +48,19 @@ def spatial_description(n: int) -> dict:
 
 
 def _child(kind: str, n: int, out) -> None:
+    try:
+        _derive_and_compile(kind, n, out)
+    except Exception as exc:       # noqa: BLE001 -- reported in the table
+        out.put(("error", f"{type(exc).__name__}: {exc}".splitlines()[0]))
+
+
+def _children_cpu() -> float:
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _derive_and_compile(kind: str, n: int, out) -> None:
     import sys
     sys.path.insert(0, str(ROOT))
     from derive.description import RobotDescription
@@ -59,18 +74,19 @@ def _child(kind: str, n: int, out) -> None:
         desc = chain_of(SpatialDescription.model_validate(spatial_description(n)))
     with tempfile.TemporaryDirectory(prefix="rrarm-bench-limits-") as tmp:
         folder = Path(tmp) / desc.name
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         write_robot(desc, b"bench", folder)
-        t_derive = time.perf_counter() - t0
+        t_derive = time.process_time() - t0
         c_bytes = sum(p.stat().st_size for p in folder.glob("*.c"))
         out.put(("derived", t_derive, c_bytes))
-        t0 = time.perf_counter()
+        t0 = _children_cpu()
         compile_extension(target=Path(tmp) / "lib.so", robot=folder)
-        out.put(("compiled", time.perf_counter() - t0))
+        out.put(("compiled", _children_cpu() - t0))
 
 
 def measure(kind: str, n: int, timeout: float) -> tuple:
-    """(derive s, C bytes, compile s); None for a step that did not finish within ``timeout``."""
+    """(derive s, C bytes, compile s); None for a step that did not finish within ``timeout``
+    (wall time); RuntimeError for a step that failed."""
     ctx = mp.get_context("spawn")
     out = ctx.Queue()
     proc = ctx.Process(target=_child, args=(kind, n, out))
@@ -79,13 +95,17 @@ def measure(kind: str, n: int, timeout: float) -> tuple:
     derived = compiled = None
     try:
         derived = out.get(timeout=max(1.0, deadline - time.monotonic()))
-        compiled = out.get(timeout=max(1.0, deadline - time.monotonic()))
+        if derived[0] != "error":
+            compiled = out.get(timeout=max(1.0, deadline - time.monotonic()))
     except queue.Empty:
         pass
     finally:
         if proc.is_alive():
             proc.kill()
         proc.join()
+    for step in (derived, compiled):
+        if step is not None and step[0] == "error":
+            raise RuntimeError(f"{kind} n = {n}: {step[1]}")
     return (derived[1] if derived else None, derived[2] if derived else None, compiled[1] if compiled else None)
 
 
@@ -102,13 +122,15 @@ def run(args):
             total = None if t_derive is None or t_cc is None else t_derive + t_cc
             rows.append([kind, n, _s(t_derive, timeout), "—" if size is None else f"{size / 2**20:.2f}",
                          "—" if t_derive is None else _s(t_cc, timeout), _s(total, timeout)])
-            if t_derive is None or (total is not None and total > timeout):
+            if t_derive is None or t_cc is None or total > timeout:
                 break                   # a longer chain takes longer still
     yield Section("rrarm-derive per number of joints",
-                  markdown_table(["kind", "joints", "derive s", "C MiB", "compile s", "total s"], rows, "lrrrrr"),
+                  markdown_table(["kind", "joints", "derive CPU s", "C MiB", "compile CPU s", "total CPU s"], rows,
+                                 "lrrrrr"),
                   ["One run per row, each in a fresh process; derive = write_robot (SymPy or CasADi SX derivation, "
                    "base parameters, lemmas, C code generation, files); compile = the first Robot.load's gcc -O3 of "
-                   "<prefix>dynamics.c + <prefix>module.c.",
+                   "<prefix>dynamics.c + <prefix>module.c.  CPU seconds: on an idle machine the wall time is about "
+                   "the same (one core each).",
                    "planar: revolute links, standard theta; spatial: a standard-DH table of revolute joints, "
                    "alternating alpha = +-pi/2.",
                    f"Rows stop at the first n past the time limit ({timeout:.0f} s)."])

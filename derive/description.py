@@ -17,35 +17,26 @@ The numbers are the defaults of the physical parameters (m1.., L1.., lc1.., I1..
 the runtime can override.  ``load_description(path)`` raises DescriptionError with one line
 'FILE: field: reason'.  A planar link has one inertia (about the axis normal to the plane), so
 the triangle inequality of a 3x3 inertia tensor does not arise here; it must be non-negative.
+
+``load_description`` reads every kind of description: this planar format, a DH table
+(derive/spatial/dh.py), a URDF file and the small YAML beside one that names its tip and locked
+joints (derive/spatial/urdf_options.py).  Every YAML file is read by rrfiles.yaml12 (YAML 1.2
+numbers, the size and shape limits of the scenario files); every robot has at most
+derive.inputs.MAX_JOINTS moving joints, checked before anything is derived.
 """
 from __future__ import annotations
 
 import hashlib
-import math
 from pathlib import Path
 from typing import Annotated, Literal
 
-import yaml
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator,
-                      model_validator)
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-MAX_LINKS = 12          # beyond this the symbolic derivation takes far too long to be useful
+from .inputs import (DescriptionError, check_joint_count, number, read_yaml, robot_name,  # noqa: F401 -- re-exported
+                     validation_error)
 
-
-class DescriptionError(ValueError):
-    """A robot description that cannot be used; the message is one line 'FILE: field: reason'."""
-
-
-def _number(value):
-    # Strict numbers: YAML strings and booleans are not silently coerced into masses.
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"must be a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"must be finite, got {value}")
-    return float(value)
-
-
-Number = Annotated[float, BeforeValidator(_number)]
+Number = Annotated[float, BeforeValidator(number)]
+Name = Annotated[str, BeforeValidator(robot_name)]
 
 
 class _Spec(BaseModel):
@@ -72,11 +63,11 @@ class LinkSpec(_Spec):
 
 
 class RobotDescription(_Spec):
-    name: str = Field(pattern=r"^[a-z][a-z0-9_]{0,31}$", description="lower case, digits, _ (a C identifier)")
+    name: Name = Field(description="lower-case words of letters and digits joined by single _ (a C identifier)")
     title: str = ""
     theta: Literal["standard", "paper"] = "standard"
     gravity: Number = Field(9.81, ge=0, description="[m/s^2] along -y")
-    links: list[LinkSpec] = Field(min_length=1, max_length=MAX_LINKS)
+    links: list[LinkSpec] = Field(min_length=1)
 
     @model_validator(mode="after")
     def _paper_theta_needs_revolute(self):
@@ -114,64 +105,39 @@ class RobotDescription(_Spec):
         return out
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice in one mapping (the last would silently win)."""
-
-    def construct_mapping(self, node, deep=False):
-        seen = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key '{key}' (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
-                    key_node.start_mark)
-            seen[key] = key_node.start_mark.line
-        return super().construct_mapping(node, deep)
-
-
-def _location(loc) -> str:
-    return ".".join(str(p) for p in loc if not (isinstance(p, str) and p.startswith("function-")))
-
-
 def parse_description(data, source: str = "<description>") -> RobotDescription:
     if not isinstance(data, dict):
         raise DescriptionError(f"{source}: expected a mapping of description fields, got {type(data).__name__}")
     try:
         return RobotDescription.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        msg = err["msg"].removeprefix("Value error, ")
-        where = _location(err["loc"])
-        raise DescriptionError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
+        raise validation_error(exc, source) from None
 
 
-def load_description(path, tip: str | None = None):
-    """A planar RobotDescription, or a spatial robot (derive/spatial/model.py::SpatialRobot) for a
-    YAML file with a DH table (`dh:` or `kind: spatial`) or a URDF file (chain root -> ``tip``)."""
+def load_description(path, tip: str | None = None, lock: dict | None = None):
+    """The robot of a description file: a planar RobotDescription, or a spatial robot
+    (derive/spatial/model.py::SpatialRobot) for a YAML file with a DH table (`dh:` or `kind:
+    spatial`), a URDF file (the chain from its root to ``tip``, the joints off it locked: ``lock``
+    maps joint names to values, default 0) or a YAML file naming a URDF (`urdf:`)."""
     path = Path(path)
     if path.suffix.lower() == ".urdf":
         from .spatial.urdf import load_urdf
-        return load_urdf(path, tip)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DescriptionError(f"{path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise DescriptionError(f"{path}: not a UTF-8 text file") from None
-    if len(text) > 1_000_000:
-        raise DescriptionError(f"{path}: larger than 1 MB, not a robot description")
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 -- a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise DescriptionError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
-    except RecursionError:
-        raise DescriptionError(f"{path}: nested too deeply") from None
+        return load_urdf(path, tip, lock or {})
+    data = read_yaml(path)
     from .spatial.dh import is_spatial, load_dh
+    from .spatial.urdf_options import is_urdf_options, load_urdf_options
+    if is_urdf_options(data):
+        return load_urdf_options(data, path, tip, lock or {})
+    for flag, value in (("--tip", tip), ("--lock", lock)):
+        if value:
+            raise DescriptionError(f"{path}: {flag}: only for a URDF (a .urdf file, or a YAML file with `urdf:`)")
     if is_spatial(data):
-        return load_dh(data, str(path))
-    return parse_description(data, str(path))
+        robot = load_dh(data, str(path))
+        check_joint_count(robot.n, path, "dh")
+        return robot
+    robot = parse_description(data, str(path))
+    check_joint_count(robot.n, path, "links")
+    return robot
 
 
 def description_hash(path) -> str:

@@ -24,8 +24,12 @@ def write_robot(description, description_bytes: bytes, out: Path, command: str =
         funcs = der.functions()
         extra = der.manifest_extra()
     out.mkdir(parents=True, exist_ok=True)
-    name = "description.urdf" if getattr(description, "source", "") == "urdf" else "description.yaml"
-    (out / name).write_bytes(description_bytes)
+    extra_files = dict(getattr(description, "extra_files", ()))
+    # The description as given (a URDF, or a YAML file), and what it names (the URDF beside an options file).
+    bare_urdf = getattr(description, "source", "") == "urdf" and "description.urdf" not in extra_files
+    (out / ("description.urdf" if bare_urdf else "description.yaml")).write_bytes(description_bytes)
+    for name, data in extra_files.items():
+        (out / name).write_bytes(data)
     write_generated(funcs, out, extra, description.name, der.prefix, description_bytes,
                     certificates=description.name == CERTIFIED_ROBOT, command=command)
     return len(funcs)

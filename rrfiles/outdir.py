@@ -144,6 +144,13 @@ def write_marker(folder: Path, tool: str = RUN_TOOL, **fields) -> None:
                                             indent=1) + "\n")
 
 
+def reason(exc: Exception, shown: str) -> str:
+    """The one line for a folder that cannot be used: an OutDirError's message; for an OSError the
+    folder and the errno text (ENOSPC: "No space left on device"), not the hidden file it happened
+    to be writing."""
+    return f"cannot write {shown}: {exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
+
+
 def version() -> str:
     """The installed rrarm distribution's version (rrarm/__init__.py's __version__ comes from the same
     pyproject.toml), without importing rrarm."""

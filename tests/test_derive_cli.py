@@ -147,7 +147,7 @@ def test_out_that_is_not_a_robot_folder_is_refused_and_kept(tmp_path, capsys):
     out.mkdir()
     (out / "thesis.tex").write_text("my work")
     code, io = run(capsys, write(tmp_path, GOOD), "--out", out)
-    assert code == 2 and "not a generated robot folder" in io.err
+    assert code == 2 and "holds files rrarm did not write (thesis.tex)" in io.err
     assert (out / "thesis.tex").read_text() == "my work"
     for bad in ("", "."):
         code, io = run(capsys, write(tmp_path, GOOD), "--out", bad)
@@ -171,7 +171,7 @@ def test_rrarm_derive_works_from_an_installed_wheel(tmp_path):
     """The wheel (not the checkout) carries derive/ with its templates: installed into a folder of
     its own and run from elsewhere, rrarm-derive writes a robot that rrarm from the same wheel loads."""
     src = tmp_path / "src"
-    for name in ("rrarm", "generated", "derive"):
+    for name in ("rrfiles", "rrarm", "generated", "derive"):
         shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_wheel_contains_every_runtime_module_and_generated_file(tmp_path):
     # Build from a copy: an in-tree build/ folder left by an earlier build could hide a missing package.
     src = tmp_path / "src"
-    for name in ("rrarm", "generated", "derive"):
+    for name in ("rrfiles", "rrarm", "generated", "derive"):
         shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
@@ -26,7 +26,7 @@ def test_wheel_contains_every_runtime_module_and_generated_file(tmp_path):
         return {f"{into}/{p.relative_to(folder).as_posix()}" for p in folder.rglob(pattern)
                 if p.is_file() and "__pycache__" not in p.parts}
 
-    runtime = tree(ROOT / "rrarm", "rrarm", "*.py")
+    runtime = tree(ROOT / "rrarm", "rrarm", "*.py") | tree(ROOT / "rrfiles", "rrfiles", "*.py")   # rrfiles: shared with derive
     generated = tree(ROOT / "generated", "rrarm/generated")          # __init__.py and every <robot>/ file
     robots = sorted(p.parent.name for p in (ROOT / "generated").glob("*/manifest.json"))
     assert {"rr", "rr_standard", "planar3", "rp"} <= set(robots), robots

@@ -7,7 +7,8 @@ gives the same r, see tests/spatial).  The independent columns are the lowest-in
 raise the rank, scanned in column order (QR with pivoting finds the same groups, up to the choice
 of representative), so the names stay those of theta.  B solves W_b B = W_dep in least squares;
 its entries are rounded where exact (|B| < 1e-10 to 0; within 1e-10 of a fraction k/12 to it; else
-12 significant digits), and Y_dep == Y_b B is then checked at fresh states (1e-9 relative).  The
+12 significant digits), and Y_dep == Y_b B is then checked at fresh states (1e-9 relative to the
+size of Y_b B: B reaches 1e4 on a 7-joint arm with 5 cm offsets).  The
 geometry is fixed by the description (the DH a, d, alpha are not parameters here), so B is numbers.
 """
 from __future__ import annotations
@@ -84,6 +85,7 @@ def base_parameters(Y: ca.Function, n: int, samples: int = 30, seed: int = 0) ->
     # The dependencies at states the fit has not seen.
     check = _stack(Y, n, 10, np.random.default_rng(seed + 1))
     residual = np.abs(check[:, dep] - check[:, keep] @ B).max() if dep else 0.0
-    if residual > 1e-9 * max(1.0, np.abs(check).max()):
+    scale = np.abs(check).max() * max(1.0, np.abs(B).max() if dep else 0.0)
+    if residual > 1e-9 * max(1.0, scale):
         raise ArithmeticError(f"the base-parameter combinations do not hold at fresh states (residual {residual:.3g})")
     return BaseParameters(tuple(keep), tuple(dep), B, rank)

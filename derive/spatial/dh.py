@@ -29,20 +29,11 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator
 
+from ..inputs import number, robot_name, shown, validation_error
 from .model import Body, Joint, SpatialRobot, inertia_problem, rot, snap, trans
 
-MAX_JOINTS = 7
-
-
-def _number(value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"must be a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"must be finite, got {value}")
-    return float(value)
-
-
-_PI = re.compile(r"^\s*(-)?\s*(?:(\d+(?:\.\d+)?)\s*\*\s*)?pi\s*(?:/\s*(\d+))?\s*$")
+_PI = re.compile(r"^\s*(-)?\s*(?:(\d{1,6}(?:\.\d{1,15})?)\s*\*\s*)?pi\s*(?:/\s*(\d{1,6}))?\s*$")
+MAX_ANGLE = 1e6         # [rad]: a joint offset or twist is within a few turns; cos/sin of 1e16 is noise
 
 
 def _angle(value):
@@ -50,26 +41,32 @@ def _angle(value):
     if isinstance(value, str):
         m = _PI.match(value)
         if not m:
-            raise ValueError(f"must be a number or a multiple of pi such as 'pi/2', got {value!r}")
+            raise ValueError(f"must be a number or a multiple of pi such as 'pi/2' (k*pi/m, k and m of at most "
+                             f"6 digits), got {shown(value)}")
+        if m.group(3) is not None and int(m.group(3)) == 0:
+            raise ValueError(f"divides by zero: {shown(value)}")
         k = float(m.group(2) or 1) / float(m.group(3) or 1)
         return -k * math.pi if m.group(1) else k * math.pi
-    return _number(value)
+    angle = number(value)
+    if abs(angle) > MAX_ANGLE:
+        raise ValueError(f"must be at most {MAX_ANGLE:g} rad in magnitude, got {angle:g}")
+    return angle
 
 
-Number = Annotated[float, BeforeValidator(_number)]
+Number = Annotated[float, BeforeValidator(number)]
 Angle = Annotated[float, BeforeValidator(_angle)]
 
 
 def _vector3(value):
     if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"must be a list of 3 numbers, got {value!r}")
-    return [_number(v) for v in value]
+        raise ValueError(f"must be a list of 3 numbers, got {shown(value)}")
+    return [number(v) for v in value]
 
 
 def _matrix3(value):
     if not isinstance(value, list) or len(value) != 3 or not all(isinstance(r, list) and len(r) == 3 for r in value):
         raise ValueError("must be a 3x3 matrix (a list of 3 rows of 3 numbers)")
-    return [[_number(v) for v in row] for row in value]
+    return [[number(v) for v in row] for row in value]
 
 
 class _Spec(BaseModel):
@@ -97,14 +94,14 @@ class DHRow(_Spec):
 
 
 class SpatialDescription(_Spec):
-    name: str = Field(pattern=r"^[a-z][a-z0-9_]{0,31}$", description="lower case, digits, _ (a C identifier)")
+    name: Annotated[str, BeforeValidator(robot_name)] = Field(description="lower-case words joined by single _")
     title: str = ""
     kind: Literal["spatial"] = "spatial"
     convention: Literal["standard", "modified"]
     theta: Literal["standard"] = "standard"
     gravity: Annotated[list, BeforeValidator(_vector3)] = [0.0, 0.0, -9.81]
     source: str = ""
-    dh: list[DHRow] = Field(min_length=1, max_length=MAX_JOINTS)
+    dh: list[DHRow] = Field(min_length=1)
 
     @field_validator("dh", mode="before")
     @classmethod
@@ -139,12 +136,8 @@ def is_spatial(data) -> bool:
 
 
 def load_dh(data, source: str) -> SpatialRobot:
-    from ..description import DescriptionError, _location
     try:
         desc = SpatialDescription.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        msg = err["msg"].removeprefix("Value error, ")
-        where = _location(err["loc"])
-        raise DescriptionError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
+        raise validation_error(exc, source) from None
     return chain_of(desc)

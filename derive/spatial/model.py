@@ -49,18 +49,38 @@ def trans(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     return T
 
 
+def axis_motion(kind: str, u: np.ndarray, q: float) -> np.ndarray:
+    """M(q) of a joint as a number (a locked joint's): rotation by q about the unit axis u
+    (Rodrigues: E + sin q [u]x + (1 - cos q) [u]x^2) or translation by q along it."""
+    T = np.eye(4)
+    if kind == "revolute":
+        K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        T[:3, :3] += math.sin(q) * K + (1 - math.cos(q)) * (K @ K)
+    else:
+        T[:3, 3] = np.asarray(u) * q
+    return T
+
+
+# Principal moments may fall this far (relative to the trace) below 0 and below the triangle
+# inequality: the rounding of a tensor rotated into a link frame or summed by the parallel-axis
+# theorem (1e-16 relative), and of files that print 6-9 digits.
+INERTIA_TOL = 1e-9
+
+
 def inertia_problem(I: np.ndarray) -> str | None:
     """Why a 3x3 inertia tensor about a centre of mass is not physical (None when it is):
-    symmetric, positive definite, principal moments obeying the triangle inequality."""
+    symmetric, positive semi-definite, principal moments obeying the triangle inequality
+    I1 + I2 >= I3 -- each within INERTIA_TOL x trace.  A zero principal moment is physical (a thin
+    rod about its axis, a point mass: all three zero)."""
     I = np.asarray(I, float)
     if I.shape != (3, 3) or not np.all(np.isfinite(I)):
         return "must be a finite 3x3 matrix"
     if not np.allclose(I, I.T, rtol=0, atol=1e-12 * max(1.0, np.abs(I).max())):
         return "is not symmetric"
     eig = np.linalg.eigvalsh(I)
-    if eig[0] <= 0:
-        return f"is not positive definite (eigenvalues {', '.join(f'{e:.6g}' for e in eig)})"
-    tol = 1e-12 * eig.sum()
+    tol = INERTIA_TOL * max(abs(eig).sum(), np.finfo(float).tiny)
+    if eig[0] < -tol:
+        return f"is not positive semi-definite (principal moments {', '.join(f'{e:.6g}' for e in eig)})"
     if eig[0] + eig[1] < eig[2] - tol:
         return (f"violates the triangle inequality of principal moments ({eig[0]:.6g} + {eig[1]:.6g} < "
                 f"{eig[2]:.6g})")
@@ -113,6 +133,9 @@ class SpatialRobot:
     gravity: np.ndarray
     source: str               # 'dh standard', 'dh modified', 'urdf'
     theta: str = "standard"
+    urdf: dict | None = None  # a URDF's chain: tip, root, joint names, merged links, locked joints (manifest)
+    notice: str = ""          # one line rrarm-derive prints (the locked joints and the mass merged)
+    extra_files: tuple = ()   # (file name, bytes) written into the generated folder beside the description
 
     @property
     def n(self) -> int:

@@ -148,7 +148,8 @@ class SpatialDerivation:
             "spatial": {"source": r.source, "gravity": [float(g) for g in r.gravity],
                         "joints": [{"type": j.kind, "A": np.asarray(j.A).tolist(), "axis": np.asarray(j.axis).tolist(),
                                     "B": np.asarray(j.B).tolist()} for j in r.joints],
-                        "tip": "origin of the last link's frame L_n"},
+                        "tip": "origin of the last link's frame L_n",
+                        **({"urdf": r.urdf} if r.urdf is not None else {})},
             "name": r.name, "title": r.title, "defaults": defaults,
         }
 

@@ -1,155 +1,228 @@
-"""URDF files (read with yourdfpy) as a spatial serial chain: the joints from the root link to a
-named tip link (docs/spatial.md).
+"""A URDF file (derive/spatial/urdf_tree.py) as a spatial serial chain: the moving joints from the
+root link to a named tip link, and every other part of the robot rigidly attached to them
+(docs/spatial.md, "A URDF").
 
 - revolute, continuous: M = rotation about the joint's axis; prismatic: translation along it;
-- fixed joints are merged: the child's inertia joins its parent's body (parallel-axis theorem), the
-  fixed transforms fold into the next movable joint's A, and links fixed to the root never move
-  (they are dropped);
-- links hanging off the chain by fixed joints are part of their parent's body; branches behind
-  movable joints that are not on the path to the tip are not part of the serial chain (ignored);
-- the tip: when the tip link sits behind fixed joints, the last body is re-expressed in the tip
-  link's frame, so the tip is always the origin of L_n;
-- refused (one line 'FILE: field: reason', derive exit 2): a floating, planar or mimic joint on the
-  path, a missing tip link, a movable link of zero mass, an inertia that is not symmetric positive
-  definite or breaks the triangle inequality.
+- locked joints: every movable joint off the root-to-tip path (another arm, a head, fingers,
+  wheels) is held at a value -- 0 unless ``lock`` gives one; floating and planar ones at their
+  origin -- as Pinocchio's buildReducedModel does; ``lock`` may also hold joints on the path;
+- bodies: each moving joint moves one rigid body, its child link with everything behind fixed and
+  locked joints merged into it (parallel-axis theorem, derive/spatial/model.py::Body), so no mass
+  is dropped; what hangs rigidly on the root never moves and is left out;
+- only what the dynamics use is checked (a sensor frame of zero inertia, a thin rod with a zero
+  principal moment or a broken antenna on the fixed base do not block a robot): each moving body
+  must have a positive mass and a physical inertia (model.py::inertia_problem, tolerance
+  INERTIA_TOL); a body that is not physical is refused naming the URDF links that make it; the
+  numbers used (masses, inertias, origins, axes, the chain's damping) must be finite;
+- the tip: when the tip link sits behind fixed or locked joints, the last body is re-expressed in
+  the tip link's frame, so the tip is always the origin of L_n;
+- refused (one line 'FILE: field: reason', exit 2): a floating, planar or mimic joint on the chain
+  (unless locked), a missing tip link, no moving joint before the tip, more than
+  derive.inputs.MAX_JOINTS moving joints, a locked joint that does not exist or is fixed.
 
-Defaults of the parameters: the file's masses, centres of mass, inertias (rotated into the link
-frame) and <dynamics damping> (viscous friction); gravity (0, 0, -9.81).
+Defaults of the parameters: the merged bodies' masses, centres of mass and inertias (in the link
+frames), <dynamics damping> as viscous friction; gravity (0, 0, -9.81).
 """
 from __future__ import annotations
 
-import re
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from .model import Body, Joint, SpatialRobot, inertia_problem, snap
+from ..inputs import check_joint_count, fail, identifier, shown
+from .model import Body, Joint, SpatialRobot, axis_motion, inertia_problem, snap
+from .urdf_tree import UrdfTree, read_tree
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
+LISTED = 6                  # merged links named in a refusal before "and N more"
 
 
-def _fail(source, field, reason):
-    from ..description import DescriptionError
-    raise DescriptionError(f"{source}: {field}: {reason}")
+@dataclass(frozen=True)
+class Locks:
+    """The locked joints and their values, and how much mass hangs behind them."""
+    values: dict            # joint name -> value [rad or m], every locked joint
+    moving_mass: float      # behind locked joints, merged into the moving bodies
+    fixed_mass: float       # behind locked joints, on the fixed base (left out)
+
+    def line(self) -> str:
+        """The one line rrarm-derive prints (an empty string when nothing is locked)."""
+        if not self.values:
+            return ""
+        names = ", ".join(f"{k}={v:g}" for k, v in self.values.items())
+        return (f"locked {len(self.values)} joint{'s' * (len(self.values) != 1)} ({names}): {self.moving_mass:.6g} kg "
+                f"behind them merged into the moving links, {self.fixed_mass:.6g} kg on the fixed base")
 
 
-def _body(source, link) -> Body:
-    """A link's own inertial parameters in its frame."""
-    inertial = link.inertial
-    if inertial is None or not inertial.mass:
-        return Body(0.0, np.zeros(3), np.zeros((3, 3)))
-    T = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, float)
-    I = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, float)
-    if inertial.mass < 0:
-        _fail(source, f"link {link.name}.inertial.mass", f"must be non-negative, got {inertial.mass}")
-    problem = inertia_problem(I)
-    if problem:
-        _fail(source, f"link {link.name}.inertial.inertia", problem)
-    R = T[:3, :3]
-    return Body(float(inertial.mass), T[:3, 3].copy(), R @ I @ R.T)
-
-
-def _name(urdf_name: str) -> str:
-    name = re.sub(r"[^a-z0-9_]", "_", (urdf_name or "robot").lower())
-    return (name if name[:1].isalpha() else f"r_{name}")[:32]
-
-
-def load_urdf(path, tip: str | None) -> SpatialRobot:
+def load_urdf(path, tip: str | None, lock: dict, options=None, name: str | None = None,
+              title: str | None = None) -> SpatialRobot:
+    """The chain of the URDF at ``path`` from its root to ``tip``; ``lock`` maps joint names to
+    values; ``name`` the robot (default: the URDF's <robot name> as a valid identifier,
+    derive.inputs.identifier).  ``options``: the YAML file that gave tip, lock and name
+    (urdf_options.py), which errors in those fields name; without it they are the command line's
+    --tip and --lock.  Errors in the URDF's own content name the URDF."""
     path = Path(path)
     source = str(path)
-    try:
-        import yourdfpy
-    except ImportError:
-        _fail(source, "urdf", "reading URDF needs yourdfpy: pip install -e '.[derive]'")
+    given, tip_field, lock_field = (str(options), "tip", "lock") if options is not None else (source, "--tip", "--lock")
+    tree = read_tree(path)
     if tip is None:
-        _fail(source, "--tip", "name the chain's tip link (rrarm-derive ROBOT.urdf --tip LINK)")
-    import xml.etree.ElementTree as ET
-    try:
-        ET.parse(str(path))                   # yourdfpy recovers from broken XML; a description must not
-    except ET.ParseError as exc:
-        _fail(source, "urdf", f"not well-formed XML: {exc}")
-    except OSError as exc:
-        _fail(source, "urdf", f"cannot read: {exc.strerror}")
-    try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, build_collision_scene_graph=False,
-                                  load_meshes=False, load_collision_meshes=False)
-    except Exception as exc:       # yourdfpy raises lxml, value and its own errors alike
-        _fail(source, "urdf", f"not a readable URDF: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
-    robot = urdf.robot
-    links = {link.name: link for link in robot.links}
-    if tip not in links:
-        _fail(source, "--tip", f"no link {tip!r} (links: {', '.join(sorted(links))})")
-    parent_joint = {j.child: j for j in robot.joints}
-    children: dict[str, list] = {}
-    for j in robot.joints:
-        children.setdefault(j.parent, []).append(j)
-
-    # The path root -> tip, as joints.
-    path_joints, link = [], tip
-    while link in parent_joint:
-        j = parent_joint[link]
-        path_joints.append(j)
-        link = j.parent
-        if len(path_joints) > len(robot.joints):
-            _fail(source, "urdf", "the joints form a loop")
-    path_joints.reverse()
+        fail(given, tip_field, "name the chain's tip link (rrarm-derive ROBOT.urdf --tip LINK)")
+    if tip not in tree.links:
+        fail(given, tip_field, f"no link {shown(tip)} in {path.name} (links: {', '.join(sorted(tree.links))})")
+    root, path_joints = tree.root_of(tip, source)
+    for joint_name, value in lock.items():
+        field = f"{lock_field}.{joint_name}" if options is not None else f"{lock_field} {joint_name}"
+        if joint_name not in tree.joints:
+            fail(given, field, f"no joint {shown(joint_name)} in {path.name}")
+        kind = tree.joints[joint_name].type
+        if kind not in MOVABLE:
+            fail(given, field, f"is a {kind} joint; only revolute, continuous and prismatic joints take a value "
+                               "(the others are locked at their origin)")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            fail(given, field, f"must be a finite number, got {shown(value)}")
     for j in path_joints:
-        if j.mimic is not None:
-            _fail(source, f"joint {j.name}", "mimic joints are not supported (the chain's joints are independent)")
+        if j.name in lock:
+            continue
         if j.type not in MOVABLE and j.type != "fixed":
-            _fail(source, f"joint {j.name}.type", f"{j.type!r} is not supported (revolute, continuous, prismatic, fixed)")
+            fail(source, f"joint {j.name}.type", f"{j.type!r} is not supported on the chain (revolute, continuous, "
+                                                 "prismatic, fixed)")
+        if j.mimic and j.type in MOVABLE:
+            fail(source, f"joint {j.name}", "mimic joints are not supported (the chain's joints are independent); "
+                                            f"lock it ({lock_field} {j.name}=VALUE)")
+    chain = [j for j in path_joints if j.type in MOVABLE and j.name not in lock]
+    if not chain:
+        fail(given, tip_field, f"no revolute, continuous or prismatic joint between the root and {tip!r}"
+                               + (" that is not locked" if lock else ""))
+    check_joint_count(len(chain), given, tip_field, f" between the root and {tip!r}: lock some "
+                                                    f"({lock_field} JOINT=VALUE)")
+    robot = _Assembly(tree, source, chain, lock).robot(root, tip, name, title, path.name)
+    if options is not None:                 # the YAML is the description; the URDF is written beside it
+        robot = replace(robot, extra_files=(("description.urdf", tree.text.encode("utf-8")),))
+    return robot
 
-    def origin(j):
-        return np.eye(4) if j.origin is None else np.asarray(j.origin, float)
 
-    def rigid(link_name):
-        """The body of link_name with every link fixed to it (not following the path's movable
-        joints), in link_name's frame; and each fixed-reachable link's transform."""
-        body, frames, stack = _body(source, links[link_name]), {link_name: np.eye(4)}, [link_name]
+class _Assembly:
+    """The rigid bodies between the chain's moving joints, and the transforms between them."""
+
+    def __init__(self, tree: UrdfTree, source: str, chain: list, lock: dict):
+        self.tree, self.source, self.lock = tree, source, lock
+        self.moving = {j.name for j in chain}
+        self.chain = chain
+        self.locked: dict[str, float] = {}
+
+    def transform(self, joint) -> np.ndarray:
+        """The parent link's frame -> the child link's frame across a fixed or locked joint."""
+        T = self._origin(joint)
+        if joint.type == "fixed":
+            return T
+        value = float(self.lock.get(joint.name, 0.0))
+        self.locked[joint.name] = value
+        if joint.type in MOVABLE and value != 0.0:
+            T = T @ axis_motion(MOVABLE[joint.type], self._axis(joint), value)
+        return T
+
+    def rigid(self, link: str) -> tuple[dict, float]:
+        """Every link rigidly attached to ``link`` (across fixed and locked joints), with its
+        transform from ``link``'s frame; and the mass of those behind locked joints."""
+        frames, stack, behind_locks = {link: np.eye(4)}, [(link, False)], 0.0
         while stack:
-            current = stack.pop()
-            for j in children.get(current, []):
-                if j.type != "fixed":
+            current, locked = stack.pop()
+            for j in self.tree.children.get(current, []):
+                if j.name in self.moving:
                     continue
-                T = frames[current] @ origin(j)
-                frames[j.child] = T
-                body = body + _body(source, links[j.child]).moved(np.linalg.inv(T))
-                stack.append(j.child)
-        return body, frames
+                frames[j.child] = frames[current] @ self.transform(j)
+                behind = locked or j.type != "fixed"
+                if behind:
+                    behind_locks += self.tree.links[j.child].mass
+                stack.append((j.child, behind))
+        return frames, behind_locks
 
-    movable = [j for j in path_joints if j.type in MOVABLE]
-    if not movable:
-        _fail(source, "--tip", f"no revolute, continuous or prismatic joint between the root and {tip!r}")
-    joints, bodies, friction = [], [], []
-    frame_link = path_joints[0].parent          # the frame L_{i-1} is this link's frame
-    _, frames = rigid(frame_link)
-    for k, j in enumerate(movable):
-        if j.parent not in frames:
-            _fail(source, f"joint {j.name}", "is not on the fixed subtree of the previous movable link")
-        A = snap(frames[j.parent] @ origin(j))
-        axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, float)
-        if np.linalg.norm(axis) == 0:
-            _fail(source, f"joint {j.name}.axis", "must not be zero")
-        body, frames = rigid(j.child)
-        B = np.eye(4)
-        if k == len(movable) - 1 and tip != j.child:
-            B = snap(frames[tip])             # L_n is the tip link's frame
-            body = body.moved(B)
-        if body.mass <= 0:
-            _fail(source, f"link {j.child}.inertial.mass", "a moving link needs a positive mass")
-        problem = inertia_problem(body.inertia)
+    def body(self, frames: dict, owner: str) -> Body:
+        """The merged body of the links in ``frames`` (link -> transform from the owner's frame)."""
+        total = Body(0.0, np.zeros(3), np.zeros((3, 3)))
+        for name, T in frames.items():
+            link = self.tree.links[name]
+            if link.mass == 0.0:
+                continue
+            total = total + self._own_body(link).moved(np.linalg.inv(T))
+        if total.mass <= 0:
+            fail(self.source, f"link {owner}.inertial.mass", "a moving link needs a positive mass (merged: "
+                                                              f"{_names(frames)})")
+        problem = inertia_problem(total.inertia)
         if problem:
-            _fail(source, f"link {j.child}.inertial.inertia", problem)
-        damping = j.dynamics.damping if j.dynamics is not None and j.dynamics.damping is not None else 0.0
+            own = [f"{n} ({p})" for n in frames if self.tree.links[n].mass > 0
+                   and (p := inertia_problem(self.tree.links[n].inertia))]
+            culprits = f"; not physical on their own: {'; '.join(own)}" if own else ""
+            fail(self.source, f"link {owner}.inertial.inertia", f"the moving body ({_names(frames)}) {problem}{culprits}")
+        return total
+
+    def robot(self, root: str, tip: str, name, title, filename) -> SpatialRobot:
+        root_frames, fixed_mass = self.rigid(root)
+        joints, bodies, friction, merged, moving_mass = [], [], [], [], 0.0
+        frames = root_frames
+        for k, j in enumerate(self.chain):
+            A = snap(frames[j.parent] @ self._origin(j))
+            axis = self._axis(j)
+            frames, behind = self.rigid(j.child)
+            moving_mass += behind
+            B = np.eye(4)
+            body = self.body(frames, j.child)
+            if k == len(self.chain) - 1 and tip != j.child:
+                B = snap(frames[tip])             # L_n is the tip link's frame
+                body = body.moved(B)
+            joints.append(Joint(MOVABLE[j.type], A, axis, B))
+            bodies.append(body)
+            friction.append(self._damping(j))
+            merged.append(sorted(frames))
+        locks = Locks(dict(sorted(self.locked.items())), moving_mass, fixed_mass)
+        details = {"tip": tip, "root": root, "joints": [j.name for j in self.chain], "links": merged,
+                   "locked": locks.values, "locked_mass_merged": moving_mass, "locked_mass_on_base": fixed_mass}
+        return SpatialRobot(name or identifier(self.tree.name), title or f"{self.tree.name} (URDF {filename}, tip {tip})",
+                            tuple(joints), tuple(bodies), tuple(friction), np.array([0.0, 0.0, -9.81]), "urdf",
+                            urdf=details, notice=locks.line())
+
+    # -- the numbers used, checked where they are used --------------------------------------------
+    def _origin(self, joint) -> np.ndarray:
+        if not np.all(np.isfinite(joint.origin)):
+            fail(self.source, f"joint {joint.name}.origin", "must be finite numbers")
+        return joint.origin
+
+    def _axis(self, joint) -> np.ndarray:
+        axis = joint.axis
+        if not np.all(np.isfinite(axis)):
+            fail(self.source, f"joint {joint.name}.axis", f"must be finite numbers, got {axis.tolist()}")
+        norm = np.linalg.norm(axis)
+        if norm == 0:
+            fail(self.source, f"joint {joint.name}.axis", "must not be zero")
+        return axis / norm
+
+    def _own_body(self, link) -> Body:
+        field = f"link {link.name}.inertial"
+        if not np.isfinite(link.mass):
+            fail(self.source, f"{field}.mass", f"must be finite, got {link.mass}")
+        if link.mass < 0:
+            fail(self.source, f"{field}.mass", f"must be non-negative, got {link.mass:g}")
+        if not np.all(np.isfinite(link.origin)):
+            fail(self.source, f"{field}.origin", "must be finite numbers")
+        if not np.all(np.isfinite(link.inertia)):
+            fail(self.source, f"{field}.inertia", "must be finite numbers")
+        R = link.origin[:3, :3]
+        return Body(link.mass, link.origin[:3, 3].copy(), R @ link.inertia @ R.T)
+
+    def _damping(self, joint) -> float:
+        field = f"joint {joint.name}.dynamics.damping"
+        if joint.damping is None:
+            return 0.0
         try:
-            damping = float(damping)            # yourdfpy keeps the attribute's text
-        except ValueError:
-            _fail(source, f"joint {j.name}.dynamics.damping", f"must be a number, got {damping!r}")
-        if damping < 0:
-            _fail(source, f"joint {j.name}.dynamics.damping", f"must be non-negative, got {damping}")
-        joints.append(Joint(MOVABLE[j.type], A, axis / np.linalg.norm(axis), B))
-        bodies.append(body)
-        friction.append(float(damping))
-        frame_link = j.child
-    return SpatialRobot(_name(robot.name), f"{robot.name} (URDF {path.name}, tip {tip})", tuple(joints),
-                        tuple(bodies), tuple(friction), np.array([0.0, 0.0, -9.81]), "urdf")
+            damping = float(joint.damping)          # yourdfpy keeps the attribute's text
+        except (TypeError, ValueError):
+            fail(self.source, field, f"must be a number, got {shown(joint.damping)}")
+        if not np.isfinite(damping) or damping < 0:
+            fail(self.source, field, f"must be a finite non-negative number, got {damping}")
+        return damping
+
+
+def _names(frames: dict) -> str:
+    names = sorted(frames)
+    more = f" and {len(names) - LISTED} more" if len(names) > LISTED else ""
+    return ", ".join(names[:LISTED]) + more

@@ -79,9 +79,9 @@ class Chain:
 def fixed_angles(robot) -> tuple[float, ...]:
     """The fixed joint angles angle_i of the robot's description (0 where a link states none).
     The manifest does not record them; the description copied into the generated folder does."""
-    import yaml
+    from rrfiles.yaml12 import load_yaml        # as rrarm-derive read it (YAML 1.2 numbers)
     path = robot.folder / "description.yaml"
-    links = (yaml.safe_load(path.read_text()) or {}).get("links", []) if path.is_file() else []
+    links = (load_yaml(path.read_text()) or {}).get("links", []) if path.is_file() else []
     angles = tuple(float(link.get("angle", 0.0)) for link in links)
     if len(angles) != robot.n:
         # No description beside the manifest (a hand-made folder): the chain without fixed angles.

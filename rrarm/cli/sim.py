@@ -82,7 +82,7 @@ def _main(argv, state: dict) -> int:
         print("rrarm-sim: error: a scenario file is required", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    from rrfiles.outdir import OutDirError, resolve_target
+    from rrfiles.outdir import OutDirError, reason, resolve_target
     from rrarm.scenario.schema import ScenarioError, load_scenario
     try:
         scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
@@ -101,7 +101,7 @@ def _main(argv, state: dict) -> int:
     try:
         target = resolve_target(raw, shown)
     except (OutDirError, OSError) as exc:            # OSError: an unreadable existing folder
-        print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+        print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
     from rrarm.stability.verify import verify_warning
@@ -112,7 +112,7 @@ def _main(argv, state: dict) -> int:
 
 def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
     from rrfiles.interrupts import signals_deferred
-    from rrfiles.outdir import OutDirError, Stage, write_marker
+    from rrfiles.outdir import OutDirError, Stage, reason, write_marker
     from rrarm.analysis.report import summary, write_outputs
     from rrarm.scenario.runner import run_scenario
     from rrarm.sim.simulate import SimulationDiverged
@@ -124,7 +124,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             with signals_deferred():
                 state["stage"] = stage = Stage(target)
         except OSError as exc:
-            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         try:
             results = run_scenario(scenario, progress=not args.no_progress and sys.stderr.isatty())
@@ -140,7 +140,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             text, failure = _render(summary, scenario, report)
             stage.install(shown)             # the last step that changes any file
         except (OutDirError, OSError) as exc:
-            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     finally:
         if stage is not None:
@@ -173,12 +173,6 @@ def _print(text, failure, shown: str) -> None:
     if failure is not None:
         print(f"warning: the summary could not be printed ({failure}); the outputs in {shown} are complete",
               file=sys.stderr)
-
-
-def _reason(exc: Exception, shown: str) -> str:
-    """The message of an OutDirError; for an OSError the folder and the errno text (ENOSPC:
-    "No space left on device"), not the hidden file it happened to be writing."""
-    return f"cannot write {shown}: {exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
 
 
 if __name__ == "__main__":

@@ -67,8 +67,7 @@ def _error(line: str) -> int:
 
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
-    from rrfiles.outdir import OutDirError, resolve_target
-    from rrarm.cli.sim import _reason
+    from rrfiles.outdir import OutDirError, reason, resolve_target
     from rrarm.sweep.folder import SweepFolder
     from rrarm.sweep.plan import make_plan
     from rrarm.sweep.spec import SweepError
@@ -109,7 +108,7 @@ def _main(argv, state: dict) -> int:
         _marker(folder, args)
         failed = _execute(plan, folder, client, progress=not args.no_progress and sys.stderr.isatty())
     except (OutDirError, OSError) as exc:         # an unwritable --out, a full disk: one line
-        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
+        return _error(f"{args.sweep}: --out: {reason(exc, shown)}")
     finally:
         client.close()
         if cluster is not None:
@@ -123,7 +122,7 @@ def _main(argv, state: dict) -> int:
     try:
         return _finish(plan, folder, args, shown)
     except OSError as exc:
-        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
+        return _error(f"{args.sweep}: --out: {reason(exc, shown)}")
 
 
 def _start(folder, target: Path, shown: str, args) -> None:

@@ -32,8 +32,8 @@ def edited(change):
 DH_CASES = {
     "not symmetric": (lambda d: d["dh"][1].update(inertia=[[0.004, 0.002, 0], [0.001, 0.065, 0], [0, 0, 0.065]]),
                       "dh.1.inertia: is not symmetric"),
-    "not positive definite": (lambda d: d["dh"][0].update(inertia=[[0.06, 0, 0], [0, -0.01, 0], [0, 0, 0.06]]),
-                              "dh.0.inertia: is not positive definite"),
+    "not positive semi-definite": (lambda d: d["dh"][0].update(inertia=[[0.06, 0, 0], [0, -0.01, 0], [0, 0, 0.06]]),
+                                   "dh.0.inertia: is not positive semi-definite"),
     "triangle inequality": (lambda d: d["dh"][2].update(inertia=[[0.002, 0, 0], [0, 0.002, 0], [0, 0, 0.028]]),
                             "dh.2.inertia: violates the triangle inequality"),
     "no convention": (lambda d: d.pop("convention"), "convention: Field required"),
@@ -74,10 +74,11 @@ URDF_CASES = {
     "mimic": (urdf_edit('<dynamics damping="0.1"/>', '<dynamics damping="0.1"/>\n    <mimic joint="shoulder"/>'),
               "tool0", "joint elbow: mimic joints are not supported"),
     "missing tip": (URDF, "gripper", "--tip: no link 'gripper'"),
-    "not positive definite": (urdf_edit('ixx="0.004" ixy="0.001"', 'ixx="-0.004" ixy="0.001"'),
-                              "tool0", "link link2.inertial.inertia: is not positive definite"),
+    "not positive semi-definite": (urdf_edit('ixx="0.004" ixy="0.001"', 'ixx="-0.004" ixy="0.001"'),
+                                   "tool0", "link link2.inertial.inertia: the moving body (link2) is not positive "
+                                            "semi-definite"),
     "triangle": (urdf_edit('ixx="0.002" ixy="0" ixz="0.0003" iyy="0.028"', 'ixx="0.002" ixy="0" ixz="0.0003" iyy="0.002"'),
-                 "tool0", "link link3.inertial.inertia: violates the triangle inequality"),
+                 "tool0", "link link3.inertial.inertia: the moving body (link3, tool0) violates the triangle inequality"),
     "massless link": (urdf_edit('<mass value="3.0"/>', '<mass value="0.0"/>'),
                       "tool0", "link link2.inertial.mass: a moving link needs a positive mass"),
     "tip on the base": (URDF, "base_link", "--tip: no revolute, continuous or prismatic joint"),
@@ -100,7 +101,7 @@ def test_urdf_needs_a_tip_and_yaml_refuses_one(capsys, tmp_path):
     code, err, _ = derive(capsys, tmp_path, ROOT / "robots" / "elbow3.urdf")
     assert code == 2 and "--tip: name the chain's tip link" in err
     code, err, _ = derive(capsys, tmp_path, ROOT / "robots" / "elbow3.yaml", "--tip", "tool0")
-    assert code == 2 and "--tip: only for a URDF file" in err
+    assert code == 2 and "--tip: only for a URDF" in err
 
 
 def test_planar_descriptions_still_planar():

@@ -1,7 +1,8 @@
 """Chains beyond the shipped ones, derived here into temporary folders and compared with Pinocchio:
 a standard-DH table with a prismatic joint, a modified-DH one, and a URDF with joint axes along x,
 y and an unaligned axis, a prismatic joint, a heavy link merged through a fixed joint, a side link
-on a fixed joint, a link behind an unused movable branch, and the tip behind fixed joints."""
+on a fixed joint, a link behind a movable branch off the chain (locked, its mass merged), and the tip
+behind fixed joints."""
 from __future__ import annotations
 
 import numpy as np
@@ -105,10 +106,8 @@ def test_urdf_with_merged_links_and_general_axes(tmp_path):
     robot = derived(tmp_path, path, "--tip", "tcp")
     assert robot.name == "mixed_axes" and robot.joint_types == ("revolute", "prismatic", "revolute")
     full = pin.buildModelFromUrdf(str(path))
-    # The chain to the tip: the unused branch's joint locked (it is not part of the serial chain,
-    # and neither is its link: drop its inertia before locking).
+    # The chain to the tip: the unused branch's joint locked at 0, its link's 3 kg merged into b.
     branch = full.getJointId("unused")
-    full.inertias[branch] = pin.Inertia.Zero()
     model = pin.buildReducedModel(full, [branch], pin.neutral(full))
     tip = model.getFrameId("tcp")
 
