@@ -50,8 +50,9 @@ class Locks:
         if not self.values:
             return ""
         names = ", ".join(f"{k}={v:g}" for k, v in self.values.items())
-        return (f"locked {len(self.values)} joint{'s' * (len(self.values) != 1)} ({names}): {self.moving_mass:.6g} kg "
-                f"behind them merged into the moving links, {self.fixed_mass:.6g} kg on the fixed base")
+        one = len(self.values) == 1
+        return (f"locked {len(self.values)} joint{'' if one else 's'} ({names}): {self.moving_mass:.6g} kg behind "
+                f"{'it' if one else 'them'} merged into the moving links, {self.fixed_mass:.6g} kg on the fixed base")
 
 
 def load_urdf(path, tip: str | None, lock: dict, options=None, name: str | None = None,
