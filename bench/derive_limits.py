@@ -7,10 +7,10 @@ derived by derive.write.write_robot into a temporary folder -- what rrarm-derive
 reading the file -- and then compiled as the first Robot.load compiles them
 (rrarm.model.native.compile_extension: <prefix>dynamics.c + <prefix>module.c, gcc -O3).
 Each (kind, n) runs once in a fresh spawned process (imports not timed); a derivation or compile
-over the time limit is stopped and reported as '> limit'.  The times are CPU seconds (the
+over the CPU-time limit is stopped and reported as '> limit'.  The times are CPU seconds (the
 process's own for the derivation, gcc's for the compile): on a shared machine the wall time is
 the CPU time stretched by the load, which says nothing about rrarm.  The descriptions are built here
-without derive's joint limit (derive.description.MAX_JOINTS), which this table chooses.
+without derive's joint limit (derive.inputs.MAX_JOINTS), which this table chooses.
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ SPATIAL = (2, 4, 6, 7, 8, 9, 10, 12)
 
 
 def add_arguments(group) -> None:
-    group.add_argument("--limit-timeout", type=float, default=300.0,
-                       help="stop one derivation plus compile after this many seconds (default 300)")
+    group.add_argument("--limit-cpu", type=float, default=300.0,
+                       help="stop one derivation (and, separately, its compile) after this many CPU seconds (default 300)")
 
 
 def planar_description(n: int) -> dict:
@@ -47,7 +47,11 @@ def spatial_description(n: int) -> dict:
     return {"name": f"spatial{n}", "convention": "standard", "dh": rows}
 
 
-def _child(kind: str, n: int, out) -> None:
+def _child(kind: str, n: int, cpu_limit: float, out) -> None:
+    import resource
+    # The limit is on CPU time, not wall time: on a loaded machine a child may wait for a core for
+    # minutes.  SIGXCPU ends it past the limit; gcc inherits the same limit.
+    resource.setrlimit(resource.RLIMIT_CPU, (int(cpu_limit), int(cpu_limit) + 5))
     try:
         _derive_and_compile(kind, n, out)
     except Exception as exc:       # noqa: BLE001 -- reported in the table
@@ -84,21 +88,31 @@ def _derive_and_compile(kind: str, n: int, out) -> None:
         out.put(("compiled", _children_cpu() - t0))
 
 
-def measure(kind: str, n: int, timeout: float) -> tuple:
-    """(derive s, C bytes, compile s); None for a step that did not finish within ``timeout``
-    (wall time); RuntimeError for a step that failed."""
+def _next(out, proc):
+    """The child's next message, or None once it has ended without one (killed past its limit)."""
+    while True:
+        try:
+            return out.get(timeout=1.0)
+        except queue.Empty:
+            if not proc.is_alive():
+                try:
+                    return out.get_nowait()
+                except queue.Empty:
+                    return None
+
+
+def measure(kind: str, n: int, cpu_limit: float) -> tuple:
+    """(derive s, C bytes, compile s); None for a step that did not finish within ``cpu_limit``
+    CPU seconds; RuntimeError for a step that failed."""
     ctx = mp.get_context("spawn")
     out = ctx.Queue()
-    proc = ctx.Process(target=_child, args=(kind, n, out))
+    proc = ctx.Process(target=_child, args=(kind, n, cpu_limit, out))
     proc.start()
-    deadline = time.monotonic() + timeout
     derived = compiled = None
     try:
-        derived = out.get(timeout=max(1.0, deadline - time.monotonic()))
-        if derived[0] != "error":
-            compiled = out.get(timeout=max(1.0, deadline - time.monotonic()))
-    except queue.Empty:
-        pass
+        derived = _next(out, proc)
+        if derived is not None and derived[0] != "error":
+            compiled = _next(out, proc)
     finally:
         if proc.is_alive():
             proc.kill()
@@ -114,15 +128,15 @@ def _s(x, limit) -> str:
 
 
 def run(args):
-    timeout = args.limit_timeout
+    limit = args.limit_cpu
     rows = []
     for kind, sizes in (("planar", PLANAR), ("spatial", SPATIAL)):
         for n in sizes:
-            t_derive, size, t_cc = measure(kind, n, timeout)
+            t_derive, size, t_cc = measure(kind, n, limit)
             total = None if t_derive is None or t_cc is None else t_derive + t_cc
-            rows.append([kind, n, _s(t_derive, timeout), "—" if size is None else f"{size / 2**20:.2f}",
-                         "—" if t_derive is None else _s(t_cc, timeout), _s(total, timeout)])
-            if t_derive is None or t_cc is None or total > timeout:
+            rows.append([kind, n, _s(t_derive, limit), "—" if size is None else f"{size / 2**20:.2f}",
+                         "—" if t_derive is None else _s(t_cc, limit), _s(total, limit)])
+            if t_derive is None or t_cc is None or total > limit:
                 break                   # a longer chain takes longer still
     yield Section("rrarm-derive per number of joints",
                   markdown_table(["kind", "joints", "derive CPU s", "C MiB", "compile CPU s", "total CPU s"], rows,
@@ -133,5 +147,5 @@ def run(args):
                    "the same (one core each).",
                    "planar: revolute links, standard theta; spatial: a standard-DH table of revolute joints, "
                    "alternating alpha = +-pi/2.",
-                   f"Rows stop at the first n past the time limit ({timeout:.0f} s)."])
+                   f"Rows stop at the first n past the CPU-time limit ({limit:.0f} s)."])
 

@@ -140,6 +140,8 @@ def _main(argv) -> int:
             stage.install(shown)
         except (OutDirError, OSError) as exc:
             return _error(f"{path}: --out: {reason(exc, shown)}")
+        except ArithmeticError as exc:          # derive/spatial/base.py: no exact combinations found
+            return _error(f"{path}: base parameters: {exc}")
     finally:
         if stage is not None:
             stage.discard()

@@ -16,6 +16,9 @@ import unicodedata
 from pathlib import Path
 
 MAX_JOINTS = 8
+# Every number of a description is in SI units (m, kg, kg m^2, rad, N m s/rad, m/s^2): one beyond
+# 1e6 in magnitude is a typo, and its squares and products would overflow the derivation.
+MAX_MAGNITUDE = 1e6
 
 
 class DescriptionError(ValueError):
@@ -48,7 +51,21 @@ def number(value) -> float:
         raise ValueError("must be a finite number, got an integer too large for a float") from None
     if not math.isfinite(value):
         raise ValueError(f"must be finite, got {value}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise ValueError(f"must be at most {MAX_MAGNITUDE:g} in magnitude (SI units; derive.inputs.MAX_MAGNITUDE), "
+                         f"got {value:g}")
     return value
+
+
+def number_problem(values) -> str | None:
+    """Why numbers read from a file (a URDF's) cannot be used: not finite, or beyond MAX_MAGNITUDE."""
+    import numpy as np
+    values = np.asarray(values, float)
+    if not np.all(np.isfinite(values)):
+        return f"must be finite numbers, got {shown(values.tolist())}"
+    if np.abs(values).max(initial=0.0) > MAX_MAGNITUDE:
+        return f"must be at most {MAX_MAGNITUDE:g} in magnitude (SI units; derive.inputs.MAX_MAGNITUDE)"
+    return None
 
 
 def location(loc) -> str:

@@ -87,5 +87,6 @@ def base_parameters(Y: ca.Function, n: int, samples: int = 30, seed: int = 0) ->
     residual = np.abs(check[:, dep] - check[:, keep] @ B).max() if dep else 0.0
     scale = np.abs(check).max() * max(1.0, np.abs(B).max() if dep else 0.0)
     if residual > 1e-9 * max(1.0, scale):
-        raise ArithmeticError(f"the base-parameter combinations do not hold at fresh states (residual {residual:.3g})")
+        raise ArithmeticError(f"the base-parameter combinations do not hold at fresh states (residual {residual:.3g} "
+                              f"of {scale:.3g}): the geometry spans too many orders of magnitude")
     return BaseParameters(tuple(keep), tuple(dep), B, rank)

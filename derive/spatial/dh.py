@@ -33,7 +33,6 @@ from ..inputs import number, robot_name, shown, validation_error
 from .model import Body, Joint, SpatialRobot, inertia_problem, rot, snap, trans
 
 _PI = re.compile(r"^\s*(-)?\s*(?:(\d{1,6}(?:\.\d{1,15})?)\s*\*\s*)?pi\s*(?:/\s*(\d{1,6}))?\s*$")
-MAX_ANGLE = 1e6         # [rad]: a joint offset or twist is within a few turns; cos/sin of 1e16 is noise
 
 
 def _angle(value):
@@ -47,10 +46,7 @@ def _angle(value):
             raise ValueError(f"divides by zero: {shown(value)}")
         k = float(m.group(2) or 1) / float(m.group(3) or 1)
         return -k * math.pi if m.group(1) else k * math.pi
-    angle = number(value)
-    if abs(angle) > MAX_ANGLE:
-        raise ValueError(f"must be at most {MAX_ANGLE:g} rad in magnitude, got {angle:g}")
-    return angle
+    return number(value)
 
 
 Number = Annotated[float, BeforeValidator(number)]

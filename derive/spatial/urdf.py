@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..inputs import check_joint_count, fail, identifier, shown
+from ..inputs import check_joint_count, fail, identifier, number_problem, shown
 from .model import Body, Joint, SpatialRobot, axis_motion, inertia_problem, snap
 from .urdf_tree import UrdfTree, read_tree
 
@@ -183,15 +183,17 @@ class _Assembly:
                             urdf=details, notice=locks.line())
 
     # -- the numbers used, checked where they are used --------------------------------------------
+    def _check(self, field: str, values) -> None:
+        if problem := number_problem(values):
+            fail(self.source, field, problem)
+
     def _origin(self, joint) -> np.ndarray:
-        if not np.all(np.isfinite(joint.origin)):
-            fail(self.source, f"joint {joint.name}.origin", "must be finite numbers")
+        self._check(f"joint {joint.name}.origin", joint.origin)
         return joint.origin
 
     def _axis(self, joint) -> np.ndarray:
         axis = joint.axis
-        if not np.all(np.isfinite(axis)):
-            fail(self.source, f"joint {joint.name}.axis", f"must be finite numbers, got {axis.tolist()}")
+        self._check(f"joint {joint.name}.axis", axis)
         norm = np.linalg.norm(axis)
         if norm == 0:
             fail(self.source, f"joint {joint.name}.axis", "must not be zero")
@@ -199,14 +201,11 @@ class _Assembly:
 
     def _own_body(self, link) -> Body:
         field = f"link {link.name}.inertial"
-        if not np.isfinite(link.mass):
-            fail(self.source, f"{field}.mass", f"must be finite, got {link.mass}")
+        self._check(f"{field}.mass", [link.mass])
         if link.mass < 0:
             fail(self.source, f"{field}.mass", f"must be non-negative, got {link.mass:g}")
-        if not np.all(np.isfinite(link.origin)):
-            fail(self.source, f"{field}.origin", "must be finite numbers")
-        if not np.all(np.isfinite(link.inertia)):
-            fail(self.source, f"{field}.inertia", "must be finite numbers")
+        self._check(f"{field}.origin", link.origin)
+        self._check(f"{field}.inertia", link.inertia)
         R = link.origin[:3, :3]
         return Body(link.mass, link.origin[:3, 3].copy(), R @ link.inertia @ R.T)
 
@@ -218,8 +217,9 @@ class _Assembly:
             damping = float(joint.damping)          # yourdfpy keeps the attribute's text
         except (TypeError, ValueError):
             fail(self.source, field, f"must be a number, got {shown(joint.damping)}")
-        if not np.isfinite(damping) or damping < 0:
-            fail(self.source, field, f"must be a finite non-negative number, got {damping}")
+        self._check(field, [damping])
+        if damping < 0:
+            fail(self.source, field, f"must be non-negative, got {damping:g}")
         return damping
 
 

@@ -98,7 +98,7 @@ def read_tree(path: Path) -> UrdfTree:
         fail(source, "urdf", "reading URDF needs yourdfpy: pip install -e '.[derive]'")
     text = read_text(path, "URDF file")
     _well_formed(text, source)
-    log = logging.getLogger("yourdfpy")
+    log = logging.getLogger("yourdfpy.urdf")
     disabled, log.disabled = log.disabled, True        # it logs its parse errors on stderr as well
     try:
         urdf = yourdfpy.URDF.load(io.BytesIO(text.encode("utf-8")), build_scene_graph=False,

@@ -122,3 +122,20 @@ def test_matches_pinocchios_reduced_model(derived, name):
         assert rel(evaluate(f["pose"], q, p), data.oMf[frame].homogeneous) < TOL
         pin.computeJointJacobians(model, data, qp)
         assert rel(evaluate(f["J"], q, p), pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)) < TOL
+
+
+def test_the_pr2_arm_carries_the_other_arm_and_the_head(derived):
+    """The mass behind the joints that leave the PR2's right-arm chain (its torso lift carries the
+    left arm, the head, the tilting laser; its gripper the fingers), summed over Pinocchio's full
+    model, is what the derivation merged: 45.9 kg, 451 N of the 1204 N of gravity on the torso lift
+    (docs/spatial.md)."""
+    rel_path, tip, lock = CASES["pr2_right_arm"]
+    robot, f = derived["pr2_right_arm"]
+    full = pin.buildModelFromUrdf(str(robots_folder() / rel_path))
+    chain = [full.getJointId(name) for name in robot.urdf["joints"]]
+    leaving = [j for j in range(1, full.njoints) if j not in chain and full.parents[j] in chain]
+    behind = sum(full.inertias[k].mass for j in leaving for k in full.subtrees[j])
+    assert {full.names[j] for j in leaving} >= {"head_pan_joint", "l_shoulder_pan_joint"}
+    assert robot.urdf["locked_mass_merged"] == pytest.approx(behind, rel=1e-12)
+    G = evaluate(f["G"], np.zeros(robot.n), np.array(list(robot.defaults().values()))).ravel()
+    assert round(G[0]) == 1204 and round(behind * 9.81) == 451
