@@ -187,10 +187,17 @@ def test_rrarm_derive_works_from_an_installed_wheel(tmp_path):
     work.mkdir()
     desc = write(work, {**GOOD, "name": "wheel_arm"})
     env = dict(os.environ, PYTHONPATH=str(site), XDG_CACHE_HOME=str(tmp_path / "cache"))
-    code = ("import derive, rrarm, sys; from derive.cli import main; "
+    code = ("import derive, rrarm, sys, pathlib; from derive.cli import main; "
             "assert derive.__file__.startswith(sys.argv[1]) and rrarm.__file__.startswith(sys.argv[1]), "
             "(derive.__file__, rrarm.__file__); "
-            "assert main(['robot.yaml']) == 0; r = rrarm.Robot.load('robot.yaml'); print(r.name, r.n)")
+            "assert main(['robot.yaml']) == 0; r = rrarm.Robot.load('robot.yaml'); "
+            # The installed package's shipped robot is never replaced (nor anything inside the package).
+            "shipped = pathlib.Path(rrarm.__file__).parent / 'generated' / 'planar3'; "
+            "before = sorted((p.name, p.read_bytes()) for p in shipped.iterdir()); "
+            "assert main(['robot.yaml', '--out', str(shipped)]) == 2; "
+            "assert sorted((p.name, p.read_bytes()) for p in shipped.iterdir()) == before; "
+            "assert rrarm.Robot.load('planar3').name == 'planar3'; print(r.name, r.n)")
     proc = subprocess.run([sys.executable, "-c", code, str(site)], cwd=work, env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "wheel_arm 2"
+    assert "which rrarm-derive does not write into" in proc.stderr, proc.stderr

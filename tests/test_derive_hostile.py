@@ -26,6 +26,7 @@ import pytest
 import yaml
 
 from derive.cli import main
+from tests.test_derive_cli import cache  # noqa: F401 -- the fixture: XDG_CACHE_HOME in tmp_path
 
 ROOT = Path(__file__).resolve().parent.parent
 GOOD = {"name": "myarm", "links": [{"length": 1.0, "mass": 10.0}, {"length": 0.5, "mass": 2.5}]}
@@ -78,12 +79,6 @@ def snapshot(folder: Path) -> dict:
 
 def hidden(folder: Path) -> list:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
-
-
-@pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
-    return tmp_path / "cache"
 
 
 # -- --out ----------------------------------------------------------------------------------------

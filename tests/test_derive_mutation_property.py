@@ -29,6 +29,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from derive.cli import main  # noqa: E402
+from tests.scenarios.test_mutation_property import _paths  # noqa: E402 -- every path to a value
 from tests.test_derive_hostile import arm  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,16 +60,6 @@ ATTRIBUTE_VALUES = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.text(alphabet="0123456789.-e ", max_size=12),
 )
-
-
-def _paths(value, prefix=()):
-    yield prefix
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            yield from _paths(v, (*prefix, i))
 
 
 @st.composite
