@@ -29,6 +29,8 @@ SPATIAL = (2, 4, 6, 7, 8, 9, 10, 12)
 
 
 def add_arguments(group) -> None:
+    group.add_argument("--limit-kinds", nargs="+", choices=("planar", "spatial"), default=("planar", "spatial"),
+                       help="which chains to measure (default both)")
     group.add_argument("--limit-cpu", type=float, default=300.0,
                        help="stop one derivation (and, separately, its compile) after this many CPU seconds (default 300)")
 
@@ -114,9 +116,10 @@ def measure(kind: str, n: int, cpu_limit: float) -> tuple:
         if derived is not None and derived[0] != "error":
             compiled = _next(out, proc)
     finally:
+        proc.join(timeout=60)          # its temporary folder is removed on the way out
         if proc.is_alive():
             proc.kill()
-        proc.join()
+            proc.join()
     for step in (derived, compiled):
         if step is not None and step[0] == "error":
             raise RuntimeError(f"{kind} n = {n}: {step[1]}")
@@ -131,6 +134,8 @@ def run(args):
     limit = args.limit_cpu
     rows = []
     for kind, sizes in (("planar", PLANAR), ("spatial", SPATIAL)):
+        if kind not in args.limit_kinds:
+            continue
         for n in sizes:
             t_derive, size, t_cc = measure(kind, n, limit)
             total = None if t_derive is None or t_cc is None else t_derive + t_cc

@@ -69,7 +69,7 @@ def load_urdf(path, tip: str | None, lock: dict, options=None, name: str | None 
     if tip is None:
         fail(given, tip_field, "name the chain's tip link (rrarm-derive ROBOT.urdf --tip LINK)")
     if tip not in tree.links:
-        fail(given, tip_field, f"no link {shown(tip)} in {path.name} (links: {', '.join(sorted(tree.links))})")
+        fail(given, tip_field, f"no link {shown(tip)} in {path.name} (links: {_names(tree.links, 12)})")
     root, path_joints = tree.root_of(tip, source)
     for joint_name, value in lock.items():
         field = f"{lock_field}.{joint_name}" if options is not None else f"{lock_field} {joint_name}"
@@ -223,7 +223,7 @@ class _Assembly:
         return damping
 
 
-def _names(frames: dict) -> str:
-    names = sorted(frames)
-    more = f" and {len(names) - LISTED} more" if len(names) > LISTED else ""
-    return ", ".join(names[:LISTED]) + more
+def _names(links, listed: int = LISTED) -> str:
+    names = sorted(links)
+    more = f" and {len(names) - listed} more" if len(names) > listed else ""
+    return ", ".join(names[:listed]) + more
