@@ -139,3 +139,21 @@ def test_the_pr2_arm_carries_the_other_arm_and_the_head(derived):
     assert robot.urdf["locked_mass_merged"] == pytest.approx(behind, rel=1e-12)
     G = evaluate(f["G"], np.zeros(robot.n), np.array(list(robot.defaults().values()))).ravel()
     assert round(G[0]) == 1204 and round(behind * 9.81) == 451
+
+
+def test_the_yaml_beside_a_urdf_in_docs_spatial_md(tmp_path):
+    """docs/spatial.md's example file, beside a copy of example-robot-data's pr2.urdf, is the PR2's
+    right arm with the locks it names, and rrarm-derive's line for it is the one the doc quotes."""
+    import shutil
+    text = (Path(__file__).resolve().parents[2] / "docs" / "spatial.md").read_text()
+    block = text.split("# pr2_right_arm.yaml, beside pr2.urdf\n", 1)[1].split("```", 1)[0]
+    shutil.copy(robots_folder() / "pr2_description/urdf/pr2.urdf", tmp_path / "pr2.urdf")
+    (tmp_path / "pr2_right_arm.yaml").write_text(block)
+    robot = load_description(tmp_path / "pr2_right_arm.yaml")
+    assert robot.name == "pr2_right_arm" and robot.n == 8 and robot.title == "PR2, right arm"
+    assert robot.urdf["locked"]["l_elbow_flex_joint"] == -1.0 and robot.urdf["locked"]["head_pan_joint"] == 0.4
+    quoted = "locked 22 joints (head_pan_joint=0.4,"
+    tail = "45.9441 kg behind them merged into the moving links, 0 kg on the fixed base"
+    assert robot.notice.startswith(quoted) and robot.notice.endswith(tail)
+    flat = text.replace("\n  ", " ")
+    assert f"`{quoted} ...): {tail}`" in flat
