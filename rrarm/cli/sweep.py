@@ -13,7 +13,7 @@ whose inputs changed; 1 chunks that could not be computed (a worker lost: the ot
 written, --resume computes the rest); 128 + the signal number when interrupted (the chunks
 written stay; --resume continues from them).
 
-The folder follows rrarm.cli.outdir's rules (never a folder of the user's, no links, not the
+The folder follows rrfiles.outdir's rules (never a folder of the user's, no links, not the
 current or home folder) and is locked for the whole command (outdir.FolderLock: a second sweep
 into it is refused at once): a new sweep replaces an earlier rrarm folder in one swap before its
 first run; the marker lists every file a sweep of the plan may write, whatever the flags, so the
@@ -48,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import run_interruptibly
+    from rrfiles.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
     state = {}
 
@@ -74,8 +74,7 @@ def _error(line: str) -> int:
 
 def _main(argv, state: dict) -> int:
     args = _parser().parse_args(argv)
-    from rrarm.cli.outdir import FolderLock, OutDirError, resolve_target
-    from rrarm.cli.sim import _reason
+    from rrfiles.outdir import FolderLock, OutDirError, reason, resolve_target
     from rrarm.sweep.execute import usable_cores
     from rrarm.sweep.folder import SweepFolder
     from rrarm.sweep.plan import make_plan
@@ -102,7 +101,7 @@ def _main(argv, state: dict) -> int:
         lock = FolderLock(target, shown, "rrarm-sweep")     # held to the end: one sweep per folder
         return _locked_main(args, plan, SweepFolder(target, plan), target, shown, state)
     except (OutDirError, OSError) as exc:         # an unwritable --out, a full disk: one line
-        return _error(f"{args.sweep}: --out: {_reason(exc, shown)}")
+        return _error(f"{args.sweep}: --out: {reason(exc, shown)}")
     finally:
         if lock is not None:
             lock.release()
@@ -149,8 +148,8 @@ def _locked_main(args, plan, folder, target: Path, shown: str, state: dict) -> i
 def _start(folder, target: Path, shown: str) -> None:
     """A new sweep folder holding plan.json and the marker, swapped in place of an earlier run
     (under the folder's lock, which the caller holds)."""
-    from rrarm.cli.outdir import Stage
-    from rrarm.cli.interrupts import signals_deferred
+    from rrfiles.outdir import Stage
+    from rrfiles.interrupts import signals_deferred
     from rrarm.sweep.folder import SweepFolder
     stage = None
     try:
@@ -166,14 +165,14 @@ def _start(folder, target: Path, shown: str) -> None:
 
 
 def _marker(folder) -> None:
-    """rrarm.cli.outdir's marker, listing every file a sweep of this plan may write, whatever the
+    """rrfiles.outdir's marker, listing every file a sweep of this plan may write, whatever the
     flags (--no-figures, --resume: figures written by an earlier run of the plan stay listed),
     temporaries included -- so the folder is rrarm's in every state it can be left in."""
     from rrarm import __version__
-    from rrarm.cli.outdir import MARKER, TOOL
+    from rrfiles.outdir import MARKER, RUN_TOOL
     from rrarm.sweep.folder import atomic_write, temp_name
     names = folder.files() + [temp_name(MARKER)]
-    text = json.dumps({"tool": TOOL, "version": __version__, "scenario": folder.plan.name,
+    text = json.dumps({"tool": RUN_TOOL, "version": __version__, "scenario": folder.plan.name,
                        "sweep": folder.plan.digest, "files": sorted(names)}, indent=1) + "\n"
     atomic_write(folder.path / MARKER, lambda p: p.write_text(text))
 

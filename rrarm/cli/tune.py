@@ -65,7 +65,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import run_interruptibly
+    from rrfiles.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
 
     def body() -> int:
@@ -178,8 +178,8 @@ def _main(argv) -> int:
     except (TuningError, TunedScenarioError, OutFileError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from rrarm.cli.interrupts import signals_deferred
     from rrarm.cli.outfile import commit
+    from rrfiles.interrupts import signals_deferred
     try:
         with signals_deferred():                    # both files, or (on the first failure) what came before
             for tmp, path in outputs:

@@ -11,4 +11,4 @@ plant, executed on Dask (docs/sweeps.md).  Between the stability and the command
 - rrarm.sweep.table, rrarm.sweep.figures: the results table and its figures;
 - rrarm.sweep.binned: the table by one input in bins (medians, paired counts, statements);
 - rrarm.sweep.report: the docs' sweep numbers regenerated from the tables;
-- rrarm.sweep.folder: the output folder (rrarm.cli.outdir's rules, chunks written atomically)."""
+- rrarm.sweep.folder: the output folder (rrfiles.outdir's rules, chunks written atomically)."""

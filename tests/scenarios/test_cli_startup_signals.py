@@ -64,7 +64,7 @@ def test_a_signal_while_the_handlers_are_installed_is_one_line(monkeypatch):
     traceback out of the `with` line), and every handler is the one from before."""
     import os
 
-    import rrarm.cli.interrupts as interrupts
+    import rrfiles.interrupts as interrupts
     before = {s: signal.getsignal(s) for s in EXPECTED}
     install = signal.signal
 

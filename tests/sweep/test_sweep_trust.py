@@ -126,7 +126,7 @@ def test_an_unchanged_resume_is_accepted(finished, tmp_path, cli, cluster):
 def test_a_folder_in_use_is_refused_at_once(finished, tmp_path, cli):
     """Another process holds the folder's lock (taken here as rrarm-sweep takes it): the second
     sweep is refused before it touches anything, and the holder's lock stays."""
-    from rrarm.cli.outdir import FolderLock, lock_path
+    from rrfiles.outdir import FolderLock, lock_path
     _, path, out = finished
     copy = tmp_path / "out"
     shutil.copytree(out, copy)
