@@ -89,14 +89,23 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
-    with raising_on_signals():
-        try:
-            return _main(argv)
-        except (Interrupted, KeyboardInterrupt) as exc:
-            name, code = interruption(exc)
-            print(f"rrarm-derive: interrupted ({name})", file=sys.stderr)
-            return code
+    from rrfiles.interrupts import run_interruptibly
+
+    def interrupted(name: str, code: int) -> int:
+        print(f"rrarm-derive: interrupted ({name})", file=sys.stderr)
+        return code
+    return run_interruptibly(lambda: _main(argv), interrupted)
+
+
+def adopt_old_cache_entry(folder: Path) -> None:
+    """A cache entry written before robot folders carried a marker (a manifest.json, no marker) is
+    rrarm's by construction -- the cache is keyed by the description's bytes and no one else writes
+    there -- so it gets the marker of its files and is replaced like any folder of rrarm-derive's.
+    Anything else (a marker of another tool, no manifest) is left to the usual refusal."""
+    from rrfiles.outdir import MARKER, ROBOT_TOOL, write_marker
+    if folder.is_dir() and not folder.is_symlink() and (folder / "manifest.json").is_file() \
+            and not (folder / MARKER).exists():
+        write_marker(folder, ROBOT_TOOL, robot=None, adopted=True)
 
 
 def _error(line: str) -> int:
@@ -121,6 +130,8 @@ def _main(argv) -> int:
     raw = args.out if args.out is not None else str(cache_folder(description))
     shown = raw.rstrip("/") or raw
     try:
+        if args.out is None:
+            adopt_old_cache_entry(Path(raw))
         target = resolve_target(raw, shown, ROBOT_TOOL, protected=protected_folders())
     except (OutDirError, OSError) as exc:
         return _error(f"{path}: --out: {reason(exc, shown)}")

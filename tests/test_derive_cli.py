@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -69,6 +70,25 @@ def test_without_out_the_cache_entry_is_what_robot_load_finds(tmp_path, capsys, 
     robot = Robot.load(desc)
     assert robot.name == "cached_arm" and str(robot.folder).startswith(str(cache))
     assert robot.with_parameters(m2=5.0).parameters["m2"] == 5.0
+
+
+def test_a_cache_entry_of_an_earlier_version_is_replaced_and_a_foreign_one_kept(tmp_path, capsys, cache):
+    """An entry without a marker but with a manifest (written before robot folders had markers) is
+    derived again; an entry holding no manifest is not rrarm's: refused, its file kept."""
+    from rrfiles.outdir import MARKER
+    desc = write(tmp_path, {**GOOD, "name": "old_entry"})
+    code, io = run(capsys, desc)
+    assert code == 0, io.err
+    (entry,) = (cache / "rrarm" / "robots").iterdir()
+    (entry / MARKER).unlink()                              # as an earlier version left it
+    code, io = run(capsys, desc)
+    assert code == 0, io.err
+    assert json.loads((entry / MARKER).read_text())["tool"] == "rrarm-derive"
+    for name in list(p.name for p in entry.iterdir()):
+        shutil.rmtree(entry / name) if (entry / name).is_dir() else (entry / name).unlink()
+    (entry / "notes.txt").write_text("mine")
+    code, io = run(capsys, desc)
+    assert code == 2 and "notes.txt" in io.err and (entry / "notes.txt").read_text() == "mine"
 
 
 def test_a_prismatic_robot_with_fixed_angles_derives(tmp_path, capsys):
