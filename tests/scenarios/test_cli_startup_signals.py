@@ -29,9 +29,17 @@ def _caught(pid: int) -> int:
     return 0
 
 
+def _default_dispositions() -> None:
+    """In the child before exec: the signals at their defaults.  An ignored signal stays ignored
+    across exec (nohup relies on it, and the commands keep it ignored), and a test worker may have
+    inherited one ignored; these tests are about signals that are not."""
+    for s in EXPECTED:
+        signal.signal(s, signal.SIG_DFL)
+
+
 def _run_and_signal(argv, sig, cwd):
     proc = subprocess.Popen([sys.executable, *argv], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=_default_dispositions)
     # Python itself catches SIGINT at start-up (KeyboardInterrupt); the others only once rrarm's
     # handlers are in.  Every handled signal is in the mask once they are.
     wanted = sum(1 << (s - 1) for s in EXPECTED)
@@ -62,9 +70,19 @@ def test_a_signal_while_the_handlers_are_installed_is_one_line(monkeypatch):
     """The race the start-up tests can hit: SIGINT arrives right after its own handler is installed,
     while the others are still being installed.  The command returns 130 with its one line (no
     traceback out of the `with` line), and every handler is the one from before."""
-    import os
-
     import rrfiles.interrupts as interrupts
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL,
+                signal.SIGHUP: signal.SIG_DFL}         # not ignored (see _default_dispositions)
+    worker = {s: signal.signal(s, h) for s, h in defaults.items()}
+    try:
+        _signal_while_installing(monkeypatch, interrupts)
+    finally:
+        for s, h in worker.items():
+            signal.signal(s, h)
+
+
+def _signal_while_installing(monkeypatch, interrupts):
+    import os
     before = {s: signal.getsignal(s) for s in EXPECTED}
     install = signal.signal
 
