@@ -29,7 +29,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from derive.cli import main  # noqa: E402
-from tests.scenarios.test_mutation_property import _paths  # noqa: E402 -- every path to a value
+from tests.mutations import paths_of  # noqa: E402 -- every path to a value
 from tests.test_derive_hostile import arm  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +65,7 @@ ATTRIBUTE_VALUES = st.one_of(
 @st.composite
 def yaml_mutation(draw, base):
     data = copy.deepcopy(base)
-    path = draw(st.sampled_from(list(_paths(data))))
+    path = draw(st.sampled_from(list(paths_of(data))))
     kind = draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown_key", "duplicate"]))
     new = draw(VALUES)
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
