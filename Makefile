@@ -7,10 +7,13 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: install sim test derive check-generated bench clean
 
+# rrarm.generated lives in generated/, so setuptools installs it through an import finder and says
+# so in a 10-line notice ("Editable installation ... folders with the same name"); that notice, and
+# only it, is silenced.  Packaging warnings are kept (tests/test_packaging.py: there are none).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e '.[dev,bench]'
 	touch $@
 
 install: $(STAMP)
