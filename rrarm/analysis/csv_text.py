@@ -1,7 +1,8 @@
 """timeseries.csv's numbers as text, fast: a run of the paper's 400 s at output_dt = 0.01 s is
 40 001 rows of some 30 columns, and np.savetxt formats them one Python %-operation per row (about
-1 s, most of a `rrarm-sim --no-figures` run).  The same "%.10g" text comes from a 30-line C function
-(csv_text.c), compiled once into the cache (rrarm.model.ccompile, checksummed) and called through
+1 s, most of a `rrarm-sim --no-figures` run).  The same "%.10g" text comes from a small C function
+(csv_text.c: the ten digits from a long double scaling, printf itself only where that could round
+differently), compiled once into the cache (rrarm.model.ccompile, checksummed) and called through
 ctypes on blocks of rows in parallel threads; without a compiler, np.savetxt writes the same bytes."""
 from __future__ import annotations
 
@@ -30,23 +31,26 @@ def _function():
         lib = cached_library("csv_text", digest[:16], "rrarm_csv_text.so", digest, sources=[SOURCE])
     except CompilerError:
         return None
-    fn = ctypes.CDLL(str(lib)).rrarm_csv_text
+    library = ctypes.CDLL(str(lib))
+    library.rrarm_csv_init.restype = None
+    library.rrarm_csv_init()                  # the table of powers of ten, before any thread uses it
+    fn = library.rrarm_csv_text
     fn.restype = ctypes.c_long
-    fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_char_p, ctypes.c_long]
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p, ctypes.c_long]
     return fn
 
 
-def _formatted(fn, block: np.ndarray) -> bytes | None:
+def _formatted(fn, block: np.ndarray) -> memoryview | None:
     rows, cols = block.shape
     capacity = rows * cols * CELL + 1
-    out = ctypes.create_string_buffer(capacity)
-    used = fn(block.ctypes.data, rows, cols, out, capacity)     # ctypes releases the GIL meanwhile
-    return out.raw[:used] if used >= 0 else None
+    out = np.empty(capacity, np.uint8)                          # not zero-filled: only `used` bytes are read
+    used = fn(block.ctypes.data, rows, cols, out.ctypes.data, capacity)   # ctypes releases the GIL meanwhile
+    return memoryview(out)[:used] if used >= 0 else None
 
 
-def csv_text(data: np.ndarray) -> bytes:
-    """The rows of data (2-D) as CSV lines, each value "%.10g" (np.savetxt's text).  Blocks of rows
-    are formatted on all cores (printf's %g is the cost: ~0.4 us a value)."""
+def _texts(data: np.ndarray) -> list:
+    """The CSV lines of data as a list of byte blocks, formatted in C on all cores, or np.savetxt's
+    text in one block when the C function is not at hand."""
     data = np.ascontiguousarray(data, dtype=float)
     fn = _function()
     if fn is not None:
@@ -58,15 +62,21 @@ def csv_text(data: np.ndarray) -> bytes:
             with ThreadPoolExecutor(parts) as pool:
                 texts = list(pool.map(lambda b: _formatted(fn, np.ascontiguousarray(b)), blocks))
         if all(t is not None for t in texts):
-            return b"".join(texts)
+            return texts
     from io import BytesIO
     buffer = BytesIO()
     np.savetxt(buffer, data, fmt="%.10g", delimiter=",")
-    return buffer.getvalue()
+    return [buffer.getvalue()]
+
+
+def csv_text(data: np.ndarray) -> bytes:
+    """The rows of data (2-D) as CSV lines, each value "%.10g" (np.savetxt's text)."""
+    return b"".join(_texts(data))
 
 
 def write_csv(path: Path, header: list[str], data: np.ndarray) -> None:
-    """header line, then csv_text(data), in one file."""
+    """header line, then csv_text(data), in one file (the blocks written as formatted, not joined)."""
     with open(path, "wb") as f:
         f.write((",".join(header) + "\n").encode())
-        f.write(csv_text(data))
+        for text in _texts(data):
+            f.write(text)

@@ -45,3 +45,32 @@ def test_write_csv_puts_the_header_first(tmp_path):
     data = awkward(3, 2)
     module.write_csv(tmp_path / "t.csv", ["t", "q1"], data)
     assert (tmp_path / "t.csv").read_bytes() == b"t,q1\n" + savetxt(data)
+
+
+def near_ties(count: int) -> np.ndarray:
+    """Decimals of 11 significant digits ending in 5 (halfway between two 10-digit texts before
+    binary rounding), at every magnitude, and powers of ten with their neighbours: where scaling
+    to ten digits in floating point can round the other way than printf's exact conversion."""
+    rng = np.random.default_rng(7)
+    mantissa = rng.integers(10**9, 10**10, size=count) * 10 + 5
+    ties = mantissa * 10.0 ** rng.integers(-300, 290, size=count)
+    powers = 10.0 ** np.arange(-307, 308)
+    edges = np.concatenate([powers, np.nextafter(powers, 0), np.nextafter(powers, np.inf),
+                            9.9999999995 * powers, 9.99999999949 * powers])
+    return np.concatenate([ties, -ties, edges])
+
+
+def test_near_ties_and_powers_of_ten_are_printfs():
+    data = near_ties(50_000)
+    assert module.csv_text(data.reshape(-1, 1)) == savetxt(data.reshape(-1, 1))
+
+
+def test_near_ties_defeat_rounding_in_double():
+    # The test above could not fail if these values were easy: ten digits from a double scaling
+    # (what a fast formatter without the exact fallback would do) disagree with printf on some.
+    data = np.abs(near_ties(50_000))
+    data = data[data > 1e-298]                               # 10^(9 - exponent) stays finite
+    exponent = np.floor(np.log10(data))
+    naive = np.round(data * 10.0 ** (9 - exponent))
+    exact = np.array([float(f"{v:.9e}".split("e")[0].replace(".", "")) for v in data])
+    assert np.count_nonzero(naive != exact) > 100
