@@ -34,7 +34,10 @@ def build_report(scenario, results: dict) -> dict:
     for label, result in results.items():
         report["controllers"][label] = metrics(result, switch_times=switches)
         checks = check_expect(scenario.expect.bounds_for(label), result)
-        report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok) for c in checks]
+        # The key of the bound in the scenario file: expect.<field>, or the controller's own block.
+        block = f"expect.controllers.{label}" if label in scenario.expect.controllers else "expect"
+        report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok, field=f"{block}.{c.field}")
+                                   for c in checks]
     if len(results) > 1 and scenario.reference.type == "pulses":
         cmp = compare(results, switches=comparison_switches(switches, scenario.simulation.t_final))
         report["comparison"] = cmp
@@ -44,20 +47,36 @@ def build_report(scenario, results: dict) -> dict:
 
 def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -> dict:
     """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
-    the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations."""
-    report = build_report(scenario, results)
-    write_timeseries(results, folder / "timeseries.csv")
-    (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
-    if figures:
-        from rrarm.analysis.plots import compare_q1, figures_for, save_figures
-        figs = {}
-        for label, result in results.items():
-            prefix = "" if len(results) == 1 else f"{label}_"
-            figs.update({prefix + name: fig for name, fig in figures_for(result).items()})
-        if len(results) > 1:
-            figs["compare_q1.png"] = compare_q1(results)
+    the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations.
+
+    timeseries.csv is formatted (in C) and written on a thread of its own while the metrics are
+    computed and the figures drawn: both hold Python's lock little (ctypes and file writes release
+    it).  It is finished before the figures are saved, which forks (rrarm.analysis.parallel_save):
+    a child must not start with a thread of the parent half-way through a write."""
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(1) as pool:
+        csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
+        report = build_report(scenario, results)
+        (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
+        figs = _figures(results) if figures else {}
+        csv.result()                         # raises what the writer raised (a full disk: OSError)
+    if figs:
+        from rrarm.analysis.plots import save_figures
         save_figures(figs, folder)
     return report
+
+
+def _figures(results: dict) -> dict:
+    """{file name: Figure} of every run (prefixed `label_` when several are compared), and the
+    comparison of the runs."""
+    from rrarm.analysis.plots import compare_q1, figures_for
+    figs = {}
+    for label, result in results.items():
+        prefix = "" if len(results) == 1 else f"{label}_"
+        figs.update({prefix + name: fig for name, fig in figures_for(result).items()})
+    if len(results) > 1:
+        figs["compare_q1.png"] = compare_q1(results)
+    return figs
 
 
 def write_timeseries(results: dict, path: Path) -> None:
@@ -124,6 +143,21 @@ def summary(scenario, report: dict) -> str:
     for claim in report.get("paper_claims", []):
         lines.append(f"  paper: {claim['claim']}: {'confirmed' if claim['confirmed'] else 'NOT confirmed'} ({claim['evidence']})")
     return "\n".join(lines)
+
+
+def failed_expectations(report: dict, source) -> list[str]:
+    """One line per expectation the run failed (rrarm-sim --check): the scenario file, the bound's
+    key in it, the controller when several are compared, the measured value and the bound.  A
+    bound whose window starts after the run's end is not applicable, not failed."""
+    lines = []
+    several = len(report["expect"]) > 1
+    for label, checks in report["expect"].items():
+        for c in checks:
+            if c["ok"] is False:
+                who = f" [{label}]" if several else ""
+                value = "not measured (the run lacks the signal)" if c["value"] is None else _fmt(c["value"])
+                lines.append(f"check failed: {source}: {c['field']}{who}: {c['name']} = {value}, bound {_fmt(c['bound'])}")
+    return lines
 
 
 def _fmt(x) -> str:

@@ -4,7 +4,9 @@ animation.gif (the arm moving; written into the same hidden folder, so listed in
 
 Exit codes: 0 success; 2 bad input or an unusable --out (one line on stderr naming the file and
 the field, nothing written), including a write that fails (disk full: the errno text); 3 the
-simulation diverged (the time is printed, nothing written); 128 + the signal number when
+simulation diverged (the time is printed, nothing written); 4 with --check, an `expect:` bound of
+the scenario failed (one line on stderr per failed bound; the outputs are written, they show
+why); 128 + the signal number when
 interrupted (130 SIGINT, 143 SIGTERM, 129 SIGHUP; one line on stderr; a signal ignored at start,
 as `nohup` does SIGHUP, stays ignored).  A summary table that cannot be printed is one warning
 line and exit 0: the outputs are complete by then.  Any other exception is a bug and keeps its
@@ -34,11 +36,19 @@ import os
 import sys
 from pathlib import Path
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_CHECK_FAILED = 0, 2, 3, 4
+EXIT_CODES = """exit codes:
+  0    success
+  2    bad input, an unusable --out or a failed write: one line on stderr naming the
+       file and the field; nothing written
+  3    the simulation diverged (the time is printed); nothing written
+  4    --check: an expect: bound failed (one line on stderr per failed bound); outputs written
+  130, 143, 129  interrupted by SIGINT, SIGTERM, SIGHUP; nothing written"""
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="rrarm-sim", description="Run an rrarm scenario file.")
+    ap = argparse.ArgumentParser(prog="rrarm-sim", description="Run an rrarm scenario file.", epilog=EXIT_CODES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="?", type=Path, help="scenario YAML file")
     # A str, not a Path: Path("") is Path("."), and --out "" must be refused, not read as ".".
     ap.add_argument("--out", help="output folder (default: runs/<scenario name>/); replaced only if an "
@@ -47,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-memory", type=float, metavar="MB",
                     help="memory budget for the stored samples (default: rrarm.sim.limits.MAX_MEMORY_MB)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--check", action="store_true", help="exit 4 when an expect: bound of the scenario fails "
+                                                        "(one line on stderr per failed bound)")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif, the arm moving "
                                                           "(at most 200 frames; rrarm.analysis.animation)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -113,7 +125,7 @@ def _main(argv, state: dict) -> int:
 def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
     from rrarm.cli.interrupts import signals_deferred
     from rrarm.cli.outdir import OutDirError, Stage, write_marker
-    from rrarm.analysis.report import summary, write_outputs
+    from rrarm.analysis.report import failed_expectations, summary, write_outputs
     from rrarm.scenario.runner import run_scenario
     from rrarm.sim.simulate import SimulationDiverged
     stage = None
@@ -138,6 +150,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
                 write_animations(results, stage.run)
             write_marker(stage.run, scenario.name)
             text, failure = _render(summary, scenario, report)
+            failed = failed_expectations(report, args.scenario) if args.check else []
             stage.install(shown)             # the last step that changes any file
         except (OutDirError, OSError) as exc:
             print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
@@ -146,7 +159,9 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
         if stage is not None:
             stage.discard()
     _print(text, failure, shown)
-    return EXIT_OK
+    for line in failed:
+        print(line, file=sys.stderr)
+    return EXIT_CHECK_FAILED if failed else EXIT_OK
 
 
 def _render(summary, scenario, report) -> tuple:

@@ -125,4 +125,4 @@ Vector = list[Number]                                        # one entry per joi
 
 class Spec(BaseModel):
     # NaN and +-inf are bad input everywhere in a scenario; unknown keys are errors.
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
