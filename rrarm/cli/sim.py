@@ -61,7 +61,8 @@ def _parser() -> argparse.ArgumentParser:
                                                         "(one line on stderr per failed bound)")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif, the arm moving "
                                                           "(at most 200 frames; rrarm.analysis.animation)")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--no-progress", action="store_true", help="no live progress display (bar, spinner); "
+                                                                "the one-line messages stay")
     ap.add_argument("--schema", action="store_true", help="print the scenario JSON Schema and exit")
     return ap
 
@@ -139,7 +140,11 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         try:
-            results = run_scenario(scenario, progress=not args.no_progress and sys.stderr.isatty())
+            from rrarm.model import progress
+            # --no-progress: no live display anywhere (the run's bar, a compile's spinner); the
+            # lines that say what happens (a first compile's) stay, terminal or not.
+            with progress.disabled(args.no_progress):
+                results = run_scenario(scenario, progress=progress.live(sys.stderr))
         except SimulationDiverged as exc:
             print(f"error: {args.scenario}: {exc}", file=sys.stderr)
             return EXIT_DIVERGED

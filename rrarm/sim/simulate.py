@@ -247,11 +247,13 @@ class _progress:
     def __enter__(self):
         if not self.show:
             return lambda n: None
+        from rich.console import Console
         from rich.markup import escape
         from rich.progress import BarColumn, Progress, TimeRemainingColumn, TextColumn
-        # The name comes from the scenario file: text, never markup.
+        # The name comes from the scenario file: text, never markup.  On stderr, beside the other
+        # messages (on stdout it would leave an empty line in a redirected summary).
         self.bar = Progress(TextColumn(f"[bold]{escape(self.name)}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                            TimeRemainingColumn(), transient=True)
+                            TimeRemainingColumn(), transient=True, console=Console(stderr=True))
         self.bar.__enter__()
         task = self.bar.add_task(self.name, total=self.total)
         return lambda n: self.bar.advance(task, n)
