@@ -21,6 +21,7 @@ from rrarm.analysis.comparison import compare, paper_claims  # noqa: F401
 from rrarm.analysis.parameters import (  # noqa: F401
     FRICTION_NAMES, THETA_HAT, _parameters_at, arm_of, base_error_history, base_labels, base_matrix, base_names,
     base_of, theta_hat_of, theta_names, true_theta)
+from rrarm.analysis.run_robot import axes_of
 from rrarm.analysis.samples import integral, plain_json, time_eps
 from rrarm.analysis.steps import step_response, switch_times_of, time_to_stay_within  # noqa: F401
 from rrarm.analysis.tables import comparison_rows, format_table, rich_table  # noqa: F401
@@ -51,7 +52,7 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
             tol: float = 0.02, min_step: float = 1e-6) -> dict:
     """The performance numbers of a run, as plain JSON.
 
-    ``joints`` (one dict per joint i):
+    ``joints`` (one dict per joint i; not a plant's padding axis, rrarm.analysis.run_robot.axes_of):
         iae = int |e_i| dt,  ise = int e_i^2 dt,  rms_e = sqrt(ise / T),
         max_abs_e = max_k |e_i(t_k)|,
         max_abs_e_settled = max |e_i(t_k)| over t_k >= t_0 + settle_window
@@ -82,7 +83,9 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
     already has the new parameters) and at its last sample before T_{k+1} (``parameters_end``),
     each as {'theta': ..., 'base_parameters': ...}.
     """
-    t, e, edot, tau = result.t, result.e, result.edot, result.tau
+    # The joints a plant has (not the mass-spring's padding axis: rrarm.analysis.run_robot.axes_of).
+    shown = axes_of(result)
+    t, e, edot, tau = result.t, result.e[:, shown], result.edot[:, shown], result.tau[:, shown]
     t0, t1 = float(t[0]), float(t[-1])
     if settle_window is None:
         settle_window = 0.1 * (t1 - t0)
@@ -106,7 +109,7 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
                 continue
             k = bisect.bisect_right(all_switches, ts + eps)
             t_next = all_switches[k] if k < len(all_switches) else math.inf
-            steps.append({"joint": j, **step_response(t, result.q[:, j], result.desired["q_d"][:, j], e[:, j],
+            steps.append({"joint": j, **step_response(t, result.q[:, j], result.desired["q_d"][:, j], result.e[:, j],
                                                       ts, t_next, tol=tol, min_step=min_step, eps=eps)})
     out["steps"] = sorted(steps, key=lambda s: (s["time"], s["joint"]))
 

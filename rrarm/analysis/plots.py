@@ -1,4 +1,8 @@
-"""Figures of a run (paper Figs. 2, 5, 6, 10-14).  Every function returns a matplotlib Figure.
+"""Figures of a run (paper Figs. 2, 4-6, 10-14).  Every function returns a matplotlib Figure.
+Joint space here; the estimates in rrarm.analysis.estimate_plots, task space and force in
+rrarm.analysis.task_plots.  Every axis has a unit; a plant's padding axis (the mass-spring's second)
+is left out; long periodic runs add zoomed windows and comparisons zoom into what they compare
+(rrarm.analysis.windows).
 
 The figures are built with matplotlib's object API (``matplotlib.figure.Figure``), not pyplot:
 no backend is selected, nothing is registered with a GUI, nothing is ever shown, and saving a
@@ -8,181 +12,129 @@ displays inline in Jupyter.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from rrarm.analysis.decimate import envelope
-from rrarm.analysis.metrics import arm_of, base_labels, base_of, theta_hat_of, theta_names, true_theta
-from rrarm.analysis.run_robot import joint_types_of, unit
+from rrarm.analysis import windows
+from rrarm.analysis.commands import reference_input
+from rrarm.analysis.estimate_plots import base_parameters, theta_hat  # noqa: F401  (plots.theta_hat, ...)
+from rrarm.analysis.figure_layout import T_LABEL, events, finish, grid, line, title_of
+from rrarm.analysis.figure_layout import zoom as zoom_to
+from rrarm.analysis.metrics import theta_hat_of
+from rrarm.analysis.run_robot import axes_of, joint_types_of, unit
+from rrarm.analysis.task_plots import (  # noqa: F401  (plots.task_path, ...)
+    force_tracking, mass_estimate, singularity_margin, task_errors, task_figures_for, task_path)
 
 DPI = 120
 
 
-def _figure(rows: int, cols: int, title: str, height: float = 2.2, width: float = 5.0):
-    fig = Figure(figsize=(width * cols, height * rows + 0.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
-    fig.suptitle(title)
-    return fig, axes
-
-
-def _events(ax, result) -> None:
-    """Parameter events as vertical dotted lines."""
-    for ev in result.events:
-        ax.axvline(ev.time, color="0.4", linestyle=":", linewidth=1.0)
-
-
-def _finish(axes, result, ylabels, cols: int = 1) -> None:
-    for ax, label in zip(axes, ylabels):
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        _events(ax, result)
-    for ax in axes[-cols:]:
-        ax.set_xlabel("t (s)")
-
-
-def _title(result, what: str) -> str:
-    return f"{what} — {result.name}" if result.name else what
-
-
 def tracking_errors(result) -> Figure:
     """e_i and edot_i against t, one row per joint (paper Figs. 2, 6, 11); rad or m by joint type."""
-    n = result.q.shape[1]
-    fig, axes = _figure(n, 2, _title(result, "Tracking errors"))
+    shown = axes_of(result)
+    fig, axes = grid(len(shown), 2, title_of(result, "Tracking errors"))
     e, edot = result.e, result.edot
     labels = []
-    for i in range(n):
-        axes[2 * i].plot(*envelope(result.t, e[:, i]), linewidth=1.0)
-        axes[2 * i + 1].plot(*envelope(result.t, edot[:, i]), linewidth=1.0)
+    for row, i in enumerate(shown):
+        line(axes[2 * row], result.t, e[:, i], linewidth=1.0)
+        line(axes[2 * row + 1], result.t, edot[:, i], linewidth=1.0)
         j = i + 1
         labels += [f"e{j} = q{j} - q_d{j} ({unit(result, i)})", f"edot{j} ({unit(result, i, 'qd')})"]
-    _finish(axes, result, labels, cols=2)
+    finish(axes, result, labels, cols=2)
     return fig
 
 
 def _joints_title(result, revolute: str, mixed: str) -> str:
-    return _title(result, revolute if set(joint_types_of(result)) == {"revolute"} else mixed)
+    kinds = {joint_types_of(result)[i] for i in axes_of(result)}
+    return title_of(result, revolute if kinds == {"revolute"} else mixed)
 
 
 def joint_angles(result) -> Figure:
-    """q_i against the desired q_d,i, one panel per joint."""
-    n = result.q.shape[1]
-    fig, axes = _figure(n, 1, _joints_title(result, "Joint angles", "Joint positions"), width=8.0)
-    for i, ax in enumerate(axes):
-        ax.plot(*envelope(result.t, result.desired["q_d"][:, i]), "k--", linewidth=1.0, label=f"q_d{i + 1}")
-        ax.plot(*envelope(result.t, result.q[:, i]), linewidth=1.2, label=f"q{i + 1}")
-        ax.legend(loc="upper right", fontsize="small")
-    _finish(axes, result, [f"q{i + 1} ({unit(result, i)})" for i in range(n)])
+    """q_i against the desired q_d,i, one row per joint; a long periodic run adds its first and last
+    periods beside the whole run (rrarm.analysis.windows), where q and q_d can be told apart."""
+    shown = axes_of(result)
+    zooms = windows.periodic_windows(result)
+    cols = 1 + len(zooms)
+    fig, axes = grid(len(shown), cols, _joints_title(result, "Joint angles", "Joint positions"),
+                     width=8.0 if cols == 1 else 5.0, sharex=False)
+    q_d = result.desired["q_d"]
+    for row, i in enumerate(shown):
+        for col, window in enumerate([None, *zooms]):
+            ax = axes[row * cols + col]
+            if np.isfinite(q_d[:, i]).any():          # a force law that knows no k_e has no q_d
+                line(ax, result.t, q_d[:, i], "k--", linewidth=1.0, label=f"q_d{i + 1}")
+            line(ax, result.t, result.q[:, i], linewidth=1.2, label=f"q{i + 1}")
+            if window is not None:
+                zoom_to(ax, [(result.t, q_d[:, i]), (result.t, result.q[:, i])], window)
+            if row == 0 and zooms:
+                ax.set_title("whole run" if window is None else
+                             f"{'first' if col == 1 else 'last'} {windows.ZOOM_PERIODS} periods, {windows.label(window)}",
+                             fontsize="small")
+            if col == 0:
+                ax.legend(loc="upper right", fontsize="small")
+    finish(axes, result, [f"q{i + 1} ({unit(result, i)})" for i in shown for _ in range(cols)], cols=cols)
     return fig
 
 
 def torques(result) -> Figure:
     """Applied joint torques tau_i (a force, in N, at a prismatic joint), one panel per joint."""
-    n = result.q.shape[1]
-    fig, axes = _figure(n, 1, _joints_title(result, "Joint torques", "Joint torques and forces"), width=8.0)
-    for i, ax in enumerate(axes):
-        ax.plot(*envelope(result.t, result.tau[:, i]), linewidth=1.0)
-    _finish(axes, result, [f"tau{i + 1} ({unit(result, i, 'tau')})" for i in range(n)])
+    shown = axes_of(result)
+    fig, axes = grid(len(shown), 1, _joints_title(result, "Joint torques", "Joint torques and forces"), width=8.0)
+    for ax, i in zip(axes, shown):
+        line(ax, result.t, result.tau[:, i], linewidth=1.0)
+    finish(axes, result, [f"tau{i + 1} ({unit(result, i, 'tau')})" for i in shown])
     return fig
 
 
-def _estimate_grid(result, est: np.ndarray, true: np.ndarray | None, labels: list[str], title: str) -> Figure:
-    n = est.shape[1]
-    cols = 3 if n > 4 else 1
-    rows = math.ceil(n / cols)
-    fig, axes = _figure(rows, cols, title, height=1.9, width=4.2 if cols > 1 else 8.0)
-    for k, ax in enumerate(axes):
-        if k >= n:
-            ax.set_visible(False)
-            continue
-        line, = ax.plot(*envelope(result.t, est[:, k]), linewidth=1.2, label="estimate")
-        if true is not None:
-            ax.plot(*envelope(result.t, true[:, k]), "--", color=line.get_color(), alpha=0.7, linewidth=1.0, label="true")
-        ax.set_title(labels[k], fontsize="small")
-        ax.grid(True, alpha=0.3)
-        _events(ax, result)
-    visible = [ax for k, ax in enumerate(axes) if k < n]
-    for ax in visible[-cols:]:
-        ax.set_xlabel("t (s)")
-        ax.xaxis.set_tick_params(labelbottom=True)
-    visible[0].legend(loc="best", fontsize="x-small")
+def reference_inputs(result) -> Figure:
+    """The commands r_i into the reference model (paper Fig. 4) and, beside them, the model's
+    output y_m,i = q_d,i that the controller tracks.  r drives W_m(s) = b_m / (s^2 + a_m1 s + a_m0),
+    so it is in the joint's unit per s^2 (rad/s^2; eq. 24: r = 12.5 commands 0.5 rad)."""
+    r = reference_input(result)
+    if r is None:
+        raise ValueError(f"run {result.name!r} has no reference-model input r (its reference is not a pulse train)")
+    shown = axes_of(result)
+    fig, axes = grid(len(shown), 2, title_of(result, "Reference-model inputs r and outputs q_d"))
+    labels = []
+    for row, i in enumerate(shown):
+        line(axes[2 * row], result.t, r[:, i], color="C2", linewidth=1.2)
+        line(axes[2 * row + 1], result.t, result.desired["q_d"][:, i], "k--", linewidth=1.0)
+        labels += [f"r{i + 1} ({unit(result, i, 'qdd')})", f"q_d{i + 1} = y_m{i + 1} ({unit(result, i)})"]
+    finish(axes, result, labels, cols=2)
     return fig
 
 
-def _require_theta_hat(result) -> np.ndarray:
-    hat = theta_hat_of(result)
-    if hat is None:
-        raise ValueError(f"run {result.name!r} has no theta_hat states (controller states: {result.xc_names})")
-    return hat
-
-
-def theta_hat(result) -> Figure:
-    """The estimates theta_hat_1..9 (or ..11) of eq. 22 against time (paper Figs. 5, 10); the true
-    values of the plant, changing at events, dashed."""
-    hat = _require_theta_hat(result)
-    true = true_theta(result, hat.shape[1])
-    robot, _ = arm_of(result)
-    names = theta_names(hat.shape[1], robot) if true is not None or robot is None else \
-        [f"theta{k + 1}" for k in range(hat.shape[1])]
-    labels = [f"{n} ({'hat' if true is None else 'hat / true'})" for n in names]
-    paper = robot is None or robot.manifest.get("theta_kind") == "paper"     # rr's theta is eq. 22
-    return _estimate_grid(result, hat, true, labels,
-                          _title(result, "Parameter estimates theta_hat" + (" (eq. 22)" if paper else "")))
-
-
-def base_parameters(result) -> Figure:
-    """The base combinations of theta_hat (the identifiable parameters) against their true values,
-    dashed, which change at events."""
-    hat = _require_theta_hat(result)
-    true = true_theta(result, hat.shape[1])
-    robot, params = arm_of(result)       # the run's robot: its base combinations at its geometry
-    return _estimate_grid(result, base_of(hat, robot, params), None if true is None else base_of(true, robot, params),
-                          base_labels(hat.shape[1], robot), _title(result, "Base parameters"))
-
-
-def _zoom_ylim(ax, curves, lo: float, hi: float) -> None:
-    vals = [y[(t >= lo) & (t <= hi)] for t, y in curves]
-    vals = np.concatenate([v for v in vals if v.size]) if any(v.size for v in vals) else np.array([])
-    if vals.size:
-        a, b = float(vals.min()), float(vals.max())
-        pad = 0.05 * (b - a) if b > a else max(abs(a), 1e-6) * 0.05
-        ax.set_ylim(a - pad, b + pad)
-
-
-def compare_q1(results: dict, zoom=(195.0, 230.0), joint: int = 0) -> Figure:
-    """q_j and e_j of several runs overlaid, the whole run and zoomed into ``zoom`` (paper Figs. 12-14);
-    q_d,j of the first run dashed black."""
+def compare_q1(results: dict, zoom=None, joint: int = 0) -> Figure:
+    """q_j and e_j of several runs overlaid, the whole run and zoomed (paper Figs. 12-14) into the
+    window ``zoom`` (default rrarm.analysis.windows.comparison_window: the compared switches, a
+    payload event, or the end of the run, always inside it); q_d,j of the first run dashed black."""
     if not results:
         raise ValueError("compare_q1 needs at least one run")
     j = joint + 1
+    first = next(iter(results.values()))
+    window = windows.comparison_window(results) if zoom is None else windows.inside(zoom, first)
     fig = Figure(figsize=(12, 7), layout="constrained")
     axes = fig.subplots(2, 2)
     fig.suptitle(f"Joint {j}: " + ", ".join(results))
-    first = next(iter(results.values()))
-    q_curves, e_curves = [(first.t, first.desired["q_d"][:, joint])], []
+    q_curves = [(first.t, first.desired["q_d"][:, joint])] + [(r.t, r.q[:, joint]) for r in results.values()]
+    e_curves = [(r.t, r.e[:, joint]) for r in results.values()]
+    u = unit(first, joint)
     for col, zoomed in enumerate((False, True)):
         ax_q, ax_e = axes[0, col], axes[1, col]
-        ax_q.plot(*envelope(first.t, first.desired["q_d"][:, joint]), "k--", linewidth=1.0, label=f"q_d{j}")
+        line(ax_q, first.t, first.desired["q_d"][:, joint], "k--", linewidth=1.0, label=f"q_d{j}")
         for name, r in results.items():
-            ax_q.plot(*envelope(r.t, r.q[:, joint]), linewidth=1.2, label=name)
-            ax_e.plot(*envelope(r.t, r.e[:, joint]), linewidth=1.2, label=name)
-            if not zoomed:
-                q_curves.append((r.t, r.q[:, joint]))
-                e_curves.append((r.t, r.e[:, joint]))
-        u = unit(first, joint)
+            line(ax_q, r.t, r.q[:, joint], linewidth=1.2, label=name)
+            line(ax_e, r.t, r.e[:, joint], linewidth=1.2, label=name)
         for ax, label in ((ax_q, f"q{j} ({u})"), (ax_e, f"e{j} ({u})")):
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
-            _events(ax, first)
-        ax_e.set_xlabel("t (s)")
-        if zoomed and zoom is not None:
-            lo, hi = zoom
-            for ax, curves in ((ax_q, q_curves), (ax_e, e_curves)):
-                ax.set_xlim(lo, hi)
-                _zoom_ylim(ax, curves, lo, hi)
-            ax_q.set_title(f"zoom {lo:g}-{hi:g} s", fontsize="small")
+            events(ax, first)
+        ax_e.set_xlabel(T_LABEL)
+        if zoomed:
+            zoom_to(ax_q, q_curves, window)
+            zoom_to(ax_e, e_curves, window)
+            ax_q.set_title(f"zoom {windows.label(window)}", fontsize="small")
         else:
             ax_q.set_title("whole run", fontsize="small")
         ax_q.legend(loc="best", fontsize="small")
@@ -190,10 +142,15 @@ def compare_q1(results: dict, zoom=(195.0, 230.0), joint: int = 0) -> Figure:
 
 
 def figures_for(result) -> dict[str, Figure]:
-    """{file name: Figure} of the figures that apply to this run: tracking errors, joint angles and
-    torques always; theta_hat and base parameters only when the controller has theta_hat states."""
-    figs = {"tracking_errors.png": tracking_errors(result), "joint_angles.png": joint_angles(result),
-            "torques.png": torques(result)}
+    """{file name: Figure} of the figures that apply to this run: joint angles and torques always,
+    tracking errors when the run has a desired q_d; the reference-model inputs of a pulse-driven run; theta_hat and base parameters
+    only when the controller has theta_hat states; the task-space and force figures."""
+    figs = {}
+    if np.isfinite(result.e[:, axes_of(result)]).any():     # not when the run has no q_d (force, k_e unknown)
+        figs["tracking_errors.png"] = tracking_errors(result)
+    figs.update({"joint_angles.png": joint_angles(result), "torques.png": torques(result)})
+    if reference_input(result) is not None:
+        figs["reference_inputs.png"] = reference_inputs(result)
     if theta_hat_of(result) is not None:
         figs["theta_hat.png"] = theta_hat(result)
         figs["base_parameters.png"] = base_parameters(result)
@@ -223,98 +180,3 @@ def _close(fig: Figure) -> None:
     if plt is not None:
         plt.close(fig)          # a no-op for figures pyplot does not manage
     fig.clear()
-
-
-# -- operational-space and force control (paper V.B, V.C) ---------------------------------------
-def task_path(result) -> Figure:
-    """The end-effector path x(t) against the desired path x_d(t) in the plane, with the
-    workspace's singular circles |x| = L1 + L2 and |x| = |L1 - L2| (arm plants) and the start."""
-    x, x_d = result.signals["x"], result.desired["x_d"]
-    fig = Figure(figsize=(6.0, 6.0), layout="constrained")
-    ax = fig.subplots()
-    fig.suptitle(_title(result, "End-effector path"))
-    ax.plot(x_d[:, 0], x_d[:, 1], "k--", linewidth=1.0, label="desired x_d")
-    ax.plot(x[:, 0], x[:, 1], linewidth=1.2, label="x")
-    ax.plot(x[0, 0], x[0, 1], "o", markersize=4, label="start")
-    p = np.asarray(result.p)
-    if p.ndim == 2 and p.shape[1] == 11:
-        L1, L2 = p[0, 2], p[0, 3]
-        phi = np.linspace(0, 2 * np.pi, 361)
-        for r in (L1 + L2, abs(L1 - L2)):
-            ax.plot(r * np.cos(phi), r * np.sin(phi), color="0.6", linewidth=0.8, linestyle=":")
-        pad = 0.15 * max(np.ptp(x_d, axis=0).max(), np.ptp(x, axis=0).max(), 0.1)
-        lo, hi = np.minimum(x.min(0), x_d.min(0)) - pad, np.maximum(x.max(0), x_d.max(0)) + pad
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    return fig
-
-
-def task_errors(result) -> Figure:
-    """Task-space errors x - x_d and y - y_d (m), and |x_e| on a log scale."""
-    x_e = result.x_e
-    fig, axes = _figure(3, 1, _title(result, "Task-space errors"), width=8.0)
-    axes[0].plot(*envelope(result.t, x_e[:, 0]), linewidth=1.0)
-    axes[1].plot(*envelope(result.t, x_e[:, 1]), linewidth=1.0)
-    axes[2].semilogy(result.t, np.maximum(np.linalg.norm(x_e, axis=1), 1e-16), linewidth=1.0)
-    _finish(axes, result, ["x - x_d (m)", "y - y_d (m)", "|x_e| (m)"])
-    return fig
-
-
-def force_tracking(result) -> Figure:
-    """Contact force f_e against the desired f_d (N), and the error f_e - f_d."""
-    fig, axes = _figure(2, 1, _title(result, "Contact force"), width=8.0)
-    axes[0].plot(*envelope(result.t, result.desired["f_d"]), "k--", linewidth=1.0, label="f_d")
-    axes[0].plot(*envelope(result.t, result.signals["f_e"]), linewidth=1.2, label="f_e")
-    axes[0].legend(loc="best", fontsize="small")
-    axes[1].plot(*envelope(result.t, result.force_error), linewidth=1.0)
-    _finish(axes, result, ["force (N)", "f_e - f_d (N)"])
-    return fig
-
-
-def mass_estimate(result) -> Figure:
-    """m_hat against the true mass, or a_hat against m / k_e when the controller knows neither
-    (1-DOF force control of eq. 16)."""
-    ratio = "a_hat" in result.xc_names
-    name = "a_hat" if ratio else "m_hat"
-    fig, axes = _figure(1, 1, _title(result, "Estimate a_hat = (m / k_e)_hat" if ratio else "Mass estimate m_hat"),
-                        width=8.0)
-    axes[0].plot(*envelope(result.t, result.state(name)), linewidth=1.2, label=name)
-    if result.meta.get("plant") == "mass_spring":
-        p = np.asarray(result.p)
-        axes[0].plot(*envelope(result.t, p[:, 0] / p[:, 1] if ratio else p[:, 0]), "--", linewidth=1.0,
-                     label="m / k_e (true)" if ratio else "m (true)")
-    axes[0].legend(loc="best", fontsize="small")
-    _finish(axes, result, ["m / k_e (s^2)" if ratio else "m (kg)"])
-    return fig
-
-
-def singularity_margin(result) -> Figure:
-    """|det J| of the controller's model and the damping mu used near singular configurations."""
-    fig, axes = _figure(2, 1, _title(result, "Distance to singular configurations"), width=8.0)
-    axes[0].plot(*envelope(result.t, np.abs(result.signals["det_J"])), linewidth=1.0)
-    axes[1].plot(*envelope(result.t, np.sqrt(np.maximum(result.signals["mu2"], 0))), linewidth=1.0)
-    _finish(axes, result, ["|det J| (units of the task)", "damping mu"])
-    return fig
-
-
-def task_figures_for(result) -> dict[str, Figure]:
-    """The task-space figures that apply: path and errors (runs with x, x_d), the damping near
-    singularities (det_J), contact force (f_e, f_d), the mass estimate (m_hat)."""
-    figs = {}
-    if result.x_e is not None:
-        figs["task_path.png"] = task_path(result)
-        figs["task_errors.png"] = task_errors(result)
-    if "det_J" in result.signals and "mu2" in result.signals:
-        figs["singularity.png"] = singularity_margin(result)
-    if result.force_error is not None:
-        figs["force.png"] = force_tracking(result)
-    if "m_hat" in result.xc_names:
-        figs["m_hat.png"] = mass_estimate(result)
-    if "a_hat" in result.xc_names:
-        figs["a_hat.png"] = mass_estimate(result)
-    return figs

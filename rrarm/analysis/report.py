@@ -80,10 +80,16 @@ def _figures(results: dict) -> dict:
 
 
 def write_timeseries(results: dict, path: Path) -> None:
-    """timeseries.csv: column t, then the named columns of each run (prefixed `label.` when a
-    scenario compares several controllers on the same time grid)."""
+    """timeseries.csv: column t, the command r1..rn of a pulse-driven run (paper Fig. 4; one set,
+    the compared runs share their reference), then the named columns of each run (prefixed
+    `label.` when a scenario compares several controllers on the same time grid)."""
+    from rrarm.analysis.commands import reference_input
     runs = list(results.items())
     header, data = ["t"], [runs[0][1].t]
+    r = reference_input(runs[0][1])
+    if r is not None:
+        header += [f"r{i + 1}" for i in range(r.shape[1])]
+        data += list(r.T)
     for label, result in runs:
         for name, values in result.columns().items():
             if name == "t":

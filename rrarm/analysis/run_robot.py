@@ -13,8 +13,13 @@ import numpy as np
 
 from rrarm.model.spec_robot import load_cached
 
-UNITS = {"revolute": {"q": "rad", "qd": "rad/s", "tau": "N m"},
-         "prismatic": {"q": "m", "qd": "m/s", "tau": "N"}}
+UNITS = {"revolute": {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m"},
+         "prismatic": {"q": "m", "qd": "m/s", "qdd": "m/s^2", "tau": "N"}}
+PAD = "pad"               # an axis a plant carries only to have two (the mass-spring's second)
+# Task coordinates (the manifest's task.coordinates): the tip position, the planar last link's
+# angle phi, and the pose's orientation error wx, wy, wz -- the vector part of the error
+# quaternion, sin(angle / 2) times the axis, a pure number ("-").
+TASK_UNITS = {"x": "m", "y": "m", "z": "m", "phi": "rad", "wx": "-", "wy": "-", "wz": "-"}
 
 
 def robot_of(result):
@@ -50,8 +55,31 @@ def joint_types_of(result) -> tuple[str, ...]:
 
 
 def unit(result, joint: int, quantity: str = "q") -> str:
-    """The unit of q, qd or tau of a joint (0-based): rad, rad/s, N m or m, m/s, N."""
-    return UNITS[joint_types_of(result)[joint]][quantity]
+    """The unit of q, qd, qdd or tau of a joint (0-based): rad, rad/s, rad/s^2, N m or m, m/s, m/s^2, N."""
+    kind = joint_types_of(result)[joint]
+    return UNITS["prismatic" if kind == PAD else kind][quantity]
+
+
+def axes_of(result) -> list[int]:
+    """The joints (0-based) the figures and metrics show: all but a plant's padding axes."""
+    return [i for i, kind in enumerate(joint_types_of(result)) if kind != PAD]
+
+
+def task_coordinates(result) -> list[tuple[str, str]]:
+    """(name, unit) of each task coordinate of an operational-space or force run: the robot's
+    (manifest task.coordinates), else the tip position x, y (the RR arm's, as the task metrics)."""
+    robot = robot_of(result)
+    task = robot.manifest.get("task") if robot is not None else None
+    names = list(task["coordinates"]) if task and task.get("coordinates") else ["x", "y"]
+    return [(name, TASK_UNITS.get(name, "-")) for name in names]
+
+
+def det_J_unit(result) -> str:
+    """The unit of det J of the task Jacobian: rows of the tip position in m per joint unit,
+    angles and the pose's orientation rows pure numbers, so m^(position rows - prismatic joints)."""
+    position = sum(1 for _, u in task_coordinates(result) if u == "m")
+    power = position - sum(1 for kind in joint_types_of(result) if kind == "prismatic")
+    return "-" if power == 0 else "m" if power == 1 else f"m^{power}" if power > 0 else f"1/m^{-power}"
 
 
 def plant_parameters(result, robot) -> np.ndarray | None:

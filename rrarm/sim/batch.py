@@ -249,7 +249,8 @@ def _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound
     for r in range(N):
         if results[r] is None:
             result = stores[r].result()
-            result.meta.update(reference=loops[r].reference, t_final=float(t_final), output_dt=float(output_dt))
+            result.meta.update(reference=loops[r].reference, plant_model=loops[r].plant, t_final=float(t_final),
+                               output_dt=float(output_dt))
             results[r] = result
     return results
 

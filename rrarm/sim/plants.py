@@ -137,6 +137,9 @@ class MassSpringPlant(JointStates):
     xd0: float = 0.0
     kind = "mass_spring"
     n = 2                            # padded (see above)
+    # What each axis measures, for the figures and metrics: x is a position (m, m/s, a force f in
+    # N), the second axis is the padding and is left out of them.
+    joint_types = ("prismatic", "pad")
 
     def state_names(self) -> list[str]:
         return ["x", "pad", "xd", "pad_d"]

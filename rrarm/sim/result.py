@@ -50,6 +50,8 @@ class SimResult:
             k += size
         extra = {k: named.pop(k) for k in getattr(loop, "extra_signal_names", ())}
         meta = {"dt": loop.dt, "plant": loop.plant.kind, "controller": type(loop.controller).__name__, "n": n}
+        if getattr(loop.plant, "joint_types", None) is not None:      # a plant that is no robot says it itself
+            meta["joint_types"] = tuple(loop.plant.joint_types)
         robot = getattr(loop.plant, "robot", None)
         if robot is not None:
             # The truth's robot (folder as text): the analysis layer's true theta and base parameters.

@@ -102,7 +102,8 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
             advance(k)
     stage.flush(store, output_dt, state_bound, last=True)
     result = store.result()
-    result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
+    # The reference and the plant themselves, for the figures (r of a pulse train, a wall's place).
+    result.meta.update(reference=reference, plant_model=plant, t_final=float(t_final), output_dt=float(output_dt))
     return result
 
 

@@ -158,8 +158,9 @@ def test_figures_have_one_panel_per_joint_and_units_by_joint_type():
 def test_theta_hat_figure_is_labelled_with_the_robots_names():
     hat = np.array(PLANAR3_THETA)
     fig = plots.theta_hat(adaptive_result("planar3", hat))
-    titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
-    assert [s.split(" ")[0] for s in titles] == ["m1", "mx1", "Izz1", "m2", "mx2", "Izz2", "m3", "mx3", "Izz3"]
+    labels = [ax.get_ylabel() for ax in fig.axes if ax.get_visible()]
+    assert labels == [f"{name} ({unit})" for link in (1, 2, 3)
+                      for name, unit in ((f"m{link}", "kg"), (f"mx{link}", "kg m"), (f"Izz{link}", "kg m^2"))]
     assert "eq. 22" not in fig.get_suptitle()
     assert len([ax for ax in plots.base_parameters(adaptive_result("planar3", hat)).axes if ax.get_visible()]) == 6
 

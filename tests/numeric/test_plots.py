@@ -54,7 +54,8 @@ def test_figures_of_an_adaptive_run(tmp_path, adaptive_run):
 def test_figures_for_omits_theta_plots_without_theta_hat(tmp_path, pulse_runs):
     pid = pulse_runs["PID"]
     figs = plots.figures_for(pid)
-    assert sorted(figs) == ["joint_angles.png", "torques.png", "tracking_errors.png"]
+    # PID behind the reference model on pulses: the commands r (paper Fig. 4), no estimates
+    assert sorted(figs) == ["joint_angles.png", "reference_inputs.png", "torques.png", "tracking_errors.png"]
     with pytest.raises(ValueError, match="theta_hat"):
         plots.theta_hat(pid)
     with pytest.raises(ValueError, match="theta_hat"):
