@@ -4,10 +4,13 @@ path, and the simulation time.  A planar arm is drawn in its plane; a spatial on
 'spatial') as a 3-D stick figure (mpl_toolkits.mplot3d, a fixed view), the polyline of its joint
 and link frame origins (SpatialChain.stick).
 
-Frames: at most MAX_FRAMES (200), subsampled evenly over the stored samples (the first and the
-last sample always among them), played at FPS (20 frames/s): a GIF is a picture of the motion, not
+Frames: at most MAX_FRAMES (200), played at FPS (20 frames/s): a GIF is a picture of the motion, not
 a real-time replay, so its length is bounded (<= 10 s) whatever the horizon; the time stamp on
-each frame is the simulation time.  Drawn on an object-API Figure with the Agg canvas, like the
+each frame is the simulation time.  They are spread evenly over the run (the first and the last
+sample among them) when that shows the reference's period in FRAMES_PER_PERIOD frames or more;
+a longer run would be strobed so (200 frames over 400 s is one frame for every 2 s of a 4 s
+sinusoid), and shows instead two windows at that rate, the start and the end of the run
+(frame_plan), the tip's path drawn per window.  The legend sits below the axes, off the path.  Drawn on an object-API Figure with the Agg canvas, like the
 PNG figures (no backend is selected, nothing is shown), by blitting (see write_animation), and
 written by Pillow (a matplotlib dependency) with one palette for all frames: a few ms per frame,
 about a second for a full GIF.
@@ -26,6 +29,33 @@ from rrarm.analysis.run_robot import plant_parameters, robot_of
 MAX_FRAMES = 200
 FPS = 20
 SIZE_IN, DPI = 4.5, 80          # 360 x 360 px: legible, and small enough to keep a frame ~10 ms
+
+
+FRAMES_PER_PERIOD = 16
+
+
+def frame_plan(t, period: float | None, max_frames: int = MAX_FRAMES) -> tuple[np.ndarray, np.ndarray]:
+    """(idx, starts): the sample index of every frame, and for every frame the first frame of its
+    window (the tip's path is drawn from there).  Evenly spread over the run (frame_indices) when
+    that gives the period FRAMES_PER_PERIOD frames; otherwise max_frames / 2 frames at that rate
+    from the start and as many up to the end."""
+    n = len(t)
+    even = frame_indices(n, max_frames)
+    if period is None or n < 2 or len(even) < 2:
+        return even, np.zeros(len(even), int)
+    dt = (float(t[-1]) - float(t[0])) / (n - 1)
+    step = max(1, int(period / FRAMES_PER_PERIOD / dt))          # samples between frames
+    if (n - 1) / (len(even) - 1) <= step:
+        return even, np.zeros(len(even), int)
+    half = max_frames // 2
+    idx = np.concatenate([np.arange(half) * step, (n - 1) - np.arange(half)[::-1] * step])
+    return idx, np.repeat([0, half], half)
+
+
+def _windows_text(t, idx, starts) -> str:
+    """'t = a-b s' of each window of the frames."""
+    parts = [(t[idx[k]], t[idx[(np.flatnonzero(starts == k)[-1])]]) for k in np.unique(starts)]
+    return "t = " + " and ".join(f"{a:.4g}-{b:.4g} s" for a, b in parts)
 
 
 def frame_indices(n_samples: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -57,24 +87,33 @@ def _desired_tip_path(result, chain: Chain) -> np.ndarray | None:
 def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps: int = FPS) -> Path:
     """Write the GIF of ``result`` to ``path``; ``robot`` defaults to robot_of(result).
     ValueError when the run has no arm to draw."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
     robot = robot_of(result) if robot is None else robot
     if robot is None:
         raise ValueError(f"run {result.name!r}: plant {result.meta.get('plant')!r} is not an arm; nothing to animate")
+    from rrarm.analysis.windows import period_of
     chain = chain_of(result, robot)
-    idx = frame_indices(len(result.t), max_frames)
-    if isinstance(chain, SpatialChain):
-        fig, canvas, render, _ = spatial_figure(result, robot, chain, idx)
-        return _save(fig, render, idx, path, fps)
+    idx, starts = frame_plan(np.asarray(result.t), period_of(result, longest=False), max_frames)
+    make = spatial_figure if isinstance(chain, SpatialChain) else planar_figure
+    fig, _, render, _ = make(result, robot, chain, idx, starts)
+    return _save(fig, render, idx, path, fps)
+
+
+def planar_figure(result, robot, chain: Chain, idx, starts=None):
+    """(fig, canvas, render, artists) of a planar run's stick figure in its plane, as
+    spatial_figure; artists["axes"] the axes, artists["legend"] the legend below them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+    starts = np.zeros(len(idx), int) if starts is None else np.asarray(starts)
+    t = np.asarray(result.t)
     origins, tips = chain.points(np.asarray(result.q)[idx])
     desired = _desired_tip_path(result, chain)
 
     fig = Figure(figsize=(SIZE_IN, SIZE_IN), dpi=DPI)
     # Fixed margins rather than a layout engine: the layout would be re-solved at every frame.
-    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.91)
+    # The bottom one holds the legend, below the axes: inside, it covered the tip's path.
+    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.2, top=0.88)
     ax = fig.subplots()
-    ax.set_title(f"{result.name or 'run'} ({robot.name})", fontsize="medium")
+    ax.set_title(f"{result.name or 'run'} ({robot.name})\n{_windows_text(t, idx, starts)}", fontsize="small")
     _frame_limits(ax, origins, tips, desired)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
@@ -89,7 +128,7 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
     joints, = ax.plot([], [], "o", color="k", markersize=5, zorder=5)
     ax.plot([0.0], [0.0], "s", color="k", markersize=8, zorder=5)           # the base
     stamp = ax.text(0.03, 0.95, "", transform=ax.transAxes, va="top", family="monospace")
-    ax.legend(loc="lower right", fontsize="x-small")
+    legend = fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize="x-small", frameon=False)
 
     for artist in (trace, *links, *slides, joints, stamp):
         artist.set_animated(True)         # left out of the background, drawn per frame below
@@ -101,7 +140,6 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     size = canvas.get_width_height()
-    t = np.asarray(result.t)
 
     def render(f: int, k: int, upto: int):
         o, tp = origins[f], tips[f]
@@ -110,21 +148,21 @@ def write_animation(result, path, robot=None, max_frames: int = MAX_FRAMES, fps:
             links[i].set_data([o[i, 0], tp[i, 0]], [o[i, 1], tp[i, 1]])
             slides[i].set_data([prev[i, 0], o[i, 0]], [prev[i, 1], o[i, 1]])
         joints.set_data(np.r_[prev[:, 0], tp[-1, 0]], np.r_[prev[:, 1], tp[-1, 1]])
-        trace.set_data(tips[:upto, -1, 0], tips[:upto, -1, 1])
+        trace.set_data(tips[starts[f]:upto, -1, 0], tips[starts[f]:upto, -1, 1])
         stamp.set_text(f"t = {t[k]:7.3f} s")
         canvas.restore_region(background)
         for artist in (trace, *links, *slides, joints, stamp):
             ax.draw_artist(artist)
         return Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
 
-    return _save(fig, render, idx, path, fps)
+    return fig, canvas, render, {"axes": ax, "legend": legend, "trace": trace}
 
 
 def _save(fig, render, idx, path, fps) -> Path:
     """The GIF of the frames render(f, k, upto) -> RGB image."""
     from PIL import Image
-    # One palette for every frame, from a frame with the whole tip path drawn (so it holds every
-    # colour of the figure): an adaptive palette per frame flickers and costs 10x the time.
+    # One palette for every frame, from a frame with a whole window's tip path drawn (so it holds
+    # every colour of the figure): an adaptive palette per frame flickers and costs 10x the time.
     palette = render(len(idx) - 1, idx[-1], len(idx)).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
     frames = [render(f, k, f + 1).quantize(palette=palette, dither=Image.Dither.NONE) for f, k in enumerate(idx)]
     path = Path(path)
@@ -134,10 +172,12 @@ def _save(fig, render, idx, path, fps) -> Path:
     return path
 
 
-def spatial_figure(result, robot, chain: SpatialChain, idx):
+def spatial_figure(result, robot, chain: SpatialChain, idx, starts=None):
     """(fig, canvas, render, artists) of a spatial run's 3-D stick figure: render(f, k, upto) draws
-    frame f (sample k, the tip's path up to frame upto) and returns the RGB image; artists["chain"]
-    is the Line3D of the polyline SpatialChain.stick, artists["joints"] its joint frame origins."""
+    frame f (sample k, the tip's path from the start of its window, starts[f], up to frame upto)
+    and returns the RGB image; artists["chain"] is the Line3D of the polyline SpatialChain.stick,
+    artists["joints"] its joint frame origins."""
+    starts = np.zeros(len(idx), int) if starts is None else np.asarray(starts)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
@@ -147,9 +187,10 @@ def spatial_figure(result, robot, chain: SpatialChain, idx):
     if x_d is None and "q_d" in desired and np.isfinite(desired["q_d"]).all():
         x_d = chain.stick(np.asarray(desired["q_d"], float))[:, -1]
     fig = Figure(figsize=(SIZE_IN, SIZE_IN), dpi=DPI)
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.92)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.1, top=0.9)
     ax = fig.add_subplot(projection="3d")
-    ax.set_title(f"{result.name or 'run'} ({robot.name})", fontsize="medium")
+    t = np.asarray(result.t)
+    ax.set_title(f"{result.name or 'run'} ({robot.name})\n{_windows_text(t, idx, starts)}", fontsize="small")
     pts = np.concatenate([stick.reshape(-1, 3)] + ([x_d] if x_d is not None else []))
     center = (pts.min(axis=0) + pts.max(axis=0)) / 2
     half = max(float((pts.max(axis=0) - pts.min(axis=0)).max()) / 2, 0.05) * 1.08
@@ -165,7 +206,7 @@ def spatial_figure(result, robot, chain: SpatialChain, idx):
     joints, = ax.plot([], [], [], "o", color="k", markersize=4)
     ax.plot([0.0], [0.0], [0.0], "s", color="k", markersize=7)                   # the base
     stamp = ax.text2D(0.03, 0.95, "", transform=ax.transAxes, va="top", family="monospace")
-    ax.legend(loc="lower right", fontsize="x-small")
+    legend = fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize="x-small", frameon=False)
     moving = (trace, line, joints, stamp)
     for artist in moving:
         artist.set_animated(True)
@@ -173,20 +214,20 @@ def spatial_figure(result, robot, chain: SpatialChain, idx):
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     size = canvas.get_width_height()
-    t = np.asarray(result.t)
 
     def render(f: int, k: int, upto: int):
         P = stick[f]
         line.set_data_3d(P[:, 0], P[:, 1], P[:, 2])
         joints.set_data_3d(P[1::2, 0], P[1::2, 1], P[1::2, 2])
-        trace.set_data_3d(stick[:upto, -1, 0], stick[:upto, -1, 1], stick[:upto, -1, 2])
+        since = starts[f]
+        trace.set_data_3d(stick[since:upto, -1, 0], stick[since:upto, -1, 1], stick[since:upto, -1, 2])
         stamp.set_text(f"t = {t[k]:7.3f} s")
         canvas.restore_region(background)
         for artist in moving:
             ax.draw_artist(artist)
         return Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
 
-    return fig, canvas, render, {"chain": line, "joints": joints, "trace": trace, "axes": ax}
+    return fig, canvas, render, {"chain": line, "joints": joints, "trace": trace, "axes": ax, "legend": legend}
 
 
 def _frame_limits(ax, origins, tips, desired) -> None:

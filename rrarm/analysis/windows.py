@@ -16,13 +16,13 @@ LONG_RUN_PERIODS = 20
 ZOOM_PERIODS = 3
 
 
-def period_of(result) -> float | None:
-    """The longest time scale of the run's reference (a sinusoid's, circle's or pulse train's
-    period; rrarm.sim.limits reads the same time_scales), or None when it has none."""
+def period_of(result, longest: bool = True) -> float | None:
+    """The longest (or shortest) time scale of the run's reference -- a sinusoid's, circle's or
+    pulse train's period; rrarm.sim.limits reads the same time_scales -- or None without one."""
     reference = (getattr(result, "meta", None) or {}).get("reference")
     scales = reference.time_scales() if hasattr(reference, "time_scales") else ()
     periods = [float(seconds) for _, seconds, _ in scales if seconds > 0]
-    return max(periods) if periods else None
+    return (max(periods) if longest else min(periods)) if periods else None
 
 
 def _clip(lo: float, hi: float, t0: float, t1: float) -> tuple[float, float]:

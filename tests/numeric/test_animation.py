@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 import rrarm
-from rrarm.analysis.animation import MAX_FRAMES, frame_indices, robot_of, write_animation
+from rrarm.analysis.animation import MAX_FRAMES, frame_indices, frame_plan, robot_of, write_animation
 from rrarm.analysis.kinematics import Chain
 
 GIF_MAGIC = b"GIF89a"
@@ -126,3 +126,37 @@ def test_robot_of_reads_meta_and_falls_back_to_rr_for_arm_plants():
     assert robot_of(SimpleNamespace(q=q, meta={"plant": "rr_arm", "robot": "planar3"})) is None   # n mismatch
     with pytest.raises(ValueError, match="not an arm"):
         write_animation(SimpleNamespace(name="lin", t=np.zeros(3), q=q, meta={"plant": "linear"}), "/nonexistent.gif")
+
+
+# -- frame rate against the motion, and the legend off the path ---------------------------------------
+def test_a_long_periodic_run_is_not_strobed():
+    t = np.arange(40001) * 0.01                      # 400 s, the paper's horizon
+    period = 4.0                                     # eq. 23's faster sinusoid
+    idx, starts = frame_plan(t, period)
+    assert len(idx) <= MAX_FRAMES and idx[0] == 0 and idx[-1] == 40000
+    assert np.all(np.diff(idx) > 0)
+    inside = np.diff(idx)[np.diff(starts) == 0]      # frame spacing within a window
+    assert np.all(inside * 0.01 <= period / 16 + 1e-12)
+    # Broken variant, the frames spread evenly: 2 s apart, half the period -- a strobe.
+    assert np.diff(frame_indices(40001))[0] * 0.01 > period / 4
+
+
+def test_a_run_short_against_its_period_keeps_evenly_spread_frames():
+    t = np.arange(1001) * 0.01                       # 10 s of a 4 s period: 200 frames are 0.05 s apart
+    idx, starts = frame_plan(t, 4.0)
+    assert list(idx) == list(frame_indices(1001)) and not starts.any()
+    assert list(frame_plan(t, None)[0]) == list(frame_indices(1001))
+
+
+@pytest.mark.parametrize("n, robot", [(2, "rr"), (3, "planar3")])
+def test_the_legend_is_below_the_axes_not_over_the_path(n, robot):
+    from rrarm.analysis.animation import chain_of, planar_figure
+    run = _run(n, robot)
+    R = rrarm.Robot.load(robot)
+    idx = frame_indices(len(run.t))
+    fig, canvas, render, artists = planar_figure(run, R, chain_of(run, R), idx)
+    render(len(idx) - 1, idx[-1], len(idx))
+    renderer = canvas.get_renderer()
+    legend = artists["legend"].get_window_extent(renderer)
+    axes = artists["axes"].get_window_extent(renderer)
+    assert legend.y1 <= axes.y0                      # display coordinates: y up
