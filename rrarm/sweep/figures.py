@@ -1,6 +1,7 @@
 """Summary figures of a sweep (matplotlib, Agg): the metrics' distributions per controller (box
 plots), a heat map of the first metric over a 2-D grid, and the trajectories of the worst run --
-re-simulated here in the parent, since the workers send back metrics only."""
+re-simulated here in the parent, since the workers send back metrics only.  Metrics and inputs are
+named in words with their units (rrarm.sweep.metric_words), not by their paths."""
 from __future__ import annotations
 
 import math
@@ -10,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from rrarm.sweep.folder import atomic_write
+from rrarm.sweep.metric_words import describe_input, describe_metric
 from rrarm.sweep.table import worst
 
 
@@ -19,6 +21,15 @@ def _heat(plan) -> bool:
 
 def figure_names(plan) -> list:
     return ["distributions.png", *(["heatmap.png"] if _heat(plan) else []), "worst_run.png"]
+
+
+def joint_types(plan) -> tuple:
+    """The joint types of the sweep's robot (for the units of joint metrics)."""
+    from rrarm.scenario.schema import parse_scenario
+    try:
+        return tuple(parse_scenario(plan.runs[0].scenario, str(plan.base_path)).robot_model().joint_types)
+    except Exception:        # noqa: BLE001 -- a figure's units are not worth a failed sweep
+        return ()
 
 
 def _pyplot():
@@ -35,11 +46,14 @@ def distributions(plan, table):
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.6 * rows), squeeze=False)
     ok = table[table["status"] == "ok"]
+    kinds = joint_types(plan)
     for ax, metric in zip(axes.flat, plan.metrics):
         data = [ok.loc[ok["controller"] == c, metric].dropna().to_numpy() for c in plan.controllers]
         shown = [d if len(d) else np.array([np.nan]) for d in data]
         ax.boxplot(shown, tick_labels=list(plan.controllers), showfliers=True)
-        ax.set_title(metric, fontsize=9)
+        words, unit = describe_metric(metric, kinds)
+        ax.set_title(words, fontsize=9)
+        ax.set_ylabel(f"({unit})", fontsize=9)
         ax.grid(True, alpha=0.3)
         if all(len(d) and np.nanmin(d) > 0 for d in data) and max(np.nanmax(d) for d in data) > 20 * min(
                 np.nanmin(d) for d in data):
@@ -55,6 +69,9 @@ def heatmap(plan, table):
     plt = _pyplot()
     (xa, xs), (ya, ys) = plan.axes[1], plan.axes[0]
     metric = plan.metrics[0]
+    kinds = joint_types(plan)
+    words, unit = describe_metric(metric, kinds)
+    (xw, xu), (yw, yu) = describe_input(xa, kinds), describe_input(ya, kinds)
     fig, axes = plt.subplots(1, len(plan.controllers), figsize=(5 * len(plan.controllers), 4), squeeze=False)
     for ax, label in zip(axes.flat, plan.controllers):
         part = table[table["controller"] == label]
@@ -63,10 +80,10 @@ def heatmap(plan, table):
         im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
         ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs], fontsize=8)
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=8)
-        ax.set_xlabel(xa)
-        ax.set_ylabel(ya)
-        ax.set_title(f"{label}: {metric} (blank: not ok)", fontsize=9)
-        fig.colorbar(im, ax=ax)
+        ax.set_xlabel(f"{xw} ({xu})")
+        ax.set_ylabel(f"{yw} ({yu})")
+        ax.set_title(f"{label}: {words} (blank: run not ok)", fontsize=9)
+        fig.colorbar(im, ax=ax, label=f"{words} ({unit})")
     fig.tight_layout()
     return fig
 
@@ -81,22 +98,27 @@ def worst_run(plan, table):
     from rrarm.scenario.schema import parse_scenario
     run = plan.runs[int(row["run"])]
     result = simulate(parse_scenario(run.scenario, str(plan.base_path)))
+    from rrarm.analysis.figure_layout import T_LABEL
+    from rrarm.analysis.run_robot import unit
     plt = _pyplot()
     n = result.q.shape[1]
     fig, axes = plt.subplots(2, n, figsize=(5 * n, 6), squeeze=False, sharex=True)
     for i in range(n):
         axes[0, i].plot(result.t, result.q[:, i], label=f"q{i + 1}")
         axes[0, i].plot(result.t, result.desired["q_d"][:, i], "--", label=f"q_d{i + 1}")
-        axes[0, i].set_ylabel("rad")
+        axes[0, i].set_ylabel(f"q{i + 1} ({unit(result, i)})")
         axes[0, i].legend(fontsize=8)
         axes[1, i].plot(result.t, result.tau[:, i], color="C2", label=f"tau{i + 1}")
-        axes[1, i].set_ylabel("N m")
-        axes[1, i].set_xlabel("t [s]")
+        axes[1, i].set_ylabel(f"tau{i + 1} ({unit(result, i, 'tau')})")
+        axes[1, i].set_xlabel(T_LABEL)
         axes[1, i].legend(fontsize=8)
         for ax in axes[:, i]:
             ax.grid(True, alpha=0.3)
-    inputs = ", ".join(f"{k} = {v:.4g}" for k, v in run.inputs.items())
-    title = f"worst run {run.run} ({run.controller}): {metric} = {row[metric]:.4g}; {inputs}"
+    kinds = joint_types(plan)
+    words, metric_unit = describe_metric(metric, kinds)
+    inputs = ", ".join(f"{w} = {v:.4g} {u}" for w, u, v in
+                       ((*describe_input(k, kinds), v) for k, v in run.inputs.items()))
+    title = f"worst run {run.run} ({run.controller}): {words} = {row[metric]:.4g} {metric_unit}; {inputs}"
     fig.suptitle("\n".join(textwrap.wrap(title, 60 * n)), fontsize=9)
     fig.tight_layout()
     return fig
