@@ -45,12 +45,15 @@ def _units(result, n: int, base: bool = False) -> list[str]:
     return base_units(robot, n) if base else theta_units(robot, n)
 
 
-def _panels(result, est: np.ndarray, true: np.ndarray | None, labels: list[str], units: list[str], title: str) -> Figure:
-    """One panel per parameter: its estimate, and its truth dashed."""
+def _panels(result, est: np.ndarray, true: np.ndarray | None, labels: list[str], units: list[str], title: str,
+            named: bool = False) -> Figure:
+    """One panel per parameter: its estimate, and its truth dashed.  The y label is the name and
+    the unit, or (``named``: long names such as a base combination's expression) the unit below
+    the name as the panel's title."""
     n = est.shape[1]
     cols = 3 if n > 4 else 1
     rows = math.ceil(n / cols)
-    fig, axes = grid(rows, cols, title, height=1.9, width=4.2 if cols > 1 else 8.0)
+    fig, axes = grid(rows, cols, title, height=1.9, width=4.2 if cols > 1 else 8.0, titles=named)
     for k, ax in enumerate(axes):
         if k >= n:
             ax.set_visible(False)
@@ -58,7 +61,11 @@ def _panels(result, est: np.ndarray, true: np.ndarray | None, labels: list[str],
         drawn, = line(ax, result.t, est[:, k], linewidth=1.2, label="estimate")
         if true is not None:
             line(ax, result.t, true[:, k], "--", color=drawn.get_color(), alpha=0.7, linewidth=1.0, label="true")
-        ax.set_ylabel(f"{labels[k]} ({units[k]})", fontsize="small")
+        if named:
+            ax.set_title(labels[k], fontsize="small")
+            ax.set_ylabel(f"({units[k]})", fontsize="small")
+        else:
+            ax.set_ylabel(f"{labels[k]} ({units[k]})", fontsize="small")
         ax.grid(True, alpha=0.3)
         events(ax, result)
     visible = [ax for k, ax in enumerate(axes) if k < n]
@@ -129,21 +136,23 @@ def base_parameters(result) -> Figure:
     labels, units = base_labels(n, robot), _units(result, n, base=True)
     title = title_of(result, "Base parameters")
     if est.shape[1] <= MAX_PANELS or truth is None:
-        return _panels(result, est, truth, labels, units, title)
+        return _panels(result, est, truth, labels, units, title, named=True)
     return _base_errors(result, est, truth, title)
 
 
 def _base_errors(result, est: np.ndarray, truth: np.ndarray, title: str) -> Figure:
     """||theta_b_hat - theta_b|| / ||theta_b|| and each combination's |error| / ||theta_b|| (log)."""
-    fig, axes = grid(2, 1, f"{title}: relative errors of the {est.shape[1]} combinations", width=8.0)
+    fig, axes = grid(2, 1, f"{title}: relative errors of the {est.shape[1]} combinations", width=8.0, titles=True)
     norm = np.linalg.norm(truth, axis=1)
     err = np.abs(est - truth) / norm[:, None]
     line(axes[0], result.t, np.maximum(np.linalg.norm(est - truth, axis=1) / norm, 1e-16), linewidth=1.2)
     for k in range(err.shape[1]):
         line(axes[1], result.t, np.maximum(err[:, k], 1e-16), linewidth=0.7, alpha=0.8)
-    for ax, label in zip(axes, ("||theta_b_hat - theta_b|| / ||theta_b|| (-)", "|theta_b_hat,k - theta_b,k| / ||theta_b|| (-)")):
+    for ax, what in zip(axes, ("||theta_b_hat - theta_b|| / ||theta_b||",
+                               "each combination k: |theta_b_hat,k - theta_b,k| / ||theta_b||")):
         ax.set_yscale("log")
-        ax.set_ylabel(label, fontsize="small")
+        ax.set_title(what, fontsize="small")
+        ax.set_ylabel("relative error (-)", fontsize="small")
         ax.grid(True, alpha=0.3)
         events(ax, result)
     axes[-1].set_xlabel(T_LABEL)

@@ -1,7 +1,13 @@
 """What every figure of a run shares: a grid of axes on an object-API Figure (no pyplot, no backend:
 rrarm.analysis.plots says why), the run's events as dotted lines, axis labels with units, the
 time axis named `t (s)`, zoom windows, and a note where a panel's line is constant (so a flat line
-reads as a measured constant, not as a panel left empty)."""
+reads as a measured constant, not as a panel left empty).
+
+Layout: fixed margins in inches (MARGINS), set once with subplots_adjust.  matplotlib's
+constrained layout measured every text of every axes again at each save: 55 % of the time to save
+a run's figures (1.7 of 3.1 s of CPU for MRAC's six).  The margins hold the tick labels and labels
+drawn here (tests/numeric/test_figure_content.py checks that no text leaves the figure and no
+axes' labels run into another's)."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,12 +16,35 @@ from matplotlib.figure import Figure
 from rrarm.analysis.decimate import envelope
 
 T_LABEL = "t (s)"
+# inches: left (tick labels and y label), right, bottom (tick labels and x label), top (the
+# figure's title), between columns (the next column's y tick labels and label), between rows
+# (none of x tick labels when the columns share x, else tick labels and x label), a column title.
+MARGINS = {"left": 1.0, "right": 0.2, "bottom": 0.6, "top": 0.5, "wspace": 1.0, "hspace": 0.3,
+           "hspace_labelled": 0.65, "title": 0.3}
 
 
-def grid(rows: int, cols: int, title: str, height: float = 2.2, width: float = 5.0, sharex: bool = True):
-    """(fig, axes raveled row by row) of a rows x cols grid, titled."""
-    fig = Figure(figsize=(width * cols, height * rows + 0.6), layout="constrained")
+def place(fig: Figure, rows: int, cols: int, sharex: bool = True, titles: bool = False, **inches) -> None:
+    """subplots_adjust of a rows x cols grid from the margins in inches (MARGINS, overridden by
+    ``inches``): independent of the figure's size, so a panel's labels always fit the same way."""
+    m = {**MARGINS, **inches}
+    w, h = fig.get_size_inches()
+    top = m["top"] + (m["title"] if titles else 0.0)
+    hs = m["hspace"] if sharex else m["hspace_labelled"]
+    hs += m["title"] if titles else 0.0
+    ax_w = (w - m["left"] - m["right"] - (cols - 1) * m["wspace"]) / cols
+    ax_h = (h - m["bottom"] - top - (rows - 1) * hs) / rows
+    fig.subplots_adjust(left=m["left"] / w, right=1 - m["right"] / w, bottom=m["bottom"] / h, top=1 - top / h,
+                        wspace=m["wspace"] / ax_w, hspace=hs / ax_h)
+
+
+def grid(rows: int, cols: int, title: str, height: float = 2.2, width: float = 5.0, sharex: bool = True,
+         titles: bool = False):
+    """(fig, axes raveled row by row) of a rows x cols grid, titled; ``titles``: room for a title
+    above each axes (column titles, panel names)."""
+    extra = 0.6 + (MARGINS["title"] * rows if titles else 0.0)
+    fig = Figure(figsize=(width * cols, height * rows + extra))
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=sharex, squeeze=False)).ravel()
+    place(fig, rows, cols, sharex=sharex, titles=titles)
     fig.suptitle(title)
     return fig, axes
 

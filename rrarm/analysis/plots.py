@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from rrarm.analysis import windows
 from rrarm.analysis.commands import reference_input
 from rrarm.analysis.estimate_plots import base_parameters, theta_hat  # noqa: F401  (plots.theta_hat, ...)
-from rrarm.analysis.figure_layout import T_LABEL, events, finish, grid, line, title_of
+from rrarm.analysis.figure_layout import T_LABEL, events, finish, grid, line, place, title_of
 from rrarm.analysis.figure_layout import zoom as zoom_to
 from rrarm.analysis.metrics import theta_hat_of
 from rrarm.analysis.run_robot import axes_of, joint_types_of, unit
@@ -57,7 +57,7 @@ def joint_angles(result) -> Figure:
     zooms = windows.periodic_windows(result)
     cols = 1 + len(zooms)
     fig, axes = grid(len(shown), cols, _joints_title(result, "Joint angles", "Joint positions"),
-                     width=8.0 if cols == 1 else 5.0, sharex=False)
+                     width=8.0 if cols == 1 else 5.0, sharex=not zooms, titles=bool(zooms))
     q_d = result.desired["q_d"]
     for row, i in enumerate(shown):
         for col, window in enumerate([None, *zooms]):
@@ -114,8 +114,9 @@ def compare_q1(results: dict, zoom=None, joint: int = 0) -> Figure:
     j = joint + 1
     first = next(iter(results.values()))
     window = windows.comparison_window(results) if zoom is None else windows.inside(zoom, first)
-    fig = Figure(figsize=(12, 7), layout="constrained")
+    fig = Figure(figsize=(12, 7.5))
     axes = fig.subplots(2, 2)
+    place(fig, 2, 2, sharex=False, titles=True)
     fig.suptitle(f"Joint {j}: " + ", ".join(results))
     q_curves = [(first.t, first.desired["q_d"][:, joint])] + [(r.t, r.q[:, joint]) for r in results.values()]
     e_curves = [(r.t, r.e[:, joint]) for r in results.values()]

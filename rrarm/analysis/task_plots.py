@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from rrarm.analysis.figure_layout import finish, grid, line, note_if_constant, title_of
+from rrarm.analysis.figure_layout import finish, grid, line, note_if_constant, place, title_of
 from rrarm.analysis.run_robot import det_J_unit, task_coordinates
 
 
@@ -30,8 +30,9 @@ def task_path(result) -> Figure:
     x, x_d = np.asarray(result.signals["x"]), np.asarray(result.desired["x_d"])
     coordinates = task_coordinates(result)
     a, b = _plane(coordinates, x_d)
-    fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+    fig = Figure(figsize=(6.0, 6.0))
     ax = fig.subplots()
+    place(fig, 1, 1, sharex=False)
     fig.suptitle(title_of(result, "End-effector path"))
     ax.plot(x_d[:, a], x_d[:, b], "k--", linewidth=1.0, label="desired x_d")
     ax.plot(x[:, a], x[:, b], linewidth=1.2, label="x")
@@ -52,7 +53,7 @@ def task_path(result) -> Figure:
         ax.axvspan(wall, wall + 100 * (hi[0] - lo[0]), color="0.85", zorder=0)   # to past any aspect-adjusted edge
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel(f"{coordinates[a][0]} ({coordinates[a][1]})")
     ax.set_ylabel(f"{coordinates[b][0]} ({coordinates[b][1]})")
     ax.grid(True, alpha=0.3)
@@ -62,7 +63,7 @@ def task_path(result) -> Figure:
 
 def _error_label(name: str, unit: str) -> str:
     if name.startswith("w"):            # the pose: x holds the orientation error e_o itself, x_d 0
-        return f"e_o,{name[1:]} orientation error ({unit})"
+        return f"e_o,{name[1:]} ({unit})"
     return f"{name} - {name}_d ({unit})"
 
 
@@ -72,7 +73,9 @@ def task_errors(result) -> Figure:
     x_e = result.x_e
     coordinates = task_coordinates(result)[:x_e.shape[1]]
     rows = len(coordinates) + 1
-    fig, axes = grid(rows, 1, title_of(result, "Task-space errors"), height=2.2 if rows <= 4 else 1.7, width=8.0)
+    pose = any(name.startswith("w") for name, _ in coordinates)
+    fig, axes = grid(rows, 1, title_of(result, "Task-space errors" + (" (e_o: the orientation error)" if pose else "")),
+                     height=2.2 if rows <= 4 else 1.7, width=8.0)
     for k in range(len(coordinates)):
         line(axes[k], result.t, x_e[:, k], linewidth=1.0)
     position = [k for k, (_, u) in enumerate(coordinates) if u == "m"]
@@ -111,15 +114,14 @@ def mass_estimate(result) -> Figure:
 
 def singularity_margin(result) -> Figure:
     """|det J| of the controller's model and the damping mu of J# = J^T (J J^T + mu^2 I)^-1 used
-    near singular configurations (in m where every task coordinate is a position)."""
+    near singular configurations (in m: it is added to the position rows' m^2 of J J^T; an angle's
+    row takes the same number)."""
     fig, axes = grid(2, 1, title_of(result, "Distance to singular configurations"), width=8.0)
     mu = np.sqrt(np.maximum(result.signals["mu2"], 0))
     line(axes[0], result.t, np.abs(result.signals["det_J"]), linewidth=1.0)
     line(axes[1], result.t, mu, linewidth=1.0)
     note_if_constant(axes[1], mu, "mu")
-    positions = all(u == "m" for _, u in task_coordinates(result))
-    finish(axes, result, [f"|det J| ({det_J_unit(result)})",
-                          f"damping mu ({'m' if positions else 'm on the position rows'})"])
+    finish(axes, result, [f"|det J| ({det_J_unit(result)})", "damping mu (m)"])
     return fig
 
 

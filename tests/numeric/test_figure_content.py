@@ -84,12 +84,62 @@ def test_time_axes_stay_inside_the_run(path, figures_of):
     results, figs = figures_of(path)
     first = next(iter(results.values()))
     t0, t1 = float(first.t[0]), float(first.t[-1])
+    zoomed = 0
     for name, fig in figs.items():
         for ax in visible_axes(fig):
-            if ax.get_xlabel() != "t (s)" or not ax.get_title():
-                continue                          # autoscaled axes: matplotlib's margins
+            if ax.get_xlabel() != "t (s)" or ax.get_autoscalex_on():
+                continue                          # autoscaled axes: matplotlib's margins; zooms set limits
             lo, hi = ax.get_xlim()
             assert t0 <= lo < hi <= t1, f"{path.stem}: {name}: window {lo}-{hi} s outside the run {t0}-{t1} s"
+            zoomed += 1
+    assert zoomed >= (1 if len(results) > 1 else 0)      # a comparison's zoom is among them
+
+
+# One scenario of each kind of figure (drawing them all would double this module's time): pulses
+# and reference inputs, the mass-spring, a wall, a prismatic joint, three links, a spatial path and
+# a pose, the PUMA's grouped estimates and base errors, a comparison.
+LAYOUT = [ROOT / "scenarios" / f"{name}.yaml" for name in (
+    "mrac", "force", "force_wall_planar3", "rp_computed_torque", "planar3_adaptive", "opspace_elbow3",
+    "opspace_puma560", "puma560_mrac", "compare")]
+
+
+def layout_problems(fig) -> list[str]:
+    """Texts that leave the figure, and axes whose tick labels, labels or title run into another
+    axes' box."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw_without_rendering()
+    box, outer = fig.get_tightbbox(renderer), fig.bbox     # inches, pixels
+    problems = []
+    if box.x0 < -0.01 or box.y0 < -0.01 or box.x1 * fig.dpi > outer.x1 + 1 or box.y1 * fig.dpi > outer.y1 + 1:
+        problems.append(f"a text leaves the figure ({box} in vs {outer} px)")
+    shown = visible_axes(fig)
+    for ax in shown:
+        own = ax.get_tightbbox(renderer)
+        problems += [f"the labels of {ax.get_ylabel()!r} run into {other.get_ylabel()!r}"
+                     for other in shown if other is not ax and own.overlaps(other.bbox)]
+    return problems
+
+
+@pytest.mark.parametrize("path", LAYOUT, ids=[p.stem for p in LAYOUT])
+def test_nothing_is_clipped_and_no_labels_run_into_another_axes(path, figures_of):
+    # The layout is fixed margins (rrarm.analysis.figure_layout), not a layout engine: every text
+    # must still end inside the figure, and each axes with its tick labels, labels and title must
+    # keep out of every other axes' box.
+    _, figs = figures_of(path)
+    for name, fig in figs.items():
+        assert not layout_problems(fig), f"{path.stem}: {name}: {layout_problems(fig)}"
+
+
+def test_a_label_longer_than_its_panel_is_a_layout_problem():
+    from rrarm.analysis.figure_layout import grid
+    fig, axes = grid(2, 1, "broken")
+    for ax in axes:
+        ax.plot([0, 1], [0, 1])
+    axes[1].set_ylabel("a label far too long for a panel of this height to hold it (m)")
+    assert any("run into" in p for p in layout_problems(fig))
+    axes[1].set_ylabel("short (m)")
+    assert not layout_problems(fig)
 
 
 def test_the_mass_spring_shows_one_axis_in_metres(figures_of):
