@@ -25,7 +25,7 @@ from rrarm.analysis.figure_layout import zoom as zoom_to
 from rrarm.analysis.metrics import theta_hat_of
 from rrarm.analysis.run_robot import axes_of, joint_types_of, unit
 from rrarm.analysis.task_plots import (  # noqa: F401  (plots.task_path, ...)
-    force_tracking, mass_estimate, singularity_margin, task_errors, task_figures_for, task_path)
+    force_tracking, mass_estimate, singularity_margin, task_errors, task_figure_builders, task_figures_for, task_path)
 
 DPI = 120
 
@@ -142,21 +142,38 @@ def compare_q1(results: dict, zoom=None, joint: int = 0) -> Figure:
     return fig
 
 
-def figures_for(result) -> dict[str, Figure]:
-    """{file name: Figure} of the figures that apply to this run: joint angles and torques always,
-    tracking errors when the run has a desired q_d; the reference-model inputs of a pulse-driven run; theta_hat and base parameters
-    only when the controller has theta_hat states; the task-space and force figures."""
-    figs = {}
+def figure_builders(result) -> dict:
+    """{file name: a function that builds the Figure} of the figures that apply to this run: joint
+    angles and torques always, tracking errors when the run has a desired q_d; the reference-model
+    inputs of a pulse-driven run; theta_hat and base parameters only when the controller has
+    theta_hat states; the task-space and force figures.  Nothing is drawn until one is called."""
+    builders = {}
     if np.isfinite(result.e[:, axes_of(result)]).any():     # not when the run has no q_d (force, k_e unknown)
-        figs["tracking_errors.png"] = tracking_errors(result)
-    figs.update({"joint_angles.png": joint_angles(result), "torques.png": torques(result)})
+        builders["tracking_errors.png"] = lambda: tracking_errors(result)
+    builders.update({"joint_angles.png": lambda: joint_angles(result), "torques.png": lambda: torques(result)})
     if reference_input(result) is not None:
-        figs["reference_inputs.png"] = reference_inputs(result)
+        builders["reference_inputs.png"] = lambda: reference_inputs(result)
     if theta_hat_of(result) is not None:
-        figs["theta_hat.png"] = theta_hat(result)
-        figs["base_parameters.png"] = base_parameters(result)
-    figs.update(task_figures_for(result))     # operational-space and force runs only
-    return figs
+        builders["theta_hat.png"] = lambda: theta_hat(result)
+        builders["base_parameters.png"] = lambda: base_parameters(result)
+    builders.update(task_figure_builders(result))       # operational-space and force runs only
+    return builders
+
+
+def figures_for(result) -> dict[str, Figure]:
+    """{file name: Figure} of the figures that apply to this run (figure_builders, all built)."""
+    return {name: build() for name, build in figure_builders(result).items()}
+
+
+def write_built(job) -> None:
+    """Build one figure of a (path, builder) job, write its PNG and release it (the unit of work of
+    rrarm.analysis.parallel_save, in whichever process takes it)."""
+    path, build = job
+    fig = build()
+    try:
+        fig.savefig(path, dpi=DPI, format="png")
+    finally:
+        _close(fig)
 
 
 def save_figures(figs: dict, folder) -> list[Path]:

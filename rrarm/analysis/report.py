@@ -49,34 +49,37 @@ def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -
     """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
     the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations.
 
-    timeseries.csv is formatted (in C) and written on a thread of its own while the metrics are
-    computed and the figures drawn: both hold Python's lock little (ctypes and file writes release
-    it).  It is finished before the figures are saved, which forks (rrarm.analysis.parallel_save):
-    a child must not start with a thread of the parent half-way through a write."""
+    All at once: the figures are built and written by forked children from the start
+    (rrarm.analysis.parallel_save; forked before any thread exists), while the parent formats
+    timeseries.csv on a thread (in C, without Python's lock) and computes the metrics, then joins
+    in on the figures that are left."""
     from concurrent.futures import ThreadPoolExecutor
-    with ThreadPoolExecutor(1) as pool:
-        csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
-        report = build_report(scenario, results)
-        (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
-        figs = _figures(results) if figures else {}
-        csv.result()                         # raises what the writer raised (a full disk: OSError)
-    if figs:
-        from rrarm.analysis.plots import save_figures
-        save_figures(figs, folder)
+
+    from rrarm.analysis.parallel_save import in_parallel
+    jobs, write = _figure_jobs(results, folder) if figures else ([], None)
+    with in_parallel(jobs, write) as work:
+        with ThreadPoolExecutor(1) as pool:
+            csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
+            report = build_report(scenario, results)
+            (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
+            work()
+            csv.result()                     # raises what the writer raised (a full disk: OSError)
     return report
 
 
-def _figures(results: dict) -> dict:
-    """{file name: Figure} of every run (prefixed `label_` when several are compared), and the
-    comparison of the runs."""
-    from rrarm.analysis.plots import compare_q1, figures_for
-    figs = {}
+def _figure_jobs(results: dict, folder: Path) -> tuple[list, object]:
+    """([(path, builder)], the function that does one) of every run's figures (prefixed `label_`
+    when several are compared) and the comparison of the runs."""
+    from rrarm.analysis.parallel_save import png_path
+    from rrarm.analysis.plots import compare_q1, figure_builders, write_built
+    builders = {}
     for label, result in results.items():
         prefix = "" if len(results) == 1 else f"{label}_"
-        figs.update({prefix + name: fig for name, fig in figures_for(result).items()})
+        builders.update({prefix + name: build for name, build in figure_builders(result).items()})
     if len(results) > 1:
-        figs["compare_q1.png"] = compare_q1(results)
-    return figs
+        builders["compare_q1.png"] = lambda: compare_q1(results)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [(png_path(folder, name), build) for name, build in builders.items()], write_built
 
 
 def write_timeseries(results: dict, path: Path) -> None:

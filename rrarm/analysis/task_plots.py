@@ -125,19 +125,24 @@ def singularity_margin(result) -> Figure:
     return fig
 
 
-def task_figures_for(result) -> dict[str, Figure]:
-    """The task-space figures that apply: path and errors (runs with x, x_d), the damping near
-    singularities (det_J), contact force (f_e, f_d), the mass estimate (m_hat)."""
-    figs = {}
+def task_figure_builders(result) -> dict:
+    """{file name: builder} of the task-space figures that apply: path and errors (runs with x,
+    x_d), the damping near singularities (det_J), contact force (f_e, f_d), the mass estimate."""
+    builders = {}
     if result.x_e is not None:
-        figs["task_path.png"] = task_path(result)
-        figs["task_errors.png"] = task_errors(result)
+        builders["task_path.png"] = lambda: task_path(result)
+        builders["task_errors.png"] = lambda: task_errors(result)
     if "det_J" in result.signals and "mu2" in result.signals:
-        figs["singularity.png"] = singularity_margin(result)
+        builders["singularity.png"] = lambda: singularity_margin(result)
     if result.force_error is not None:
-        figs["force.png"] = force_tracking(result)
+        builders["force.png"] = lambda: force_tracking(result)
     if "m_hat" in result.xc_names:
-        figs["m_hat.png"] = mass_estimate(result)
+        builders["m_hat.png"] = lambda: mass_estimate(result)
     if "a_hat" in result.xc_names:
-        figs["a_hat.png"] = mass_estimate(result)
-    return figs
+        builders["a_hat.png"] = lambda: mass_estimate(result)
+    return builders
+
+
+def task_figures_for(result) -> dict[str, Figure]:
+    """The task-space figures that apply (task_figure_builders), built."""
+    return {name: build() for name, build in task_figure_builders(result).items()}
