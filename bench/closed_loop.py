@@ -16,21 +16,17 @@ ones ROUNDS times per repetition):
 - NumPy loop: Python RK4 calling ``rrarm.RRArm().forward_dynamics`` and ``.Y`` per stage and the
   Slotine-Li law (and reference model) in NumPy, on a shorter horizon, per step extrapolated.
 
-Then the whole ``rrarm-sim scenarios/mrac.yaml`` command against ``python -c pass`` and
-``python -c "import casadi"``, and where its time goes (timers around its phases, fresh processes).
+The whole ``rrarm-sim scenarios/mrac.yaml`` command is bench/command.py's.
 """
 from __future__ import annotations
 
 import contextlib
 import inspect
-import io
-import json
 import math
 import os
 import shutil
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -46,7 +42,6 @@ NUMPY_STEPS = 10_000            # NumPy loop horizon (steps) per repetition; 2 0
 QUICK_T_FINAL = 40.0            # --quick: every horizon cut to 40 s (40 000 steps)
 TARGET_NUMPY = 300.0            # compiled path >= 300x faster than the NumPy loop
 TARGET_HAND = 1.2               # compiled path <= 1.2x the hand-written C per step
-SMALL_MULTIPLE = 5.0            # the issue's "a small multiple" of python + import casadi, read as <= 5x
 ROUNDS = 3                      # rounds of the fast candidates (warm simulate, bare chunk, C loops) per repetition
 HAND_FLAGS = ("-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-Wall", "-Werror")
 _pc = time.perf_counter
@@ -55,9 +50,6 @@ _pc = time.perf_counter
 def add_arguments(group) -> None:
     group.add_argument("--cl-numpy-steps", type=int, default=None,
                        help=f"steps of the NumPy loop (default {NUMPY_STEPS:,}, 2,000 with --quick)")
-    group.add_argument("--cl-cli-runs", type=int, default=None,
-                       help="runs of each command-line timing (default 5, 1 with --quick)")
-    group.add_argument("--cl-no-cli", action="store_true", help="skip the rrarm-sim command-line timings")
 
 
 def _median(xs):
@@ -340,104 +332,6 @@ def cold_cache():
     loop_cache.clear()
 
 
-# -- the command line ---------------------------------------------------------------------------
-def _rrarm_sim() -> list[str]:
-    exe = Path(sys.executable).with_name("rrarm-sim")
-    return [str(exe)] if exe.is_file() else [sys.executable, "-m", "rrarm.cli.sim"]
-
-
-def _time_command(cmd: list[str]) -> float:
-    t0 = _pc()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    dt = _pc() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr.strip()[-300:]}")
-    return dt
-
-
-CLI_BASE = {"python -c pass": ["-c", "pass"], 'python -c "import casadi"': ["-c", "import casadi"],
-            'python -c "import rrarm"': ["-c", "import rrarm"]}
-
-
-def cli_timings(runs: int, horizon: list[str], tmp: Path) -> dict[str, float]:
-    """Median wall time of each command, the commands run in turn `runs` times."""
-    samples: dict[str, list[float]] = {k: [] for k in (*CLI_BASE, "no-figures", "figures")}
-    for r in range(runs):
-        for key, args in CLI_BASE.items():
-            samples[key].append(_time_command([sys.executable, *args]))
-        for key, extra in (("no-figures", ["--no-figures"]), ("figures", [])):
-            out = tmp / f"{key}{r}"
-            samples[key].append(_time_command([*_rrarm_sim(), "scenarios/mrac.yaml", "--out", str(out), *extra, *horizon]))
-            shutil.rmtree(out, ignore_errors=True)
-    return {k: statistics.median(v) for k, v in samples.items()}
-
-
-def phases(runs: int, horizon: list[str], tmp: Path, figures: bool) -> dict[str, float]:
-    """Median seconds of each phase of `rrarm-sim scenarios/mrac.yaml` (fresh processes, _phases_main)."""
-    samples: dict[str, list[float]] = {}
-    for r in range(runs):
-        out = tmp / f"ph{r}"
-        cmd = [sys.executable, "-c", "import sys; from bench.closed_loop import _phases_main; _phases_main(sys.argv[1:])",
-               "scenarios/mrac.yaml", str(out), *(() if figures else ("--no-figures",)), *horizon]
-        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        shutil.rmtree(out, ignore_errors=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"phase run failed: {proc.stderr.strip()[-300:]}")
-        for k, v in json.loads(proc.stdout.strip().splitlines()[-1]).items():
-            samples.setdefault(k, []).append(v)
-    return {k: statistics.median(v) for k, v in samples.items()}
-
-
-def _phases_main(argv: list[str]) -> None:
-    """In a fresh process: rrarm.cli.sim.main(argv) with timers around its phases, printed as one JSON
-    line.  argv: SCENARIO OUT [--no-figures] [--t-final T]."""
-    T: dict[str, float] = {}
-    t0 = _pc()
-    import rrarm
-    t1 = _pc()
-    import rrarm.cli.sim
-    import rrarm.analysis.report
-    import rrarm.scenario.runner
-    import rrarm.scenario.schema
-    import rrarm.stability.verify
-    t2 = _pc()
-    T["import rrarm"], T["import rrarm.cli, rrarm.analysis.report, rrarm.stability.verify"] = t1 - t0, t2 - t1
-    figures = "--no-figures" not in argv
-    patches = [*simulate_patches(), (rrarm.scenario.runner, "run_scenario", "_run"),
-               (rrarm.scenario.schema, "load_scenario", "load_scenario (YAML + pydantic)"),
-               (rrarm.stability.verify, "verify_warning", "stability certificates (verify_warning)"),
-               (rrarm.analysis.report, "build_report", "metrics (build_report)"),
-               (rrarm.analysis.report, "write_timeseries", "timeseries.csv (write_timeseries, C formatter)"),
-               (rrarm.analysis.report, "summary", "summary table (rich)")]
-    if figures:
-        t0 = _pc()
-        import rrarm.analysis.plots  # matplotlib
-        T["import matplotlib (rrarm.analysis.plots)"] = _pc() - t0
-        patches += [(rrarm.analysis.plots, "figures_for", "figures: draw"), (rrarm.analysis.plots, "save_figures", "figures: save PNG")]
-    with timed(T, patches), contextlib.redirect_stdout(io.StringIO()):
-        t0 = _pc()
-        rc = rrarm.cli.sim.main([argv[0], "--out", argv[1], *argv[2:]])
-        cli_main = _pc() - t0
-    if rc != 0:
-        raise SystemExit(f"rrarm-sim exited {rc}")
-    run = T.pop("_run")
-    T.update(simulate_parts(T, run))          # chunk loop by difference: includes building plant and controller
-    for k in ("_graph", "_functions", "_signals", "_from_states"):
-        T.pop(k, None)
-    inside = ("load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", "metrics (build_report)",
-              "timeseries.csv (write_timeseries, C formatter)", "figures: draw", "figures: save PNG", "summary table (rich)")
-    T["rest of cli.main (metrics.json, argument parsing, output folder move)"] = (
-        cli_main - run - sum(T.get(k, 0.0) for k in inside))
-    print(json.dumps(T))
-
-
-PHASE_ORDER = ("import rrarm", "import rrarm.cli, rrarm.analysis.report, rrarm.stability.verify", "import matplotlib (rrarm.analysis.plots)",
-               "load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", *SIM_PARTS,
-               "metrics (build_report)", "timeseries.csv (write_timeseries, C formatter)", "figures: draw",
-               "figures: save PNG", "summary table (rich)",
-               "rest of cli.main (metrics.json, argument parsing, output folder move)")
-
-
 # -- the run ------------------------------------------------------------------------------------
 def _fmt_ns(x: float | None) -> str:
     return "—" if x is None else f"{x:,.0f}" if x >= 100 else f"{x:.1f}"
@@ -453,8 +347,6 @@ def run(args):
     numpy_steps = args.cl_numpy_steps or (2_000 if quick else NUMPY_STEPS)
     n_cold = 1 if quick else min(repeats, 3)
     load0 = os.getloadavg()[0]
-    cli_runs = args.cl_cli_runs or (1 if quick else 5)
-    horizon = ["--t-final", f"{QUICK_T_FINAL:g}"] if quick else []
     cases = {name: make_case(name, t_final) for name in SCENARIOS}
 
     # Warm the compile cache and load rrarm's native binding before anything is timed (so that
@@ -510,16 +402,6 @@ def run(args):
                 S[name]["numpy"].append(t / numpy_steps)
 
         load1 = os.getloadavg()[0]
-        cli = ph = ph_nf = None
-        cli_error = "switched off with --cl-no-cli" if args.cl_no_cli else None
-        if not args.cl_no_cli:
-            try:
-                cli = cli_timings(cli_runs, horizon, tmp)
-                ph = {} if quick else phases(min(cli_runs, 3), horizon, tmp, figures=True)
-                ph_nf = phases(min(cli_runs, 3), horizon, tmp, figures=False)
-            except (RuntimeError, OSError, ValueError) as exc:     # e.g. generated/ stale while someone re-derives
-                cli = ph = ph_nf = None
-                cli_error = str(exc).strip().splitlines()[-1][:300]
 
     # ==================================================================================== tables
     ns = {name: {k: (None if (m := _median(v)) is None else m * 1e9) for k, v in S[name].items()} for name in cases}
@@ -586,12 +468,6 @@ def run(args):
         for key, what in (("simulate", "compiled path (rrarm.sim.simulate, warm cache)"), ("chunk", "bare compiled chunk")):
             trows.append([f"{name}: {what} <= {TARGET_HAND:g}x hand C per step", _fr(p[key]),
                           met(None if p[key] is None else p[key] <= TARGET_HAND)])
-    if cli is not None:
-        base = cli['python -c "import casadi"']
-        for key, extra in (("figures", ""), ("no-figures", " --no-figures")):
-            trows.append([f"rrarm-sim scenarios/mrac.yaml{extra} within a small multiple (<= {SMALL_MULTIPLE:g}x, our "
-                          "reading) of python + import casadi", f"{fmt_ratio(cli[key], base)} ({fmt_s(cli[key])} vs "
-                          f"{fmt_s(base)} s)", met(cli[key] <= SMALL_MULTIPLE * base)])
     # What the bare loops (no per-run costs) do against the NumPy loop: the ceiling for rrarm.sim.simulate.
     loops = {"hand": "hand C", "driver": "CasADi step in C", "chunk": "bare chunk"}
     ceiling = "; ".join(f"{name} " + ", ".join(f"{what} {fmt_ratio(ns[name]['numpy'], ns[name][k])}" for k, what in loops.items()
@@ -630,36 +506,3 @@ def run(args):
                                             "bare chunk loop alone" for i, name in enumerate(cases))
                    + " (the difference: `_check` per chunk, ~1 ms per run measured apart, buffer setup, and the noise "
                    "between separately measured runs)."])
-
-    # The command line.
-    if cli is None:
-        yield Section("rrarm-sim scenarios/mrac.yaml, whole command (s)", "(not measured)",
-                      [f"The command-line timings did not run: {cli_error}."])
-        return
-    base = cli['python -c "import casadi"']
-    crow = [[k, fmt_s(cli[key]), fmt_ratio(cli[key], base)]
-            for k, key in ((*((k, k) for k in CLI_BASE), ("rrarm-sim scenarios/mrac.yaml --no-figures", "no-figures"),
-                            ("rrarm-sim scenarios/mrac.yaml (figures)", "figures")))]
-    yield Section("rrarm-sim scenarios/mrac.yaml, whole command (s)",
-                  markdown_table(["command", "median s", "/ python + import casadi"], crow),
-                  [f"Median of {cli_runs} runs, subprocess wall time, warm compile cache, commands run in turn; "
-                   f"`{' '.join(Path(c).name for c in _rrarm_sim())} scenarios/mrac.yaml --out <tmp>` writes "
-                   "timeseries.csv, metrics.json and (without --no-figures) the PNG figures"
-                   + (f"; --quick: `--t-final {QUICK_T_FINAL:g}`" if quick else "") + "."])
-
-    startup = cli["python -c pass"]
-    prow = [["interpreter start-up (python -c pass)", fmt_s(startup), fmt_s(startup)]]
-    for k in PHASE_ORDER:
-        if k in ph or k in ph_nf:
-            prow.append([k, fmt_s(ph.get(k)), fmt_s(ph_nf.get(k))])
-    prow.append(["sum of the phases + start-up", fmt_s(sum(ph.values()) + startup) if ph else "—",
-                 fmt_s(sum(ph_nf.values()) + startup)])
-    prow.append(["whole command (table above)", fmt_s(cli["figures"]), fmt_s(cli["no-figures"])])
-    yield Section("Where rrarm-sim scenarios/mrac.yaml spends its time (s)",
-                  markdown_table(["phase", "figures", "--no-figures"], prow),
-                  [f"Median of {min(cli_runs, 3)} fresh processes running rrarm.cli.sim.main with timers wrapped around its "
-                   "phases (bench/closed_loop.py::_phases_main), the simulation split as in the table above (its chunk "
-                   "loop, by difference, also holds building the plant, controller and reference).  No pandas on this "
-                   "path (timeseries.csv: rrarm.analysis.csv_text, '%.10g' in C on all cores).  The sum and the whole command come from separate "
-                   "runs: their difference is process exit, the import of bench's wrapper and the machine's noise."
-                   + ("  --quick: the --no-figures column only." if quick else "")])

@@ -18,10 +18,11 @@ ZOOM_PERIODS = 3
 
 def period_of(result, longest: bool = True) -> float | None:
     """The longest (or shortest) time scale of the run's reference -- a sinusoid's, circle's or
-    pulse train's period; rrarm.sim.limits reads the same time_scales -- or None without one."""
+    pulse train's period; rrarm.sim.limits reads the same time_scales -- or None without one.  A
+    force profile's segments (a sine between two times) do not repeat over the run: not periods."""
     reference = (getattr(result, "meta", None) or {}).get("reference")
     scales = reference.time_scales() if hasattr(reference, "time_scales") else ()
-    periods = [float(seconds) for _, seconds, _ in scales if seconds > 0]
+    periods = [float(seconds) for field, seconds, _ in scales if seconds > 0 and not field.startswith("segments")]
     return (max(periods) if longest else min(periods)) if periods else None
 
 

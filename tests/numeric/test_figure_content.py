@@ -255,3 +255,12 @@ def test_the_unit_of_det_J_is_how_it_scales_with_the_lengths(name, power):
     q_k[[i for i, kind in enumerate(robot.joint_types) if kind == "prismatic"]] *= k
     ratio = np.linalg.det(np.asarray(J(q_k, p_k))) / np.linalg.det(np.asarray(J(q, p)))
     assert math.isclose(ratio, k ** power, rel_tol=1e-9)
+
+
+def test_a_force_profile_is_not_zoomed_as_if_periodic():
+    # force.yaml's profile holds a 0.5 s sine between 14 and 24 s of a 28 s run: not a period of the run
+    scenario = rrarm.load_scenario(ROOT / "scenarios" / "force.yaml")
+    reference = scenario.reference.build()
+    assert any(seconds == 0.5 for _, seconds, _ in reference.time_scales())
+    assert windows.period_of(run_like(28.0, reference)) is None
+    assert windows.periodic_windows(run_like(28.0, reference)) == []
