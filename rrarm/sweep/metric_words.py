@@ -78,6 +78,8 @@ def describe_input(column: str, joint_types=()) -> tuple[str, str]:
     index = parts[-1] if isinstance(parts[-1], int) else None
     key = keys[-1]
     words = key if index is None else f"{key}[{index}]"
+    if keys[0] == "events" and key == "mass":
+        return "payload mass", "kg"
     if key in _INPUTS:
         return words, _INPUTS[key]
     if key in ("q0", "qd0"):

@@ -47,7 +47,7 @@ def test_every_metric_of_the_shipped_sweeps_has_words_and_a_unit(paths_root):
 
 @pytest.mark.parametrize("column, expected", [
     ("controller.K_D", ("K_D", "N m s/rad")), ("controller.lam", ("lam", "1/s")),
-    ("events[0].mass", ("mass", "kg")), ("plant.params.lc1", ("lc1", "m")), ("plant.params.I2", ("I2", "kg m^2")),
+    ("events[0].mass", ("payload mass", "kg")), ("plant.params.lc1", ("lc1", "m")), ("plant.params.I2", ("I2", "kg m^2")),
     ("plant.q0[1]", ("q0[1]", "rad")),
 ])
 def test_input_words_and_units(column, expected):
