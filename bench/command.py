@@ -38,10 +38,16 @@ NO_FIGURES, FIGURES = list(SIM)
 
 def add_arguments(group) -> None:
     group.add_argument("--cmd-runs", type=int, default=None, help="runs of each command (default 7, 2 with --quick)")
+    group.add_argument("--cmd-baseline", type=Path, default=None, metavar="DIR",
+                       help="also time rrarm-sim from another checkout of rrarm (e.g. `git archive REV | tar -x -C DIR`), "
+                            "side by side: its rrarm/ first on PYTHONPATH, run in DIR")
 
 
-def _env() -> dict:
-    return {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+def _env(baseline: Path | None = None) -> dict:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    if baseline is not None:
+        env["PYTHONPATH"] = str(baseline)
+    return env
 
 
 def _rrarm_sim() -> list[str]:
@@ -49,11 +55,11 @@ def _rrarm_sim() -> list[str]:
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "rrarm.cli.sim"]
 
 
-def _timed(cmd: list[str]) -> tuple[float, float]:
+def _timed(cmd: list[str], baseline: Path | None = None) -> tuple[float, float]:
     """(wall s, CPU s of the process and everything it forked) of one run; RuntimeError if it fails."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=_env())
+    proc = subprocess.run(cmd, cwd=baseline or ROOT, capture_output=True, text=True, env=_env(baseline))
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -61,22 +67,26 @@ def _timed(cmd: list[str]) -> tuple[float, float]:
     return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
-def commands(tmp: Path) -> dict[str, list[str]]:
-    out = {k: [sys.executable, *args] for k, args in BASE.items()}
-    out.update({k: [*_rrarm_sim(), SCENARIO, "--out", str(tmp / f"run{i}"), "--no-progress", *args]
+def commands(tmp: Path, baseline: Path | None = None) -> dict[str, tuple[list[str], Path | None]]:
+    """{row: (command, the baseline checkout it runs from or None)}."""
+    out = {k: ([sys.executable, *args], None) for k, args in BASE.items()}
+    out.update({k: ([*_rrarm_sim(), SCENARIO, "--out", str(tmp / f"run{i}"), "--no-progress", *args], None)
                 for i, (k, args) in enumerate(SIM.items())})
+    if baseline is not None:
+        out.update({f"baseline: {k}": ([sys.executable, "-m", "rrarm.cli.sim", SCENARIO, "--out", str(tmp / f"base{i}"),
+                                        "--no-progress", *args], baseline) for i, (k, args) in enumerate(SIM.items())})
     return out
 
 
-def timings(runs: int, tmp: Path) -> dict[str, tuple[list, list]]:
+def timings(runs: int, tmp: Path, baseline: Path | None = None) -> dict[str, tuple[list, list]]:
     """{command: ([wall s], [CPU s])}, after one unmeasured run of each."""
-    cmds = commands(tmp)
-    for cmd in cmds.values():
-        _timed(cmd)
+    cmds = commands(tmp, baseline)
+    for cmd, where in cmds.values():
+        _timed(cmd, where)
     samples = {k: ([], []) for k in cmds}
     for _ in range(runs):
-        for k, cmd in cmds.items():
-            wall, cpu = _timed(cmd)
+        for k, (cmd, where) in cmds.items():
+            wall, cpu = _timed(cmd, where)
             samples[k][0].append(wall)
             samples[k][1].append(cpu)
     return samples
@@ -146,7 +156,7 @@ def run(args):
     load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="rrarm-bench-cmd-") as name:
         tmp = Path(name)
-        samples = timings(runs, tmp)
+        samples = timings(runs, tmp, args.cmd_baseline)
         ph = {True: phases(min(runs, 3), tmp, True), False: phases(min(runs, 3), tmp, False)}
     load1 = os.getloadavg()[0]
     wall = {k: statistics.median(v[0]) for k, v in samples.items()}
@@ -156,6 +166,11 @@ def run(args):
     cpu_ratio = {k: statistics.median(a / b for a, b in zip(samples[k][1], samples[CASADI][1])) for k in samples}
     extra = statistics.median(f - n for f, n in zip(samples[FIGURES][0], samples[NO_FIGURES][0]))
     extra_cpu = statistics.median(f - n for f, n in zip(samples[FIGURES][1], samples[NO_FIGURES][1]))
+    base_note = [] if args.cmd_baseline is None else [
+        f"baseline: the same commands from {args.cmd_baseline} (its rrarm/ first on PYTHONPATH), timed in the same "
+        "rounds; its figures add " + "{:.2f} s ({:.2f} s CPU) to its --no-figures.".format(
+            statistics.median(f - n for f, n in zip(samples[f"baseline: {FIGURES}"][0], samples[f"baseline: {NO_FIGURES}"][0])),
+            statistics.median(f - n for f, n in zip(samples[f"baseline: {FIGURES}"][1], samples[f"baseline: {NO_FIGURES}"][1])))]
     rows = [[k, fmt_s(wall[k]), fmt_ratio(ratio[k], 1.0), fmt_s(cpu[k]), fmt_ratio(cpu_ratio[k], 1.0)] for k in samples]
     yield Section("rrarm-sim scenarios/mrac.yaml, whole command",
                   markdown_table(["command", "wall s", "wall / import casadi", "CPU s", "CPU / import casadi"], rows),
@@ -163,7 +178,7 @@ def run(args):
                    "the ratios are medians of the per-repetition ratios.  CPU = user + sys of the process and its forked "
                    "children (the figures are made on all cores).  `--out <tmp> --no-progress`: timeseries.csv, "
                    "metrics.json and, without --no-figures, the PNG figures.",
-                   f"1-min load average {load0:.2f} before, {load1:.2f} after (2 cores)."])
+                   f"1-min load average {load0:.2f} before, {load1:.2f} after ({os.cpu_count()} cores).", *base_note])
     trows = [[f"rrarm-sim {SCENARIO} --no-figures <= {TARGET_NO_FIGURES:g}x python -c \"import casadi\" (wall)",
               f"{fmt_ratio(ratio[NO_FIGURES], 1.0)} ({fmt_s(wall[NO_FIGURES])} vs {fmt_s(wall[CASADI])} s)",
               met(ratio[NO_FIGURES] <= TARGET_NO_FIGURES)],
