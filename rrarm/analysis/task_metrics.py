@@ -3,7 +3,8 @@ merged into rrarm.analysis.metrics.metrics() -- so into metrics.json and SimResu
 run has the signals.  Runs of joint-space controllers get nothing from here.
 
 Notation as rrarm.analysis.metrics: samples t_k, T = t_{N-1} - t_0, integrals are trapezoid sums;
-settled = samples with t_k >= t_0 + settle_window (default 10 % of the horizon).
+settled = samples with t_k >= settled_from (rrarm.analysis.metrics: 10 % of the horizon after the later
+of t_0 and the desired signal's last step, so never on a step of f_d or x_d).
 
 - ``task_space`` (signals x and desired x_d): per axis iae = int |x_e,i| dt, rms_x_e,
   max_abs_x_e, max_abs_x_e_settled [m], x_e = x - x_d; and over both axes max_abs_x_e_settled
@@ -23,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from rrarm.analysis.run_robot import plant_parameters, robot_of
+from rrarm.analysis.samples import time_eps
 from rrarm.model.workspace import det_scale_of
 
 
@@ -30,16 +32,11 @@ def _integral(t, y):
     return np.trapezoid(y, t, axis=0) if len(t) > 1 else np.zeros(np.shape(y)[1:])
 
 
-def _settled(t, settle_window):
-    if settle_window is None:
-        settle_window = 0.1 * (t[-1] - t[0])
-    return t >= t[0] + settle_window - 1e-9
-
-
-def task_metrics(result, settle_window: float | None = None) -> dict:
+def task_metrics(result, settled_from: float) -> dict:
+    """The numbers above; settled_from: the first time of the settled samples (metrics' settled_from)."""
     t = result.t
     T = float(t[-1] - t[0])
-    late = _settled(t, settle_window)
+    late = t >= settled_from - time_eps(t)
     out = {}
     x_e = result.x_e
     if x_e is not None:
@@ -75,13 +72,24 @@ def task_metrics(result, settle_window: float | None = None) -> dict:
             "damped_time": float(dt[damped].sum()), "damped_fraction": float(dt[damped].sum() / T) if T > 0 else 0.0,
             "first_damped_time": float(t[np.argmax(damped)]) if damped.any() else None,
             "max_mu": float(np.sqrt(mu2.max()))}
-    if "m_hat" in result.xc_names and result.meta.get("plant") == "mass_spring":
-        m_hat, m = float(result.state("m_hat")[-1]), float(result.p[-1][0])
+    truth = plant_mass(result)                     # the plant's true m and k_e, when its p holds them
+    if "m_hat" in result.xc_names and truth is not None:
+        m_hat, m = float(result.state("m_hat")[-1]), float(truth[0][-1])
         out["mass_estimate"] = {"final": m_hat, "true": m, "rel_error": abs(m_hat - m) / m}
-    if "a_hat" in result.xc_names and result.meta.get("plant") == "mass_spring":
-        a_hat, a = float(result.state("a_hat")[-1]), float(result.p[-1][0] / result.p[-1][1])
+    if "a_hat" in result.xc_names and truth is not None and truth[1] is not None:
+        a_hat, a = float(result.state("a_hat")[-1]), float(truth[0][-1] / truth[1][-1])
         out["mass_stiffness_ratio_estimate"] = {"final": a_hat, "true": a, "rel_error": abs(a_hat - a) / a}
     return out
+
+
+def plant_mass(result) -> tuple | None:
+    """(m, k_e) over the run's samples from its p, when the plant's parameters (meta
+    'parameter_names') include a mass m (k_e None without a stiffness); None otherwise."""
+    names = list(result.meta.get("parameter_names") or ())
+    if "m" not in names:
+        return None
+    p = np.asarray(result.p)
+    return p[:, names.index("m")], (p[:, names.index("k_e")] if "k_e" in names else None)
 
 
 def _det_scale(result) -> float | None:

@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from rrarm.analysis.figure_layout import finish, grid, line, note_if_constant, place, title_of
 from rrarm.analysis.run_robot import det_J_unit, task_coordinates
+from rrarm.analysis.task_metrics import plant_mass
 
 
 def _plane(coordinates, x_d: np.ndarray) -> tuple[int, int]:
@@ -103,9 +104,10 @@ def mass_estimate(result) -> Figure:
     fig, axes = grid(1, 1, title_of(result, "Estimate a_hat = (m / k_e)_hat" if ratio else "Mass estimate m_hat"),
                      width=8.0)
     line(axes[0], result.t, result.state(name), linewidth=1.2, label=name)
-    if result.meta.get("plant") == "mass_spring":
-        p = np.asarray(result.p)
-        line(axes[0], result.t, p[:, 0] / p[:, 1] if ratio else p[:, 0], "--", linewidth=1.0,
+    truth = plant_mass(result)
+    if truth is not None and (truth[1] is not None or not ratio):
+        m, k_e = truth
+        line(axes[0], result.t, m / k_e if ratio else m, "--", linewidth=1.0,
              label="m / k_e (true)" if ratio else "m (true)")
     axes[0].legend(loc="best", fontsize="small")
     finish(axes, result, ["m / k_e (s^2)" if ratio else "m (kg)"])

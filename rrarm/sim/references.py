@@ -1,6 +1,8 @@
 """Reference signals as CasADi expressions of time t.  signals(t) returns a dict with
 q_d, qd_d, qdd_d (desired trajectories) and/or r (command into a reference model).  The
-joint-space ones have one entry per joint (``n``); the task-space and force ones are the RR arm's."""
+joint-space ones have one entry per joint (``n``); the task-space and force ones are the RR arm's.
+Every class opts in to the one compiled loop per structure (``parametric = True``, rrarm.sim.twin):
+its numbers may be CasADi symbols, so the signals are built with CasADi operations only."""
 from __future__ import annotations
 
 import math
@@ -37,6 +39,66 @@ class Sinusoid:
     def time_scales(self) -> list:
         """(field, seconds, what) of the shortest times the stepper must resolve (rrarm.sim.limits)."""
         return [("omega", 2 * math.pi / abs(w), "period (2 pi / omega)") for w in self.omega if w != 0]
+
+
+@dataclass(frozen=True)
+class Fourier:
+    """A finite Fourier series per joint (Swevers, Ganseman, Tukel, De Schutter, Van Brussel 1997),
+    the excitation trajectory of identification (rrarm.identify.excitation, docs/identification.md):
+
+        q_d,i(t)   = q0_i + sum_l [ a_il / (w l) sin(w l t) - b_il / (w l) cos(w l t) ]
+        qd_d,i(t)  = sum_l [ a_il cos(w l t) + b_il sin(w l t) ]
+        qdd_d,i(t) = sum_l w l [ -a_il sin(w l t) + b_il cos(w l t) ]
+
+    w = 2 pi / period, l = 1..L harmonics; a and b are n rows of L coefficients [rad/s] (m/s for a
+    prismatic joint).  Periodic with `period`, so a measurement over whole periods can be averaged."""
+
+    q0: tuple
+    a: tuple
+    b: tuple
+    period: float = 10.0
+    parametric = True        # q0, coefficients and period may be symbols (rrarm.sim.twin)
+
+    def __post_init__(self):
+        n, L = len(self.q0), len(self.a[0]) if self.a else 0
+        if len(self.a) != n or len(self.b) != n or L == 0 or any(len(r) != L for r in (*self.a, *self.b)):
+            raise ValueError(f"a and b must be {n} rows (one per joint) of the same number of harmonics")
+        if not self.period > 0:
+            raise ValueError(f"period must be positive, got {self.period}")
+
+    @property
+    def n(self) -> int:
+        return len(self.q0)
+
+    @property
+    def harmonics(self) -> int:
+        return len(self.a[0])
+
+    @property
+    def peaks(self) -> tuple:
+        """(sup |q_d|, sup |qd_d|, sup |qdd_d|) per joint over all t, from the amplitude
+        r_il = sqrt(a_il^2 + b_il^2) of each harmonic: |q0_i| + sum_l r_il / (w l), sum_l r_il and
+        sum_l w l r_il.  The bound rrarm-verify reads (rrarm.sim.reference_specs)."""
+        w = 2 * np.pi / float(self.period)
+        l = np.arange(1, self.harmonics + 1)
+        r = np.hypot(np.asarray(self.a, float), np.asarray(self.b, float))
+        return (np.abs(np.asarray(self.q0, float)) + (r / (w * l)).sum(axis=1), r.sum(axis=1), (r * w * l).sum(axis=1))
+
+    def signals(self, t) -> dict:
+        L = self.harmonics
+        w = 2 * np.pi / as_ca(self.period)
+        q, qd, qdd = as_ca(self.q0) + 0 * t, 0 * t, 0 * t
+        for l in range(1, L + 1):
+            a = ca.vertcat(*(row[l - 1] for row in self.a))
+            b = ca.vertcat(*(row[l - 1] for row in self.b))
+            c, s = ca.cos(w * l * t), ca.sin(w * l * t)
+            q = q + (a * s - b * c) / (w * l)
+            qd = qd + a * c + b * s
+            qdd = qdd + w * l * (b * c - a * s)
+        return {"q_d": q, "qd_d": qd, "qdd_d": qdd}
+
+    def time_scales(self) -> list:
+        return [("period", self.period / self.harmonics, "period of the highest harmonic (period / L)")]
 
 
 @dataclass(frozen=True)
@@ -167,6 +229,7 @@ class ForceStep:
 
     time: float
     value: float
+    parametric = True
 
 
 @dataclass(frozen=True)
@@ -176,6 +239,7 @@ class ForceRamp:
     start: float
     end: float
     value: float
+    parametric = True
 
 
 @dataclass(frozen=True)
@@ -189,9 +253,11 @@ class ForceSine:
     end: float
     amplitude: float
     period: float
+    parametric = True
 
-    def level_after(self, level: float) -> float:
-        return level + self.amplitude * math.sin(math.pi * (self.end - self.start) / self.period) ** 2
+    def level_after(self, level, sin=math.sin):
+        """The level at `end` (sin: ca.sin on symbols, the fields of a twin in the compiled loop)."""
+        return level + self.amplitude * sin(math.pi * (self.end - self.start) / self.period) ** 2
 
 
 @dataclass(frozen=True)
@@ -204,6 +270,7 @@ class ForceProfile:
     initial: float = 0.0
     segments: tuple = ()
     y_d: float | None = None
+    parametric = True        # levels, times and periods may be symbols (rrarm.sim.twin)
 
     def __post_init__(self):
         last = -math.inf
@@ -221,6 +288,41 @@ class ForceProfile:
     def time_scales(self) -> list:
         return [(f"segments.{i}.period", seg.period, "period") for i, seg in enumerate(self.segments)
                 if isinstance(seg, ForceSine)]
+
+    @property
+    def peaks(self) -> tuple:
+        """(sup |f_d|, sup |fd_d|, sup |fdd_d|) over all t: the levels the steps and ramps reach and a
+        sine's level + [0, amplitude]; a ramp's slope and a sine's A w / 2; a sine's A w^2 / 2
+        (w = 2 pi / period).  The bound rrarm-verify reads (rrarm.sim.reference_specs)."""
+        level = self.initial
+        f, fd, fdd = [abs(level)], [0.0], [0.0]
+        for seg in self.segments:
+            if isinstance(seg, ForceStep):
+                level = seg.value
+            elif isinstance(seg, ForceRamp):
+                fd.append(abs(seg.value - level) / (seg.end - seg.start))
+                level = seg.value
+            else:
+                w = 2 * math.pi / seg.period
+                f.append(abs(level + seg.amplitude))
+                fd.append(abs(seg.amplitude) / 2 * w)
+                fdd.append(abs(seg.amplitude) / 2 * w**2)
+                level = seg.level_after(level)
+            f.append(abs(level))
+        return max(f), max(fd), max(fdd)
+
+    def desired_steps(self) -> tuple:
+        """The times at which f_d jumps: the steps to a new level (ramps and sines are continuous).
+        A "settled" metric starts after the last of them (rrarm.analysis.metrics)."""
+        out, level = [], self.initial
+        for seg in self.segments:
+            if isinstance(seg, ForceStep):
+                if seg.value != level:
+                    out.append(float(seg.time))
+                level = seg.value
+            else:
+                level = seg.value if isinstance(seg, ForceRamp) else seg.level_after(level)
+        return tuple(out)
 
     def signals(self, t) -> dict:
         f, fd, fdd = self.initial + 0 * t, 0 * t, 0 * t
@@ -240,7 +342,7 @@ class ForceProfile:
                 # level + A sin^2(w/2 (t - start)) = level + A/2 (1 - cos(w (t - start))), w = 2 pi / period
                 w = 2 * np.pi / seg.period
                 ph = w * (t - seg.start)
-                after = seg.level_after(level)
+                after = seg.level_after(level, ca.sin)
                 f = ca.if_else(t >= seg.end, after, ca.if_else(inside, level + seg.amplitude / 2 * (1 - ca.cos(ph)), f))
                 fd = ca.if_else(inside, seg.amplitude / 2 * w * ca.sin(ph), fd)
                 fdd = ca.if_else(inside, seg.amplitude / 2 * w**2 * ca.cos(ph), fdd)

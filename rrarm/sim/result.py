@@ -52,6 +52,8 @@ class SimResult:
         meta = {"dt": loop.dt, "plant": loop.plant.kind, "controller": type(loop.controller).__name__, "n": n}
         if getattr(loop.plant, "joint_types", None) is not None:      # a plant that is no robot says it itself
             meta["joint_types"] = tuple(loop.plant.joint_types)
+        if hasattr(loop.plant, "parameter_names"):       # what the columns of p are (m, k_e of a mass on a spring)
+            meta["parameter_names"] = list(loop.plant.parameter_names())
         robot = getattr(loop.plant, "robot", None)
         if robot is not None:
             # The truth's robot (folder as text): the analysis layer's true theta and base parameters.

@@ -1,9 +1,9 @@
 """The files of a sweep folder, each written atomically (a temporary file beside it, then
 os.replace), so that an interruption at any moment leaves only whole files:
 
-    plan.json              the plan's digest and chunk ids (what --resume checks)
+    plan.json              the plan's digest, its inputs' digests and chunk ids (what --resume checks)
     chunks/<id>.parquet    one per finished chunk (rrarm.sweep.table's columns)
-    table.parquet, table.csv, figures/*.png   at the end
+    table.parquet, table.csv, summary.json (binned:), figures/*.png   at the end
 
 Every file the sweep may write -- temporaries included, with fixed names -- is listed up front by
 the `listed` callback (the command line writes rrarm.cli.outdir's marker with it), so the folder is
@@ -18,6 +18,7 @@ from rrarm.sweep import table as tables
 
 PLAN_FILE = "plan.json"
 TABLES = ("table.parquet", "table.csv")
+SUMMARY = "summary.json"       # the binned summary and its statements (a sweep file with binned:)
 
 
 def temp_name(name: str) -> str:
@@ -47,25 +48,29 @@ class SweepFolder:
     def chunk_path(self, chunk) -> Path:
         return self.path / "chunks" / f"{chunk.id}.parquet"
 
-    def files(self, figures=()) -> list:
-        """Every file this sweep may write (relative names), temporaries included."""
-        names = [PLAN_FILE, *TABLES, *(f"chunks/{c.id}.parquet" for c in self.plan.chunks),
-                 *(f"figures/{f}" for f in figures)]
+    def files(self) -> list:
+        """Every file a sweep of this plan may write (relative names), figures and temporaries
+        included, whichever flags a run of it is given."""
+        from rrarm.sweep.figures import figure_names
+        names = [PLAN_FILE, *TABLES, *([SUMMARY] if self.plan.binned is not None else []),
+                 *(f"chunks/{c.id}.parquet" for c in self.plan.chunks), *(f"figures/{f}" for f in figure_names(self.plan))]
         return names + [temp_name(n) for n in names]
 
     def plan_record(self) -> dict:
         return {"tool": "rrarm-sweep", "name": self.plan.name, "digest": self.plan.digest,
-                "runs": len(self.plan.runs), "chunks": [c.id for c in self.plan.chunks]}
+                "inputs": self.plan.inputs, "runs": len(self.plan.runs), "chunks": [c.id for c in self.plan.chunks]}
 
     def write_plan(self) -> None:
         text = json.dumps(self.plan_record(), indent=1) + "\n"
         atomic_write(self.path / PLAN_FILE, lambda p: p.write_text(text))
 
-    def recorded_digest(self) -> str | None:
-        """The digest in plan.json, or None when there is none readable."""
+    def recorded(self) -> dict | None:
+        """plan.json's record (plan_record of the plan that made the folder), or None when there is
+        none readable."""
         try:
-            return json.loads((self.path / PLAN_FILE).read_text())["digest"]
-        except (OSError, ValueError, KeyError, TypeError):
+            record = json.loads((self.path / PLAN_FILE).read_text())
+            return record if isinstance(record, dict) and isinstance(record.get("digest"), str) else None
+        except (OSError, ValueError):
             return None
 
     def has_chunk(self, chunk) -> bool:
@@ -90,5 +95,11 @@ class SweepFolder:
         return tables.assemble(self.plan, [tables.read_parquet(self.chunk_path(c)) for c in self.plan.chunks])
 
     def write_tables(self, table) -> None:
+        """table.parquet, table.csv and (with binned:) summary.json."""
         atomic_write(self.path / "table.parquet", lambda p: tables.write_parquet(table, p))
         atomic_write(self.path / "table.csv", lambda p: tables.write_csv(table, p))
+        summary = tables.summary_of(self.plan, table)
+        if summary is not None:
+            from rrarm.sweep.binned import statements
+            text = json.dumps({**summary, "statements": statements(summary)}, indent=1) + "\n"
+            atomic_write(self.path / SUMMARY, lambda p: p.write_text(text))

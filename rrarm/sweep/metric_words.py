@@ -1,12 +1,12 @@
 """Words and units for the figures of a sweep: what a metric path (rrarm.sweep.metric_names) or an
-input column (a dotted path into the scenario, rrarm.sweep.paths) measures, for a reader:
+input column (a dotted path into the scenario, rrarm.scenario.paths) measures, for a reader:
 ``joints[0].iae`` is "IAE of e1" in rad s, ``segments[1].max_abs_e_settled`` "max |e| after
 settling, from event 1 on" in rad, ``controller.K_D`` "K_D" in N m s/rad.  The units of joint
 quantities follow the robot's joint types (rrarm.analysis.run_robot.UNITS: rad or m, N m or N)."""
 from __future__ import annotations
 
 from rrarm.analysis.run_robot import UNITS
-from rrarm.sweep import paths
+from rrarm.scenario import paths
 
 _JOINT = {"iae": ("IAE of e{j}", "{q} s"), "ise": ("ISE of e{j}", "{q}^2 s"), "rms_e": ("RMS of e{j}", "{q}"),
           "max_abs_e": ("max |e{j}|", "{q}"), "max_abs_e_settled": ("max |e{j}| after settling", "{q}"),

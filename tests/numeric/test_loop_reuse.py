@@ -33,12 +33,12 @@ T = 0.3          # short horizons: the claims are about structure, not about lon
 
 def scenario(robot, ctype, spec, plant, t_final=T):
     n, entry, p = ROBOTS[robot], controllers()[ctype], plants()[plant]
-    ref = entry.references[0]
+    ref = next(k for k, e in references().items() if entry.tracks(e))
     spec_plant = {"type": p.types[0], **p.example(n)}
     if plant == "arm":             # away from the stretched arm, where task-space laws are singular
         spec_plant["q0"] = [0.3, 1.0, 0.5][:n]
     return parse_scenario({"name": "c", "robot": robot, "plant": spec_plant,
-                           "reference": {"type": ref, **references()[ref].example(n, plant)},
+                           "reference": {"type": ref, **references()[ref].example(n, p)},
                            "controller": {"type": ctype, **spec}, "simulation": {"t_final": t_final}})
 
 
@@ -94,7 +94,7 @@ def test_changed_numbers_reuse_the_loop(mrac):
     assert loop_cache.stats()["graphs"] == graphs
     for label, r in results.items():      # and each change did change the run
         assert not (np.array_equal(r.q, base.q) and np.array_equal(r.xc, base.xc)), label
-    # The plant's numbers reach the loop through p and z0 only (rrarm.sim.twin's plant table):
+    # The plant's numbers reach the loop through p and z0 only (its registry entry's inputs):
     # the shared loop equals one built for that plant.
     p2, c2, r2 = variants["plant"]
     assert_same_run(results["plant"], run(p2, c2, r2, parametric=False))
@@ -115,7 +115,7 @@ def test_changed_belief_reuses_the_loop():
 
 
 def test_plant_numbers_through_p_and_z0():
-    """The plant table of rrarm.sim.twin: a linear plant's a1, a0, b (its p) and q0 (z0) are not
+    """The plant entries' inputs (rrarm.sim.registry): a linear plant's a1, a0, b (its p) and q0 (z0) are not
     in the key, and the shared loop equals the baked one; a mass-spring k_e, which its logged
     contact force reads directly, is in the key."""
     from rrarm.sim.plants import LinearPlant, MassSpringPlant
@@ -205,8 +205,8 @@ def cases():
     out = []
     for name, entry in controllers().items():
         for robot in ROBOTS:
-            for plant in entry.plants:
-                for k, spec in enumerate(entry.examples(ROBOTS[robot], plant)):
+            for plant in (k for k, e in plants().items() if entry.runs_on(e)):
+                for k, spec in enumerate(entry.examples(ROBOTS[robot], plants()[plant])):
                     out.append(pytest.param(robot, name, spec, plant, id=f"{robot}-{name}{k}-{plant}"))
     return out
 

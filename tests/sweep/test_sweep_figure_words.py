@@ -100,3 +100,36 @@ def test_the_worst_run_figure_labels_time_as_everywhere(grid_plan):
     assert labels and set(labels) == {"t (s)"}
     assert all(UNIT.search(ax.get_ylabel()) for ax in fig.axes)
     assert "IAE of e1" in fig._suptitle.get_text() and "joints[0]" not in fig._suptitle.get_text()
+
+
+def test_the_binned_figure_has_words_and_units(tmp_path, paths_root):
+    """figures/binned.png: the binned input and each metric in words with units, no path in a title."""
+    path = tmp_path / "binned.yaml"
+    path.write_text(f"""
+name: binned_words
+base: {paths_root / 'scenarios' / 'compare.yaml'}
+overrides:
+  simulation.t_final: 2.0
+  events: [{{type: payload, time: 1.0, mass: 1.0}}]
+controllers: [pid, mrac]
+monte_carlo:
+  seed: 5
+  draws: 8
+  vary:
+    events[0].mass: {{uniform: [0.5, 3.0]}}
+metrics: ["segments[1].max_abs_e_settled", "joints[0].iae"]
+binned: {{input: "events[0].mass", edges: [0.5, 1.5, 3.0]}}
+""")
+    plan = make_plan(path)
+    rng = np.random.default_rng(1)
+    table = pd.DataFrame({"run": range(len(plan.runs)), "point": [r.point for r in plan.runs],
+                          "controller": [r.controller for r in plan.runs],
+                          "status": "ok", **{m: rng.uniform(0.1, 1.0, len(plan.runs)) for m in plan.metrics},
+                          **{c: [r.inputs[c] for r in plan.runs] for c in plan.input_columns}})
+    fig = figures.binned(plan, table, figures.summary_of(plan, table))
+    for text in _texts(fig):
+        assert not PATH.search(text), text
+    for ax in fig.axes:
+        assert UNIT.search(ax.get_ylabel()), ax.get_ylabel()
+    assert {ax.get_xlabel() for ax in fig.axes if ax.get_xlabel()} == {"payload mass (kg)"}
+    assert fig.axes[0].get_ylabel().replace("\n", " ") == "max |e| after settling, from event 1 on (rad)"
