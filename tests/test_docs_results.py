@@ -37,6 +37,11 @@ def shown(value, digits: int) -> str:
     return "-" if value is None else f"{value:.{digits}g}"
 
 
+def with_unit(value, unit: str) -> str:
+    """A number of the table with the unit its cell states ("" for the header's rad); "-" for none."""
+    return shown(value, 3) + (unit if value is not None else "")
+
+
 ROWS = table_rows((ROOT / "README.md").read_text())
 
 
@@ -68,10 +73,9 @@ def test_row_is_the_full_run(row, runs):
     # A metre axis says so in its cells (the header's units are rad); a plant's padding axis is no
     # joint of the metrics, so its column is "-".
     joints, units = m["joints"], [unit(result, j) for j in axes_of(result)]
-    iae = [shown(joints[i]["iae"], 3) + ("" if units[i] == "rad" else f" {units[i]} s") if i < len(joints) else "-"
+    iae = [with_unit(joints[i]["iae"], "" if units[i] == "rad" else f" {units[i]} s") if i < len(joints) else "-"
            for i in (0, 1)]
-    late = " m" if set(units) == {"m"} else ""
-    got = [*iae, shown(m["max_abs_e_settled"], 3) + late, shown(base, 2)]
+    got = [*iae, with_unit(m["max_abs_e_settled"], " m" if set(units) == {"m"} else ""), shown(base, 2)]
     checks = [c for c in check_expect(scenario.expect.bounds_for(label), result) if c.ok is not None]
     assert row[2:6] == got, f"{name}.yaml [{row[1]}]: README {row[2:6]}, the run {got}"
     assert row[6] == ("ok" if checks and all(c.ok for c in checks) else "FAIL")
