@@ -99,27 +99,29 @@ PHASES = ("imports (rrarm.cli.sim and what it loads first)", "load_scenario (YAM
 
 
 def _phases_main(argv: list[str]) -> None:
-    """In a fresh process: rrarm.cli.sim.main(argv) with timers around its phases, one JSON line.
-    argv: SCENARIO OUT [--no-figures]."""
+    """In a fresh process: rrarm.cli.sim.main(argv) with timers around its phases, one JSON line
+    {"wall": {phase: s}, "cpu": {phase: s}}; CPU is the calling thread's (time.thread_time: the
+    timeseries.csv row its writer thread's, the others the main thread's).  argv: SCENARIO OUT [--no-figures]."""
     import contextlib
     import io
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     import rrarm.analysis.report as report
     import rrarm.cli.sim as cli
     import rrarm.scenario.runner as runner
     import rrarm.scenario.schema as schema
     import rrarm.stability.verify as verify
-    T = {PHASES[0]: time.perf_counter() - t0}
+    T, C = {PHASES[0]: time.perf_counter() - t0}, {PHASES[0]: time.thread_time() - c0}
 
     def wrap(module, name, key):
         fn = getattr(module, name)
 
         def timed(*a, **k):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.thread_time()
             try:
                 return fn(*a, **k)
             finally:
                 T[key] = T.get(key, 0.0) + time.perf_counter() - t
+                C[key] = C.get(key, 0.0) + time.thread_time() - c
         setattr(module, name, timed)
     for module, name, key in ((schema, "load_scenario", PHASES[1]), (verify, "verify_warning", PHASES[2]),
                               (runner, "run_scenario", PHASES[3]), (report, "write_outputs", PHASES[4]),
@@ -127,17 +129,19 @@ def _phases_main(argv: list[str]) -> None:
                               (report, "summary", PHASES[7])):
         wrap(module, name, key)
     with contextlib.redirect_stdout(io.StringIO()):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         code = cli.main([argv[0], "--out", argv[1], "--no-progress", *argv[2:]])
-        whole = time.perf_counter() - t
+        whole, whole_cpu = time.perf_counter() - t, time.thread_time() - c
     if code != 0:
         raise SystemExit(f"rrarm-sim exited {code}")
     T[PHASES[8]] = whole - sum(T.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
-    print(json.dumps(T))
+    C[PHASES[8]] = whole_cpu - sum(C.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
+    print(json.dumps({"wall": T, "cpu": C}))
 
 
-def phases(runs: int, tmp: Path, figures: bool) -> dict[str, float]:
-    samples: dict[str, list] = {}
+def phases(runs: int, tmp: Path, figures: bool) -> dict[str, dict[str, float]]:
+    """{"wall": {phase: median s}, "cpu": {phase: median s}} over `runs` fresh processes."""
+    samples: dict[str, dict[str, list]] = {"wall": {}, "cpu": {}}
     for r in range(runs):
         out = tmp / f"ph{r}"
         cmd = [sys.executable, "-c", "import sys; from bench.command import _phases_main; _phases_main(sys.argv[1:])",
@@ -146,9 +150,10 @@ def phases(runs: int, tmp: Path, figures: bool) -> dict[str, float]:
         shutil.rmtree(out, ignore_errors=True)
         if proc.returncode != 0:
             raise RuntimeError(f"phase run failed: {proc.stderr.strip()[-300:]}")
-        for k, v in json.loads(proc.stdout.strip().splitlines()[-1]).items():
-            samples.setdefault(k, []).append(v)
-    return {k: statistics.median(v) for k, v in samples.items()}
+        for clock, values in json.loads(proc.stdout.strip().splitlines()[-1]).items():
+            for k, v in values.items():
+                samples[clock].setdefault(k, []).append(v)
+    return {clock: {k: statistics.median(v) for k, v in values.items()} for clock, values in samples.items()}
 
 
 def run(args):
@@ -187,11 +192,13 @@ def run(args):
     yield Section("Targets (whole command)", markdown_table(["target", "measured", "status"], trows, "lrl"),
                   [f"CPU ratio of --no-figures to import casadi: {fmt_ratio(cpu_ratio[NO_FIGURES], 1.0)} (what an idle "
                    "2-core machine's wall ratio would be near, the command being mostly one process)."])
-    prow = [[k, fmt_s(ph[True].get(k)), fmt_s(ph[False].get(k))] for k in PHASES]
-    yield Section(f"Where rrarm-sim {SCENARIO} spends its time (s, wall)",
-                  markdown_table(["phase", "figures", "--no-figures"], prow),
+    prow = [[k, fmt_s(ph[True]["wall"].get(k)), fmt_s(ph[False]["wall"].get(k)), fmt_s(ph[False]["cpu"].get(k))]
+            for k in PHASES]
+    yield Section(f"Where rrarm-sim {SCENARIO} spends its time (s)",
+                  markdown_table(["phase", "figures, wall", "--no-figures, wall", "--no-figures, CPU"], prow),
                   [f"Median of {min(runs, 3)} fresh processes running rrarm.cli.sim.main with timers around its phases "
                    "(bench/command.py::_phases_main); the interpreter's start-up is not in them.  With figures the "
                    "outputs overlap: forked children build and write the figures while the parent writes "
                    "timeseries.csv (on a thread, formatted in C) and metrics.json, then joins in; the 'of which' rows "
-                   "are inside the outputs row."])
+                   "are inside the outputs row.  CPU: the thread's own (time.thread_time), the timeseries.csv row its "
+                   "writer thread's, which runs beside the main thread's outputs row."])
