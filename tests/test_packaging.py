@@ -99,7 +99,7 @@ def test_wheel_contains_every_runtime_module_and_generated_file(built, source):
     assert not any(n.startswith("generated/") for n in names), "generated/ ships inside rrarm/ (rrarm.generated)"
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     text = zipfile.ZipFile(wheel).read(entry_points).decode()
-    assert "rrarm-sim = rrarm.cli.sim:main" in text and "rrarm-verify = rrarm.cli.verify:main" in text
+    assert "rrarm-sim = rrarm.cli.sim:command" in text and "rrarm-verify = rrarm.cli.verify:main" in text
     assert "rrarm-derive = derive.cli:main" in text
     # derive/ ships for rrarm-derive, but SymPy stays an optional extra: the runtime never needs it.
     metadata = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()

@@ -67,6 +67,15 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def command() -> int:
+    """The console entry point (`rrarm-sim`): main() under few collections, the objects frozen at
+    exit (rrarm.cli.collector).  Tests and other callers use main()."""
+    from rrarm.cli.collector import few_collections, frozen_at_exit
+    with few_collections():
+        code = main()
+    return frozen_at_exit(code)
+
+
 def main(argv=None) -> int:
     from rrarm.cli.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
