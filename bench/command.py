@@ -201,4 +201,5 @@ def run(args):
                    "outputs overlap: forked children build and write the figures while the parent writes "
                    "timeseries.csv (on a thread, formatted in C) and metrics.json, then joins in; the 'of which' rows "
                    "are inside the outputs row.  CPU: the thread's own (time.thread_time), the timeseries.csv row its "
-                   "writer thread's, which runs beside the main thread's outputs row."])
+                   "writer thread's, which runs beside the main thread's outputs row (the C formatting runs on "
+                   "rrarm.analysis.csv_text's own threads, in no row)."])
