@@ -117,7 +117,8 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
             advance(k)
     stage.flush(store, output_dt, state_bound, last=True)
     result = store.result()
-    result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
+    # The reference and the plant themselves, for the figures (r of a pulse train, a wall's place).
+    result.meta.update(reference=reference, plant_model=plant, t_final=float(t_final), output_dt=float(output_dt))
     return result
 
 
@@ -268,11 +269,13 @@ class _progress:
     def __enter__(self):
         if not self.show:
             return lambda n: None
+        from rich.console import Console
         from rich.markup import escape
         from rich.progress import BarColumn, Progress, TimeRemainingColumn, TextColumn
-        # The name comes from the scenario file: text, never markup.
+        # The name comes from the scenario file: text, never markup.  On stderr, beside the other
+        # messages (on stdout it would leave an empty line in a redirected summary).
         self.bar = Progress(TextColumn(f"[bold]{escape(self.name)}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                            TimeRemainingColumn(), transient=True)
+                            TimeRemainingColumn(), transient=True, console=Console(stderr=True))
         self.bar.__enter__()
         task = self.bar.add_task(self.name, total=self.total)
         return lambda n: self.bar.advance(task, n)
