@@ -328,7 +328,8 @@ class FolderLock:
                 raise
         if self.fd is None:
             self._remove_created()
-            raise OutDirError(f"{shown} is in use by another {tool} or rrarm-sim (it holds {lock_path(target)}); "
+            raise OutDirError(f"{shown} is in use by another command (rrarm-sim or rrarm-sweep holds "
+                              f"{lock_path(target)}); "
                               "wait for it to finish or choose another folder")
 
     def release(self) -> None:

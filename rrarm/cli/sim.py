@@ -131,7 +131,18 @@ def _main(argv, state: dict) -> int:
     from rrarm.stability.verify import verify_warning
     if (warning := verify_warning(scenario)) is not None:
         print(f"warning: {warning}", file=sys.stderr)
-    return _run(args, scenario, target, shown, state)
+    from rrfiles.outdir import FolderLock
+    try:
+        # Held to the end: a folder another command is writing (a sweep, a second rrarm-sim) is
+        # refused at once, not waited for after the whole run.
+        lock = FolderLock(target, shown, "rrarm-sim")
+    except (OutDirError, OSError) as exc:
+        print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return _run(args, scenario, target, shown, state)
+    finally:
+        lock.release()
 
 
 def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
@@ -169,7 +180,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             write_marker(stage.run, scenario=scenario.name)
             text, failure = _render(summary, scenario, report)
             failed = failed_expectations(report, args.scenario) if args.check else []
-            stage.install(shown)             # the last step that changes any file
+            stage.install(shown, held=True)             # the last step that changes any file
         except (OutDirError, OSError) as exc:
             print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT

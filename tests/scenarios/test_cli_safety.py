@@ -270,31 +270,40 @@ def test_exceptions_remove_the_temporary_folder(tmp_path, capsys, pd_yaml, monke
 
 
 # -- 3. concurrent runs onto the same folder --------------------------------------------------------
-def test_second_run_waits_for_the_lock_then_replaces(tmp_path, paths):
+def test_a_folder_in_use_is_refused_at_once(tmp_path, capsys, pd_yaml, no_run):
+    """Another command holds the folder (as rrarm-sweep holds its folder for the whole sweep): the
+    run is refused before it starts, in one line, and nothing of the holder's is touched -- it used
+    to run to the end and then wait for the holder, and replace its folder after it."""
     out = tmp_path / "r"
-    pd_yaml = paths.scenarios / "pd.yaml"
-    with outdir._locked(out):                              # as if another run were swapping
-        proc = start([pd_yaml, "--out", out, "--t-final", "0.1"], tmp_path)
-        try:
-            wait_for(lambda: any((s / "run" / ".rrarm-run").exists() for s in stages(tmp_path, "r")), proc)
-            time.sleep(0.3)
-            assert proc.poll() is None and not out.exists(), "did not wait for the lock"
-        except BaseException:
-            proc.kill()
-            raise
-    _, err = proc.communicate(timeout=600)
-    assert proc.returncode == 0, err
-    assert json.loads((out / ".rrarm-run").read_text())["scenario"] == "pd"
-    assert hidden(tmp_path) == [], "lock file or temporary folder left behind"
+    code, io = run(capsys, pd_yaml, "--out", out)
+    assert code == 0, io.err
+    before = snapshot(out)
+    lock = outdir.FolderLock(out, str(out), "rrarm-sweep")
+    try:
+        code, io = run(capsys, pd_yaml, "--out", out)
+        assert code == 2
+        assert one_line(io.err) == (f"error: {pd_yaml}: --out: {out} is in use by another command (rrarm-sim or "
+                                    f"rrarm-sweep holds {outdir.lock_path(out)}); wait for it to finish or choose "
+                                    "another folder")
+        assert snapshot(out) == before and outdir.lock_path(out).exists()
+    finally:
+        lock.release()
+    assert hidden(tmp_path) == []
 
 
 def test_concurrent_runs_leave_one_complete_folder(tmp_path, paths):
+    """Runs started together onto one folder: each either writes the folder or is refused in its
+    one line (the folder is in use); the folder is one complete run, nothing is left beside it."""
     out = tmp_path / "r"
     for _ in range(2):
         procs = [start([paths.scenarios / name, "--out", out, "--t-final", "0.1"], tmp_path)
                  for name in ("pd.yaml", "computed_torque.yaml", "pd.yaml")]
-        errs = [p.communicate(timeout=600)[1] for p in procs]
-        assert [p.returncode for p in procs] == [0, 0, 0], errs
+        done = [(p, *p.communicate(timeout=600)) for p in procs]
+        for proc, _, err in done:
+            assert proc.returncode in (0, 2), err
+            if proc.returncode == 2:
+                assert "is in use by another command" in one_line(err)
+        assert any(p.returncode == 0 for p, _, _ in done), [e for _, _, e in done]
         assert outdir.foreign_files(out) == [] and (out / "timeseries.csv").is_file()
         assert hidden(tmp_path) == [], "old folders, temporary folders or lock files left behind"
 

@@ -137,8 +137,8 @@ def test_a_folder_in_use_is_refused_at_once(finished, tmp_path, cli):
             code, _, err = cli(path, "--out", copy, "--scheduler", "tcp://127.0.0.1:1", "--no-progress", *extra)
             assert code == 2, err
             (line,) = err.strip().splitlines()
-            assert line == (f"error: {path}: --out: {copy} is in use by another rrarm-sweep or rrarm-sim (it holds "
-                            f"{lock_path(copy)}); wait for it to finish or choose another folder")
+            assert line == (f"error: {path}: --out: {copy} is in use by another command (rrarm-sim or rrarm-sweep "
+                            f"holds {lock_path(copy)}); wait for it to finish or choose another folder")
         assert _listing(tmp_path) == before and lock_path(copy).exists()
     finally:
         lock.release()
