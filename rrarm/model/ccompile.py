@@ -16,6 +16,10 @@ with gcc -- so concurrent first builds of one key agree; if they did not, a read
 
 A cache that cannot be written (XDG_CACHE_HOME is a file, a read-only folder, ...) is replaced by
 a temporary folder of the process, removed at exit, with one warning.
+
+The cache is bounded in size, least recently used entries evicted, never one in use by a live
+process (rrarm.model.cache_bound).  A build says on stderr what it compiles and why, in one line
+(``what`` of cached_library): a first run that compiles for seconds is never silent.
 """
 from __future__ import annotations
 
@@ -25,13 +29,17 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
+
+from rrarm.model import cache_bound
 
 # -O3 without -ffast-math: results stay bit-comparable with CasADi's own evaluation.
 CFLAGS = ("-O3", "-fPIC", "-shared", "-Wall", "-Werror")
-RECORD = "build.json"
+RECORD = cache_bound.RECORD
 
 
 class CompilerError(RuntimeError):
@@ -101,10 +109,11 @@ def build_shared_library(sources: list[Path], target: Path, include_dirs=(), fla
 
 def _compile(cc: str, sources, output, include_dirs, flags, cwd=None) -> list[str]:
     # Libraries (-l...) after the sources: with --as-needed a library named before the objects
-    # that use it is dropped.
+    # that use it is dropped.  An object file (-c) links nothing.
     libs = [f for f in flags if f.startswith("-l")]
     opts = [f for f in flags if not f.startswith("-l")]
-    cmd = [cc, *opts, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(output), *libs, "-lm"]
+    link = [] if "-c" in opts else [*libs, "-lm"]
+    cmd = [cc, *opts, *(f"-I{d}" for d in include_dirs), *map(str, sources), "-o", str(output), *link]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         raise CompilerError(f"compiling generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
@@ -116,25 +125,38 @@ def find_library(kind: str, key: str, name: str, sources_hash: str) -> Path | No
     folder) if one is in place, else None; never builds.  A caller that finds none builds its
     sources and calls cached_library with the same key and hash."""
     for root in (cache_root(), _process_dir):
-        if root is not None and verified(root / kind / key / name, key, sources_hash):
+        if root is None or not (root / kind / key / RECORD).is_file():
+            continue
+        # Held before it is checked: from now on no other process evicts it (cache_bound).
+        if cache_bound.hold(root / kind / key) and verified(root / kind / key / name, key, sources_hash):
             return root / kind / key / name
     return None
 
 
 def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=(), written=None,
-                   include_dirs=(), flags=CFLAGS) -> Path:
+                   include_dirs=(), flags=CFLAGS, objects=(), what: str | None = None) -> Path:
     """The verified library ``<cache>/<kind>/<key>/<name>``, built first if it is missing or fails
     its check.  ``sources`` are compiled from where they are; ``written`` ({file name: text}) are
-    written into the build folder first and kept beside the library.  ``sources_hash`` identifies
-    all of them (and the record stores it).  Raises CompilerError when nothing can be built."""
+    written into the build folder first and kept beside the library; ``objects`` (verified object
+    files, see cached_object) are linked in.  ``sources_hash`` identifies all of them (and the
+    record stores it).  ``what`` names the build in the line announcing it (None: announced by
+    the caller, or not at all).  Raises CompilerError when nothing can be built."""
     lib = cache_root() / kind / key / name
-    if verified(lib, key, sources_hash):
+    present = (lib.parent / RECORD).is_file()
+    if present and cache_bound.hold(lib.parent) and verified(lib, key, sources_hash):
         return lib
     # Checked before touching the file system: without a compiler there is nothing to rebuild.
     job = dict(name=name, key=key, sources_hash=sources_hash, cc=shutil.which(compiler()), sources=sources,
-               written=written or {}, include_dirs=include_dirs, flags=flags)
+               written=written or {}, include_dirs=include_dirs, flags=flags, objects=objects)
+    if what is not None:
+        announce(what, "the cached copy failed its check" if present else "first use")
     try:
-        return _build(lib.parent, **job)
+        try:
+            built = _build(lib.parent, **job)
+        except FileNotFoundError:
+            built = _build(lib.parent, **job)      # the folder was evicted under the build: once more
+        cache_bound.enforce(cache_root())
+        return built
     except OSError as exc:
         folder = _process_folder(exc) / kind / key
     if verified(folder / name, key, sources_hash):
@@ -145,18 +167,55 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
         raise CompilerError(f"building in {folder} failed ({exc})") from exc
 
 
-def _build(folder: Path, name, key, sources_hash, cc, sources, written, include_dirs, flags) -> Path:
+def cached_object(kind: str, key: str, name: str, sources_hash: str, written, include_dirs=(),
+                  flags=CFLAGS, what: str | None = None) -> Path:
+    """As cached_library, for an object file ``name`` compiled from ``written`` (flags: without
+    -shared, with -c), to be linked into libraries by cached_library(objects=...)."""
+    flags = (*(f for f in flags if f != "-shared"), "-c")
+    return cached_library(kind, key, name, sources_hash, written=written, include_dirs=include_dirs,
+                          flags=flags, what=what)
+
+
+# -- what is being compiled, on stderr ----------------------------------------------------------------
+def announce(what: str, why: str) -> None:
+    """One line on stderr: what is compiled and why (a first use, or a cached copy that failed its
+    check).  Printed whether or not stderr is a terminal: a log of a first run says where its
+    seconds went."""
+    print(f"rrarm: compiling {what} ({why}; cached in {cache_root()})", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def compiling(what: str):
+    """On a terminal, a transient spinner with the elapsed time while ``what`` compiles (the line of
+    announce() stays); elsewhere nothing."""
+    stream = sys.stderr
+    if not (hasattr(stream, "isatty") and stream.isatty()):
+        yield
+        return
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+    with Progress(SpinnerColumn(), TextColumn(f"compiling {escape(what)}"), TimeElapsedColumn(),
+                  console=Console(file=stream), transient=True) as bar:
+        bar.add_task(what, total=None)
+        yield
+
+
+def _build(folder: Path, name, key, sources_hash, cc, sources, written, include_dirs, flags, objects=()) -> Path:
     """Compile into a temporary folder inside ``folder``, then rename the written sources, the
     library and its record into place, in that order.  A stale library or record is replaced,
-    never deleted first: a concurrent reader must not find the library missing."""
+    never deleted first: a concurrent reader must not find the library missing.  The entry is
+    held (cache_bound) from before the build: no other process evicts it meanwhile."""
     folder.mkdir(parents=True, exist_ok=True)
+    cache_bound.hold(folder)
     with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
         tmp = Path(tmp)
         for fname, text in written.items():
             (tmp / fname).write_text(text)
         # Run inside the build folder on relative names, so that neither the library nor the
         # recorded command depends on the folder's random name (builds stay byte-identical).
-        cmd = _compile(cc, [*map(os.path.abspath, sources), *written], name,
+        # Objects are named by their absolute paths (the cache's own layout, not random).
+        cmd = _compile(cc, [*map(os.path.abspath, sources), *written, *map(os.path.abspath, objects)], name,
                        [os.path.abspath(d) for d in include_dirs], flags, cwd=tmp)
         record = {"library": name, "key": key, "sources_sha256": sources_hash,
                   "sha256": sha256_file(tmp / name), "command": cmd}

@@ -1,15 +1,19 @@
-"""The compiled inner loop: generated C built once into a cached CPython extension.
+"""The compiled inner loop: a robot's generated functions behind a cached CPython extension.
 
-One extension per robot (generated/<robot>/<prefix>module.c over <prefix>dynamics.c, module
-_rrarm_native_<robot>), so several robots load into one process.  It takes numpy buffers
-and calls the generated functions directly: ~0.2 us per call from Python, where CasADi's
-generic call path costs 8-50 us (argument conversion).  It is compiled with the system C
-compiler into $XDG_CACHE_HOME/rrarm/native/<manifest hash>/ (default ~/.cache) and reused once its
-checksum record matches (rrarm.model.ccompile); without a compiler, the serialized CasADi Functions are
-used instead, with one warning.
+One extension per robot (generated/<robot>/<prefix>module.c, module _rrarm_native_<robot>), so
+several robots load into one process.  It takes numpy buffers and calls the generated functions
+directly: ~0.2 us per call from Python, where CasADi's generic call path costs 8-50 us (argument
+conversion).  The extension itself holds no dynamics: each function's entry point is a
+trampoline through a slot, and a function is compiled (rrarm.model.compiled, its own unit of the
+generated C) and its slot set the first time it is used -- a Robot.load of a 7-joint arm compiles
+the CPython binding in a fraction of a second, and robot.H(q) then H alone.  The extension is
+compiled with the system C compiler into $XDG_CACHE_HOME/rrarm/native/<key>/ (default ~/.cache)
+and reused once its checksum record matches (rrarm.model.ccompile); without a compiler, the
+serialized CasADi Functions are used instead, with one warning.
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -21,16 +25,17 @@ from pathlib import Path
 
 import numpy as np
 
+from rrarm.model import compiled
 from rrarm.model.ccompile import CFLAGS, CompilerError, build_shared_library, cache_root, cached_library, warn_no_compiler
 from rrarm.model.generated import DEFAULT_ROBOT, files_digest, load_function, manifest, robot_folder
+from rrarm.model.symbolic import NO_COMPILE_ENV   # RRARM_NO_COMPILE=1 forces the serialized-Function fallback
 
-# RRARM_NO_COMPILE=1 forces the serialized-Function fallback (used by the tests of that path).
-NO_COMPILE_ENV = "RRARM_NO_COMPILE"
+LAYOUT = b"rrarm extension: trampolines, functions bound on first use"
 
 
 def build_key(robot=DEFAULT_ROBOT) -> str:
     """The manifest's hash plus the interpreter ABI: a new derivation or Python gets a new build."""
-    text = (robot_folder(robot) / "manifest.json").read_bytes() + sysconfig.get_config_var("EXT_SUFFIX").encode()
+    text = (robot_folder(robot) / "manifest.json").read_bytes() + sysconfig.get_config_var("EXT_SUFFIX").encode() + LAYOUT
     return hashlib.sha256(text).hexdigest()[:16]
 
 
@@ -39,30 +44,48 @@ def extension_path(robot=DEFAULT_ROBOT) -> Path:
     return cache_root() / "native" / build_key(robot) / (module + sysconfig.get_config_var("EXT_SUFFIX"))
 
 
+def trampolines(robot=DEFAULT_ROBOT) -> str:
+    """C of the extension's entry points: every generated function F of the robot is
+    ``int F(arg, res, iw, w, mem)`` calling through the slot ``rrarm_slot_F``, which
+    LazyBinding sets to F's compiled code (a NULL slot fails the call: "evaluation failed")."""
+    lines = ["/* Entry points of the generated functions, bound on first use (rrarm/model/native.py). */",
+             "typedef int (*rrarm_fn)(const double**, double**, long long int*, double*, int);"]
+    for name in sorted(manifest(robot)["functions"]):
+        lines += [f"rrarm_fn rrarm_slot_{name};",
+                  f"int {name}(const double** arg, double** res, long long int* iw, double* w, int mem) "
+                  f"{{ return rrarm_slot_{name} ? rrarm_slot_{name}(arg, res, iw, w, mem) : 1; }}"]
+    return "\n".join(lines) + "\n"
+
+
 def compile_extension(target: Path | None = None, robot=DEFAULT_ROBOT) -> Path:
-    """The robot's cached extension (<prefix>module.c, which includes <prefix>dynamics.h, over
-    <prefix>dynamics.c), verified against its record (built first if missing or failing the
-    check); given ``target``, a fresh build there instead (no cache, no record)."""
-    src, prefix = robot_folder(robot), manifest(robot)["prefix"]
-    sources = [src / f"{prefix}dynamics.c", src / f"{prefix}module.c"]
-    headers = [f"{prefix}dynamics.h"]
+    """The robot's cached extension (<prefix>module.c, which includes <prefix>dynamics.h, and the
+    trampolines), verified against its record (built first if missing or failing the check);
+    given ``target``, a fresh build there instead, over the whole <prefix>dynamics.c (no cache,
+    no record, no lazy binding: the plain build of the same functions)."""
+    src, info = robot_folder(robot), manifest(robot)
+    prefix = info["prefix"]
     include_dirs = [str(src), sysconfig.get_paths()["include"], np.get_include()]
     if target is not None:
-        return build_shared_library(sources, target, include_dirs=include_dirs)
+        return build_shared_library([src / f"{prefix}dynamics.c", src / f"{prefix}module.c"], target,
+                                    include_dirs=include_dirs)
     path = extension_path(robot)
-    build = dict(sources=sources, include_dirs=include_dirs)
-    digest = files_digest([*(s.name for s in sources), *headers], robot)
+    text = trampolines(robot)
+    digest = hashlib.sha256((files_digest([f"{prefix}module.c", f"{prefix}dynamics.h"], robot) + text).encode()).hexdigest()
+    build = dict(sources=[src / f"{prefix}module.c"], written={f"{prefix}trampolines.c": text},
+                 include_dirs=include_dirs, what=f"{info['robot']}'s CPython binding")
     if mvec_available():
         try:
             return cached_library("native", path.parent.name, path.name, digest, flags=MVEC_FLAGS, **build)
         except CompilerError:
             pass                      # an older or unusual toolchain: the plain build, same numbers
-    return cached_library("native", path.parent.name, path.name, digest, **build)
+    return cached_library("native", path.parent.name, path.name, digest, flags=EXTENSION_FLAGS, **build)
 
 
 # The batch path's vectorised sin/cos (derive/templates/rrarm_module.c::sincos_block) through
 # glibc's libmvec, which x86-64 glibc >= 2.22 ships; elsewhere a plain loop.
-MVEC_FLAGS = (*CFLAGS, "-DRRARM_USE_MVEC", "-lmvec")
+# -Bsymbolic: the module's calls reach its own trampolines, whatever else the process has loaded.
+EXTENSION_FLAGS = (*CFLAGS, "-Wl,-Bsymbolic")
+MVEC_FLAGS = (*EXTENSION_FLAGS, "-DRRARM_USE_MVEC", "-lmvec")
 
 
 def mvec_available() -> bool:
@@ -141,6 +164,41 @@ class SerializedFunctions:
         return call
 
 
+class LazyBinding:
+    """The extension's methods (``H``, ``H_batch``, ...), each bound to its compiled function on
+    first use -- with its trig-free twin, which the batch path calls -- and from then on the
+    extension's own method, found by an attribute look-up."""
+
+    def __init__(self, module, path: Path, folder: Path):
+        info = manifest(folder)
+        self._module, self._folder, self._prefix = module, folder, info["prefix"]
+        self._names = frozenset(info["functions"])
+        self._slots = ctypes.CDLL(str(path))           # the loaded extension (the same handle)
+        self._libraries = {}                          # kept: their code is called through the slots
+        self.input_hash = module.input_hash
+
+    def __getattr__(self, name: str):
+        short = name.removesuffix("_batch")
+        full = self._prefix + short
+        if name.startswith("_") or full not in self._names:
+            raise AttributeError(f"{self._module.__name__} has no function {name}")
+        twins = [f for f in (full, full + "_sc") if f in self._names]
+        try:
+            for fname, lib in compiled.libraries(self._folder, twins).items():
+                code = self._libraries.setdefault(lib, ctypes.CDLL(str(lib)))
+                ctypes.c_void_p.in_dll(self._slots, f"rrarm_slot_{fname}").value = \
+                    ctypes.cast(getattr(code, fname), ctypes.c_void_p).value
+        except (CompilerError, OSError) as exc:
+            warn_no_compiler(str(exc).splitlines()[0])
+            fallback = SerializedFunctions(self._folder)
+            for suffix in ("", "_batch"):
+                setattr(self, short + suffix, getattr(fallback, short + suffix))
+            return getattr(self, name)
+        for suffix in ("", "_batch"):
+            setattr(self, short + suffix, getattr(self._module, short + suffix))
+        return getattr(self, name)
+
+
 def native(robot=DEFAULT_ROBOT):
     """The robot's compiled extension (built on first use, cached), or the serialized fallback."""
     return _native(robot_folder(robot))
@@ -161,7 +219,7 @@ def _native(folder: Path):
         return SerializedFunctions(folder)
     if module.input_hash != info["input_hash"]:
         raise RuntimeError(f"cached extension {path} does not match {folder}: delete {path.parent}")
-    return module
+    return LazyBinding(module, path, folder)
 
 
 native.cache_clear = _native.cache_clear   # tests switch backends between calls

@@ -137,12 +137,12 @@ class Robot:
             if short in _METHODS or hasattr(type(self), short) or short.endswith("_sc"):
                 continue              # _sc: trig-free twins, used inside the batch calls only
             for suffix in ("", "_batch"):
-                fn = getattr(self._fn, short + suffix)
-                setattr(self, short + suffix, self._bind(fn))
+                setattr(self, short + suffix, self._bind(short + suffix))
 
-    def _bind(self, fn):
-        p = self._p
-        return lambda *args: fn(*args, p)
+    def _bind(self, name: str):
+        # Looked up per call: the binding compiles a function on its first use (rrarm/model/native.py).
+        fns, p = self._fn, self._p
+        return lambda *args: getattr(fns, name)(*args, p)
 
     def H(self, q):
         """H : (n, n) joint-space inertia at q (n,)."""

@@ -12,6 +12,11 @@ differ only in numbers share one compiled loop (rrarm.sim.loop_cache, keyed by t
     step:   (z, w) -> z after one RK4 step of  xdot = f(x, t, p, w)
     sample: (z, w) -> k steps later             one output sample, intermediate steps discarded
     chunk:  (z, w) -> (nz, M)                   M samples in one call, kept
+
+The loop's C stays small whatever the robot (docs/design.md §5, "Compiled code"): a large robot
+function is a call of its compiled code (rrarm.model.symbolic), the four RK4 stages of a large
+ODE are four calls of one ODE function, the M samples of a chunk a loop over the sample function,
+and the signals one function.
 """
 from __future__ import annotations
 
@@ -26,8 +31,12 @@ import numpy as np
 from rrarm.sim import loop_cache, twin
 from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters, re-exported)
 
-# No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.
-LOOP_FLAGS = ("-O3", "-fPIC", "-shared")
+# No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.  The
+# robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there).
+LOOP_FLAGS = ("-O3", "-fPIC", "-shared", "-Wl,-Bsymbolic")
+# An ODE of at most this many SX operations is inlined into each RK4 stage (the planar robots'
+# loops: the stages share the reference at t + h/2 and cost no calls); a larger one is called.
+STAGES_INLINE_MAX = 1000
 
 
 @dataclass(frozen=True)
@@ -194,8 +203,11 @@ class ClosedLoop:
 
     @cached_property
     def step(self) -> ca.Function:
-        """One classical RK4 step on z."""
-        z, w = ca.SX.sym("z", self.nz), ca.SX.sym("w", self.nw)
+        """One classical RK4 step on z: an SX graph with the ODE inlined into each stage, or, for
+        an ODE of more than STAGES_INLINE_MAX operations, an MX graph of four calls of it (the
+        same operations in the same order: the same numbers, in a quarter of the C)."""
+        sym = ca.SX if self.ode.n_instructions() <= STAGES_INLINE_MAX else ca.MX
+        z, w = sym.sym("z", self.nz), sym.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
         h, t = self.dt, z[self.nx] * self.dt
         f = self.ode
@@ -217,12 +229,14 @@ class ClosedLoop:
 
     @cached_property
     def chunk(self) -> ca.Function:
+        """M samples, kept: CasADi's mapaccum over the sample function, a tower of loops of at most
+        ten calls each, so that the C does not grow with M (an explicit chain of M calls took gcc
+        1-1.7 s of a loop's compile time).  mapaccum maps its other inputs column by column: w is
+        repeated into M columns once per chunk (nw M copies against M samples of k RK4 steps)."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        outs, out = [], z
-        for _ in range(self.samples_per_chunk):
-            out = self.sample(out, w)
-            outs.append(out)
-        return ca.Function("rrarm_cl_chunk", [z, w], [ca.horzcat(*outs)], ["z", "w"], ["Z"])
+        M = self.samples_per_chunk
+        Z = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
+        return ca.Function("rrarm_cl_chunk", [z, w], [Z], ["z", "w"], ["Z"])
 
     @property
     def signal_layout(self) -> tuple:
@@ -242,8 +256,9 @@ class ClosedLoop:
 
     @cached_property
     def signal_vector(self) -> ca.Function:
-        """(z, w) -> all logged signals stacked in one column (t = n dt from z, like the step)."""
-        z, w = ca.SX.sym("z", self.nz), ca.SX.sym("w", self.nw)
+        """(z, w) -> all logged signals stacked in one column (t = n dt from z, like the step): a call
+        of `signals` (MX), so that the law's code is in the library once."""
+        z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
         outs = self.signals(z[: self.nx], z[self.nx] * self.dt, w)
         outs = outs if isinstance(outs, (list, tuple)) else [outs]
         return ca.Function("rrarm_cl_sig", [z, w], [ca.vertcat(*(ca.vec(o) for o in outs))], ["z", "w"], ["s"])

@@ -22,7 +22,8 @@ from collections import Counter, OrderedDict
 
 import casadi as ca
 
-from rrarm.model import ccompile
+from rrarm.model import ccompile, symbolic
+from rrarm.model import compiled as robot_code
 
 LIBRARY = "rrarm_closed_loop.so"
 LOOPS_KEPT = 64                  # compiled loops kept loaded (a sweep of fallback controllers grows)
@@ -145,6 +146,7 @@ def _build(loop, compiled: bool):
     if lib is not None:
         count("disk")
     else:
+        _prepare_robot_functions(loop)
         if loop.structure.parametric:
             check_against_baked(loop)          # once, when the structure's graph is built
         fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
@@ -152,14 +154,40 @@ def _build(loop, compiled: bool):
         for f in fns:
             cg.add(f)
         source = cg.dump()
+        # The robot functions the loop calls are linked in: its library needs nothing else.
+        objects = [o for folder, names in symbolic.calls_in(fns).items() for o in robot_code.objects(folder, names)]
         count("compilations")
         if digest is None:
             import hashlib
             digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
-        lib = ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
-                                      written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS)
+        what = describe(loop)
+        ccompile.announce(what, "first use of this structure")
+        with ccompile.compiling(what):
+            lib = ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
+                                          written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS, objects=objects)
     _libraries[digest] = lib
     return LoopFunctions(*(ca.external(name, str(lib)) for name in names))
+
+
+def _prepare_robot_functions(loop) -> None:
+    """Compile, all at once and in parallel, the robot functions the loop's graph will call
+    (found by building its graph once with every function inlined: milliseconds); building the
+    real graph then finds them compiled instead of compiling one after the other."""
+    try:
+        with symbolic.recording() as used:
+            probe = dataclasses.replace(loop)
+            probe.ode, probe.signals
+    except Exception:
+        return                                 # the real build reports it
+    symbolic.prepare(used)
+
+
+def describe(loop) -> str:
+    """'the closed loop of controller adaptive on puma560': what a build announces."""
+    controller = getattr(type(loop.controller), "name", type(loop.controller).__name__)
+    robot = getattr(loop.plant, "robot", None)
+    where = robot.name if robot is not None else f"the {loop.plant.kind} plant"
+    return f"the closed loop of controller {controller} on {where}"
 
 
 def library(loop):
