@@ -126,7 +126,7 @@ def clean(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("clean")
     cache = tmp / "cache"
     pd, warnings = run(tmp, cache, "pd")
-    assert warnings == [] and pd["backend"] == "module", warnings
+    assert warnings == [] and pd["backend"] == "LazyBinding", warnings
     (pd_key,) = [p.name for p in (cache / "rrarm" / "closed_loop").iterdir()]
     ct, warnings = run(tmp, cache, "ct")
     assert warnings == []
@@ -158,7 +158,7 @@ def test_corrupted_library_is_rebuilt(tmp_path, clean, cache, which, how):
     bad = corrupt(lib, how)
     out, warnings = run(tmp_path, cache, "pd")
     assert warnings == [], warnings
-    assert out["backend"] == "module" and out["process_dir"] is None
+    assert out["backend"] == "LazyBinding" and out["process_dir"] is None
     assert_same_numbers(out, clean.pd)
     assert_rebuilt(lib, native_lib(clean.cache) if which == "native" else loop_lib(clean.cache, clean.pd_key), bad)
 
@@ -206,7 +206,7 @@ def test_verified_cache_is_reused_without_a_compiler(tmp_path, clean, cache):
     stamps = [(p.stat().st_ino, p.stat().st_mtime_ns) for p in libs]
     out, warnings = run(tmp_path, cache, "pd", CC="/nonexistent/cc")
     assert warnings == [], warnings
-    assert out["backend"] == "module"
+    assert out["backend"] == "LazyBinding"
     assert_same_numbers(out, clean.pd)
     assert [(p.stat().st_ino, p.stat().st_mtime_ns) for p in libs] == stamps
 
@@ -235,7 +235,7 @@ def test_unusable_cache_builds_in_a_temporary_folder(tmp_path, clean, case):
             cache.chmod(0o755)
     assert len(warnings) == 1, warnings
     assert "is not usable" in warnings[0] and "temporary folder" in warnings[0] and "XDG_CACHE_HOME" in warnings[0]
-    assert out["backend"] == "module"
+    assert out["backend"] == "LazyBinding"
     assert_same_numbers(out, clean.pd)
     assert out["process_dir"] and not Path(out["process_dir"]).exists(), "the temporary folder was not removed at exit"
     if case == "read_only":

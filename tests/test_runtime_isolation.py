@@ -90,7 +90,7 @@ def compiled_run(tmp_path_factory):
 
 # -- no sympy at run time --------------------------------------------------------------------------
 def test_runtime_does_not_import_sympy(compiled_run):
-    assert compiled_run["backend"] == "module", compiled_run["warnings"]
+    assert compiled_run["backend"] == "LazyBinding", compiled_run["warnings"]
     assert compiled_run["modules"] == [], f"the runtime imported {compiled_run['modules']}"
 
 
@@ -130,7 +130,7 @@ def test_compiled_cache_location_and_reuse(tmp_path, compiled_run):
     before = source_tree_libraries()
     cache = tmp_path / "cache"
     first = run_probe(tmp_path, XDG_CACHE_HOME=cache)
-    assert first["backend"] == "module" and first["warnings"] == [], first["warnings"]
+    assert first["backend"] == "LazyBinding" and first["warnings"] == [], first["warnings"]
     libs = libraries(cache / "rrarm")
     assert len(libs) == 1, f"expected one compiled extension under {cache / 'rrarm'}, found {libs}"
     assert Path(first["module_file"]).resolve() == libs[0].resolve()
@@ -141,7 +141,7 @@ def test_compiled_cache_location_and_reuse(tmp_path, compiled_run):
     # A second process reuses it: no compiler is available to it, yet it gets the compiled module,
     # and the library is not rewritten.
     second = run_probe(tmp_path, XDG_CACHE_HOME=cache, CC="/nonexistent/cc")
-    assert second["backend"] == "module", f"second process did not reuse the cache: {second['warnings']}"
+    assert second["backend"] == "LazyBinding", f"second process did not reuse the cache: {second['warnings']}"
     assert second["warnings"] == []
     assert libraries(cache / "rrarm") == libs
     assert (libs[0].stat().st_mtime_ns, libs[0].stat().st_ino) == stamp, "the cached extension was rebuilt"
@@ -185,7 +185,7 @@ def test_hand_edited_generated_never_poisons_the_cache(tmp_path):
     source.write_text(original)                 # e.g. `git checkout generated/rr/`
     restored = run_probe(tmp_path, POISON_PROBE.replace("sys.argv[1]", repr(str(folder))), XDG_CACHE_HOME=cache)
     assert "error" not in restored, restored
-    assert restored["backend"] == "module"
+    assert restored["backend"] == "LazyBinding"
     assert restored["D"] == restored["D_ref"], (
         f"the compiled extension cached while generated/ was hand-edited is reused after the edit was "
         f"undone: D = {restored['D']}, the committed code gives {restored['D_ref']}")

@@ -175,7 +175,7 @@ class LazyBinding:
         self._names = frozenset(info["functions"])
         self._slots = ctypes.CDLL(str(path))           # the loaded extension (the same handle)
         self._libraries = {}                          # kept: their code is called through the slots
-        self.input_hash = module.input_hash
+        self.input_hash, self.__file__ = module.input_hash, module.__file__
 
     def __getattr__(self, name: str):
         short = name.removesuffix("_batch")
