@@ -104,7 +104,9 @@ def _main(argv, state: dict) -> int:
         print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
+    from rrarm.scenario.runner import prepare
     from rrarm.stability.verify import verify_warning
+    prepare(scenario)                # the first run's compiles at once, before the checks that use them
     if (warning := verify_warning(scenario)) is not None:
         print(f"warning: {warning}", file=sys.stderr)
     return _run(args, scenario, target, shown, state)

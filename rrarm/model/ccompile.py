@@ -149,7 +149,8 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
     job = dict(name=name, key=key, sources_hash=sources_hash, cc=shutil.which(compiler()), sources=sources,
                written=written or {}, include_dirs=include_dirs, flags=flags, objects=objects)
     if what is not None:
-        announce(what, "the cached copy failed its check" if present else "first use")
+        size = sum(len(t) for t in (written or {}).values()) + sum(os.path.getsize(f) for f in sources)
+        announce(what, reason(kind, key), size)
     try:
         try:
             built = _build(lib.parent, **job)
@@ -177,11 +178,22 @@ def cached_object(kind: str, key: str, name: str, sources_hash: str, written, in
 
 
 # -- what is being compiled, on stderr ----------------------------------------------------------------
-def announce(what: str, why: str) -> None:
-    """One line on stderr: what is compiled and why (a first use, or a cached copy that failed its
-    check).  Printed whether or not stderr is a terminal: a log of a first run says where its
-    seconds went."""
-    print(f"rrarm: compiling {what} ({why}; cached in {cache_root()})", file=sys.stderr, flush=True)
+def reason(kind: str, key: str, first: str = "first use") -> str:
+    """Why the entry <kind>/<key> is being built: a first use, or a cached copy that failed its check."""
+    return "the cached copy failed its check" if (cache_root() / kind / key / RECORD).is_file() else first
+
+
+# C of this size and more takes gcc about a second or longer (-O3; a PUMA 560 closed loop, 130 kB:
+# 2 s): such a build is announced, a smaller one (a planar robot's loop: 0.3 s) is not.
+ANNOUNCE_BYTES = 64 * 1024
+
+
+def announce(what: str, why: str, size: int) -> None:
+    """One line on stderr, for a build of ``size`` bytes of C of at least ANNOUNCE_BYTES: what is
+    compiled and why (a first use, or a cached copy that failed its check).  Printed whether or
+    not stderr is a terminal: a log of a first run says where its seconds went."""
+    if size >= ANNOUNCE_BYTES:
+        print(f"rrarm: compiling {what} ({why}; cached in {cache_root()})", file=sys.stderr, flush=True)
 
 
 @contextmanager

@@ -113,7 +113,8 @@ def _build_all(folder: Path, units: list[str], build, kind: str) -> dict:
     if missing:
         info = manifest(folder)
         names = ", ".join(sorted("all functions" if u == WHOLE else u.removeprefix(info["prefix"]) for u in missing))
-        ccompile.announce(f"{info['robot']}'s {names}", "first use")
+        why = ccompile.reason(kind, _unit_key(folder, missing[0]))
+        ccompile.announce(f"{info['robot']}'s {names}", why, sum(len(_units(folder)[0][u]) for u in missing))
     with ccompile.compiling(f"{manifest(folder)['robot']}'s functions") if missing else _nothing():
         if len(units) > 1:
             with ThreadPoolExecutor(min(jobs(), len(units))) as pool:

@@ -6,9 +6,26 @@ from rrarm.sim.simulate import SimulationDiverged
 from rrarm.sim.simulate import simulate as simulate_loop
 
 
+def prepare(scenario: Scenario) -> None:
+    """Compile what the scenario's runs will need and the cache lacks -- the robot functions of all
+    its loops at once, then the loops, in parallel (rrarm.sim.loop_cache.prepare) -- so that a
+    first run pays for the slowest build rather than the sum.  Safe to skip: a run compiles what
+    it lacks itself.  Errors are left to the run (and to the checks before it)."""
+    from rrarm.sim import loop_cache
+    from rrarm.sim.simulate import closed_loop
+    try:
+        plant, reference, sim = scenario.build_plant(), scenario.reference.build(), scenario.simulation
+        loops = [closed_loop(plant, c, reference, sim.t_final, sim.dt, sim.output_dt, sim.tau_max)
+                 for c in scenario.build_controllers().values()]
+    except Exception:              # noqa: BLE001 -- the run reports it in its own words
+        return
+    loop_cache.prepare(loops)
+
+
 def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
     """Run every controller of the scenario on its plant and reference; {label: SimResult}
     (label 'controller' for a single-controller scenario, the compare keys otherwise)."""
+    prepare(scenario)
     plant = scenario.build_plant()
     reference = scenario.reference.build()
     sim = scenario.simulation

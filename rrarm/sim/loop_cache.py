@@ -19,6 +19,8 @@ from __future__ import annotations
 import dataclasses
 import threading
 from collections import Counter, OrderedDict
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import casadi as ca
 
@@ -130,7 +132,7 @@ def _outs(v) -> list:
 
 
 def _build(loop, compiled: bool):
-    from rrarm.sim.closed_loop import LOOP_FLAGS, LoopFunctions
+    from rrarm.sim.closed_loop import LoopFunctions
     if not compiled:
         if loop.structure.parametric:
             check_against_baked(loop)
@@ -146,39 +148,88 @@ def _build(loop, compiled: bool):
     if lib is not None:
         count("disk")
     else:
-        _prepare_robot_functions(loop)
-        if loop.structure.parametric:
-            check_against_baked(loop)          # once, when the structure's graph is built
-        fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
-        cg = ca.CodeGenerator("rrarm_closed_loop.c")
-        for f in fns:
-            cg.add(f)
-        source = cg.dump()
-        # The robot functions the loop calls are linked in: its library needs nothing else.
-        objects = [o for folder, names in symbolic.calls_in(fns).items() for o in robot_code.objects(folder, names)]
-        count("compilations")
-        if digest is None:
-            import hashlib
-            digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
-        what = describe(loop)
-        ccompile.announce(what, "first use of this structure")
-        with ccompile.compiling(what):
-            lib = ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
-                                          written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS, objects=objects)
+        _prepare_robot_functions([loop])
+        digest, source, objects = _source(loop)
+        lib = _compile(loop, digest, source, objects)
     _libraries[digest] = lib
     return LoopFunctions(*(ca.external(name, str(lib)) for name in names))
 
 
-def _prepare_robot_functions(loop) -> None:
-    """Compile, all at once and in parallel, the robot functions the loop's graph will call
-    (found by building its graph once with every function inlined: milliseconds); building the
-    real graph then finds them compiled instead of compiling one after the other."""
+def _source(loop) -> tuple:
+    """(digest, C, objects to link) of a loop whose library is not built: its graph (checked
+    against the baked one), CasADi's C of it, and the robot functions it calls."""
+    from rrarm.sim.closed_loop import LoopFunctions
+    if loop.structure.parametric:
+        check_against_baked(loop)          # once, when the structure's graph is built
+    fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
+    cg = ca.CodeGenerator("rrarm_closed_loop.c")
+    for f in fns:
+        cg.add(f)
+    source = cg.dump()
+    # The robot functions the loop calls are linked in: its library needs nothing else.
+    objects = [o for folder, names in symbolic.calls_in(fns).items() for o in robot_code.objects(folder, names)]
+    digest = loop.structure.digest
+    if digest is None:
+        import hashlib
+        digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
+    return digest, source, objects
+
+
+def _compile(loop, digest: str, source: str, objects) -> Path:
+    from rrarm.sim.closed_loop import LOOP_FLAGS
+    count("compilations")
+    what = describe(loop)
+    ccompile.announce(what, ccompile.reason("closed_loop", digest[:24], "first use of this structure"), len(source))
+    with ccompile.compiling(what):
+        return ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
+                                       written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS, objects=objects)
+
+
+def prepare(loops) -> None:
+    """Compile the libraries of ``loops`` (resolved by the caller or not) that are neither set up
+    in this process nor on disk -- first the robot functions they call, all at once, then their
+    own C, in parallel -- without loading them: a scenario of several controllers pays for the
+    slowest build, not the sum.  A loop whose graph fails here is left to its run, which reports
+    (or bakes) it; nothing is compiled without a compiler."""
+    todo = []
+    for loop in loops:
+        loop = resolved(loop)
+        d = loop.structure.digest
+        if d is None or (d, True) in _loops or ccompile.find_library("closed_loop", d[:24], LIBRARY, d):
+            continue
+        todo.append(loop)
+    if not todo:
+        return
     try:
-        with symbolic.recording() as used:
-            probe = dataclasses.replace(loop)
-            probe.ode, probe.signals
-    except Exception:
-        return                                 # the real build reports it
+        ccompile.compiler()
+    except ccompile.CompilerError:
+        return
+    _prepare_robot_functions(todo)
+    jobs = []
+    for loop in todo:
+        try:
+            jobs.append((loop, *_source(loop)))
+        except Exception:
+            continue
+    with ThreadPoolExecutor(max(1, min(len(jobs), robot_code.jobs()))) as pool:
+        for done in [pool.submit(_compile, *job) for job in jobs]:
+            try:
+                done.result()
+            except ccompile.CompilerError:
+                pass                       # the run reports it (and runs uncompiled)
+
+
+def _prepare_robot_functions(loops) -> None:
+    """Compile, all at once and in parallel, the robot functions the loops' graphs will call
+    (found by building each graph once with every function inlined: milliseconds); building the
+    real graphs then finds them compiled instead of compiling one after the other."""
+    with symbolic.recording() as used:
+        for loop in loops:
+            try:
+                probe = dataclasses.replace(loop)
+                probe.ode, probe.signals
+            except Exception:
+                continue                       # the real build reports it
     symbolic.prepare(used)
 
 
@@ -205,7 +256,10 @@ def layout(loop) -> tuple:
         found = functions(loop, compiled=True).layout       # a fresh process: load, build nothing
     if found is None:
         try:
-            f, extra = loop.signals, tuple(loop._logged[4])
+            # On a copy, with every robot function inlined: sizes only, nothing compiled.
+            with symbolic.recording():
+                probe = dataclasses.replace(loop)
+                f, extra = probe.signals, tuple(probe._logged[4])
         except Exception:
             if not s.parametric:
                 raise

@@ -53,12 +53,7 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     limits.check_steps(t_final, dt)
     limits.check_reference(reference, dt, t_final)
     budget = limits.positive_megabytes(max_memory_mb)
-    # One compiled loop per structure (rrarm.sim.loop_cache): a run that changes only numbers
-    # (gains, belief, reference amplitudes, torque limits) reuses it, with its numbers as input w.
-    loop = ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
-                      samples_per_chunk=min(samples_per_chunk, n_samples),
-                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n),
-                      parametric=parametric).resolved()
+    loop = closed_loop(plant, controller, reference, t_final, dt, output_dt, tau_max, samples_per_chunk, parametric)
     limits.check_memory(n_samples + 1, loop.stored_columns, budget, "t_final", "raise max_memory_mb")
     stops = {}
     for ev in events:
@@ -104,6 +99,18 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     result = store.result()
     result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
     return result
+
+
+def closed_loop(plant, controller, reference, t_final: float, dt: float = 1e-3, output_dt: float = 1e-2,
+                tau_max=None, samples_per_chunk: int = 500, parametric: bool = True) -> ClosedLoop:
+    """The (resolved) ClosedLoop that simulate() runs for these arguments: one compiled loop per
+    structure (rrarm.sim.loop_cache) -- a run that changes only numbers (gains, belief, reference
+    amplitudes, torque limits) reuses it, with its numbers as input w."""
+    k, n_samples = grid.check_grid(t_final, dt, output_dt)
+    return ClosedLoop(plant, controller, reference, dt=dt, steps_per_sample=k,
+                      samples_per_chunk=min(samples_per_chunk, n_samples),
+                      tau_max=None if tau_max is None else _per_joint(tau_max, plant.n),
+                      parametric=parametric).resolved()
 
 
 # What the samples computed but not stored yet may take (z and the logged signals): Python runs
