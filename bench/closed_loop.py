@@ -294,8 +294,8 @@ def timed(T: dict, patches):
 
 SIM_PARTS = ("closed-loop graph (ClosedLoop.functions, uncompiled runs only)",
              "compiled(): the structure's loop (a dict look-up once set up in the process; else disk or build)",
-             "chunk loop: chunks through buffers + divergence checks (by difference)",
-             "logged signals per chunk (rrarm.sim.simulate._signals)",
+             "chunk loop: chunks (states and their logged signals) through buffers (by difference)",
+             "divergence checks (rrarm.sim.simulate._Run.check)",
              "SimResult.from_states")
 
 
@@ -305,14 +305,14 @@ def simulate_patches():
     from rrarm.sim.closed_loop import ClosedLoop
     from rrarm.sim.result import SimResult
     sim = importlib.import_module("rrarm.sim.simulate")      # the module: rrarm.sim.simulate is the function
-    return [(ClosedLoop, "functions", "_graph"), (sim, "_functions", "_functions"), (sim, "_signals", "_signals"),
+    return [(ClosedLoop, "functions", "_graph"), (sim, "_functions", "_functions"), (sim._Run, "check", "_checks"),
             (SimResult, "from_states", "_from_states")]
 
 
 def simulate_parts(T: dict, total: float) -> dict:
     """The SIM_PARTS of one or more simulate() calls of ``total`` seconds from the raw timers."""
-    graph, fns, sig, fs = (T.get(k, 0.0) for k in ("_graph", "_functions", "_signals", "_from_states"))
-    return dict(zip(SIM_PARTS, (graph, fns - graph, total - fns - sig - fs, sig, fs)))
+    graph, fns, checks, fs = (T.get(k, 0.0) for k in ("_graph", "_functions", "_checks", "_from_states"))
+    return dict(zip(SIM_PARTS, (graph, fns - graph, total - fns - checks - fs, checks, fs)))
 
 
 def simulate_timed(case):
@@ -422,7 +422,7 @@ def _phases_main(argv: list[str]) -> None:
         raise SystemExit(f"rrarm-sim exited {rc}")
     run = T.pop("_run")
     T.update(simulate_parts(T, run))          # chunk loop by difference: includes building plant and controller
-    for k in ("_graph", "_functions", "_signals", "_from_states"):
+    for k in ("_graph", "_functions", "_checks", "_from_states"):
         T.pop(k, None)
     inside = ("load_scenario (YAML + pydantic)", "stability certificates (verify_warning)", "metrics (build_report)",
               "timeseries.csv (write_timeseries, C formatter)", "figures: draw", "figures: save PNG", "summary table (rich)")
@@ -625,11 +625,11 @@ def run(args):
                   markdown_table(["part", *(c for name in cases for c in (f"{name} ms", "share"))], prow),
                   [f"Median of the {repeats * ROUNDS} timed runs of the table above, per part (so the parts need not add up to the "
                    "whole exactly).  Timers wrapped around `ClosedLoop.functions`, `rrarm.sim.simulate._functions` (which "
-                   "calls `loop.compiled()`), `rrarm.sim.simulate._signals` and `SimResult.from_states`; the chunk loop is "
+                   "calls `loop.compiled()`), `rrarm.sim.simulate._Run.check` and `SimResult.from_states`; the chunk loop is "
                    "the rest: " + "; ".join(f"{name} {prow[2][1 + 2 * i]} ms against {chunk_ms[name]:.1f} ms for the "
                                             "bare chunk loop alone" for i, name in enumerate(cases))
-                   + " (the difference: `_check` per chunk, ~1 ms per run measured apart, buffer setup, and the noise "
-                   "between separately measured runs)."])
+                   + " (the difference: the Python of each chunk -- event look-up, buffer setup -- and the noise "
+                   "between separately measured runs; the signals are logged inside the chunks)."])
 
     # The command line.
     if cli is None:

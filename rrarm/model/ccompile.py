@@ -183,9 +183,9 @@ def reason(kind: str, key: str, first: str = "first use") -> str:
     return "the cached copy failed its check" if (cache_root() / kind / key / RECORD).is_file() else first
 
 
-# C of this size and more takes gcc about a second or longer (-O3; a PUMA 560 closed loop, 130 kB:
-# 2 s): such a build is announced, a smaller one (a planar robot's loop: 0.3 s) is not.
-ANNOUNCE_BYTES = 64 * 1024
+# C of this size and more takes gcc about two seconds or longer (-O3; a PUMA 560 regressor, 120 kB:
+# 1.9 s): such a build is announced, a smaller one (a planar robot's loop, 70-80 kB: 0.8 s) is not.
+ANNOUNCE_BYTES = 128 * 1024
 
 
 def announce(what: str, why: str, size: int) -> None:

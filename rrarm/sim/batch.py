@@ -23,7 +23,7 @@ import numpy as np
 from rrarm.model.ccompile import CompilerError, warn_no_compiler
 from rrarm.sim import grid, limits, loop_cache
 from rrarm.sim.closed_loop import ClosedLoop, buffered
-from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Stage, _Store, simulate
+from rrarm.sim.simulate import SimulationDiverged, _per_joint, _Run, simulate
 
 _MAPPED: OrderedDict = OrderedDict()      # (digest, compiled, N, threads) -> (chunk map, sample map)
 MAPPED_KEPT = 16
@@ -134,7 +134,7 @@ def _mapped(digest, is_compiled, fns, N: int, n_threads: int):
 
 
 class _Calls:
-    """chunk(Z0, W, OUT) and sample(Z0, W, S_out) over the N runs (rows).  Compiled: the library's
+    """chunk(Z0, W, OUT, SIG) and sample(Z0, W, S_out, sig) over the N runs (rows).  Compiled: the library's
     functions through ctypes (rrarm.sim.native_loop), the runs split into n_threads groups, one
     Python thread each (the lock is released inside the C).  Uncompiled: CasADi's map of the
     loop's functions over the N runs ("thread" map with n_threads)."""
@@ -150,7 +150,7 @@ class _Calls:
         n = min(n_threads, N)
         bounds = [round(k * N / n) for k in range(n + 1)]
         self.groups = list(zip(bounds[:-1], bounds[1:]))
-        self.native = [(NativeCall(lib, "rrarm_cl_chunk", 2, 1), NativeCall(lib, "rrarm_cl_sample", 2, 1))
+        self.native = [(NativeCall(lib, "rrarm_cl_chunk", 2, 2), NativeCall(lib, "rrarm_cl_sample", 2, 2))
                        for _ in self.groups]
 
     def __enter__(self):
@@ -164,11 +164,11 @@ class _Calls:
             self.pool.shutdown()
         return False
 
-    def _each(self, which: int, Z0, W, OUT) -> None:
+    def _each(self, which: int, Z0, W, OUT, SIG) -> None:
         def group(g):
             f = self.native[g][which]
             for r in range(*self.groups[g]):
-                f(Z0[r], W[r], OUT[r])
+                f(Z0[r], W[r], OUT[r], SIG[r])
         if self.pool is None:
             for g in range(len(self.groups)):
                 group(g)
@@ -176,17 +176,18 @@ class _Calls:
             for done in [self.pool.submit(group, g) for g in range(len(self.groups))]:
                 done.result()
 
-    def chunk(self, Z0, W, OUT) -> None:
+    def chunk(self, Z0, W, OUT, SIG) -> None:
+        """OUT (N, M, nz) the samples, SIG (N, M, n_sig) the signals of the states they start from."""
         if self.native is None:
-            self.chunk_map(Z0, W, OUT)
+            self.chunk_map(Z0, W, OUT, SIG)
         else:
-            self._each(0, Z0, W, OUT)
+            self._each(0, Z0, W, OUT, SIG)
 
-    def sample(self, Z0, W, S_out) -> None:
+    def sample(self, Z0, W, S_out, sig) -> None:
         if self.native is None:
-            self.sample_map(Z0, W, S_out)
+            self.sample_map(Z0, W, S_out, sig)
         else:
-            self._each(1, Z0, W, S_out)
+            self._each(1, Z0, W, S_out, sig)
 
 
 def _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound, name, t_final):
@@ -194,61 +195,48 @@ def _run(loops, fns, calls, event_sets, stops, n_samples, output_dt, state_bound
     M, nz, nx = loop0.samples_per_chunk, loop0.nz, loop0.nx
     W = np.ascontiguousarray(np.stack([loop.w for loop in loops])) if loop0.nw else np.zeros((N, 0))
     chunk, sample = calls.chunk, calls.sample
-    # One stage per run, as simulate() keeps it; the mapped calls read and write contiguous
-    # (N, nz) and (N, M, nz) buffers, copied from and into the stages.
-    stages = [_Stage(loop, M, n_samples) for loop in loops]
-    for stage, loop in zip(stages, loops):
-        stage.Z[0] = loop.initial()
+    # One run's samples each, as simulate() keeps them (rrarm.sim.simulate._Run); the mapped calls
+    # read and write contiguous (N, nz) and (N, M, nz) buffers, copied from and into the runs.
+    runs = [_Run(loop, fns, n_samples, np.ascontiguousarray(loop.w)) for loop in loops]
+    n_sig = runs[0].S.shape[1]
     Z0, OUT, S_out = np.empty((N, nz)), np.empty((N, M, nz)), np.empty((N, nz))
-    stores = [_Store(loop, fns, n_samples + 1, f"{name}[{r}]", event_sets[r], np.ascontiguousarray(loop.w))
-              for r, loop in enumerate(loops)]
+    SIG, sig = np.empty((N, M, n_sig)), np.empty((N, n_sig))
     results: list = [None] * N
     p_slice = slice(nx + 1, nz)
     stop_at = sorted(set(stops))
-
-    def flush(last=False):
-        for r, stage in enumerate(stages):
-            if results[r] is None:
-                try:
-                    stage.flush(stores[r], output_dt, state_bound, last=last)
-                except SimulationDiverged as exc:
-                    results[r] = SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]")
-            if results[r] is not None:       # keep stepping it (its numbers are harmless), store nothing
-                stage.Z[0] = stage.Z[stage.j]
-                stage.j = 0
 
     i = 0
     while i < n_samples:
         if i in stops:
             j_ev = len(stops) - 1 - stops[::-1].index(i)     # the last event on this sample, as simulate()
-            for r, stage in enumerate(stages):
-                stage.Z[stage.j, p_slice] = event_sets[r][j_ev].p
+            for r, run in enumerate(runs):
+                run.Z[i, p_slice] = event_sets[r][j_ev].p
         later = [s for s in stop_at if s > i]
         stop = later[0] if later else n_samples
-        if stages[0].full(M):
-            flush()
-        j = stages[0].j
-        for r, stage in enumerate(stages):
-            Z0[r] = stage.Z[j]
+        for r, run in enumerate(runs):
+            Z0[r] = run.Z[i]
         if stop - i >= M:
-            chunk(Z0, W, OUT)
-            for r, stage in enumerate(stages):
-                stage.Z[j + 1:j + 1 + M] = OUT[r]
+            chunk(Z0, W, OUT, SIG)
+            for r, run in enumerate(runs):
+                run.Z[i + 1:i + 1 + M], run.S[i:i + M] = OUT[r], SIG[r]
             k = M
         else:
-            k = min(stop - i, len(stages[0].Z) - 1 - j)
-            for jj in range(j, j + k):
-                sample(Z0, W, S_out)
-                for r, stage in enumerate(stages):
-                    stage.Z[jj + 1] = S_out[r]
+            k = stop - i
+            for j in range(i, i + k):
+                sample(Z0, W, S_out, sig)
+                for r, run in enumerate(runs):
+                    run.Z[j + 1], run.S[j] = S_out[r], sig[r]
                 Z0[:] = S_out
-        for stage in stages:
-            stage.j += k
+        for r, run in enumerate(runs):
+            if results[r] is None:            # a diverged run keeps stepping (its numbers are harmless)
+                try:
+                    run.check(i, k, output_dt, state_bound)
+                except SimulationDiverged as exc:
+                    results[r] = SimulationDiverged(exc.time, exc.reason, where=f"{name}[{r}]")
         i += k
-    flush(last=True)
     for r in range(N):
         if results[r] is None:
-            result = stores[r].result()
+            result = runs[r].result(f"{name}[{r}]", event_sets[r])
             result.meta.update(reference=loops[r].reference, t_final=float(t_final), output_dt=float(output_dt))
             results[r] = result
     return results

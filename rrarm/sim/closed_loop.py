@@ -154,34 +154,48 @@ class ClosedLoop:
         return q, qd, ref, tau, xc_dot
 
     @cached_property
-    def ode(self) -> ca.Function:
-        """f(x, t, p, w) -> xdot."""
-        loop_cache.count("graphs")
-        w = self._symbolic[3]
-        x, t, p = ca.SX.sym("x", self.nx), ca.SX.sym("t"), ca.SX.sym("p", self.n_p)
-        _, _, _, tau, xc_dot = self._law(x, t)
-        xp_dot = self.plant.dynamics(x[: self.plant.n_states], tau, p)
-        return ca.Function("rrarm_cl_ode", [x, t, p, w], [ca.vertcat(xp_dot, xc_dot)], ["x", "t", "p", "w"], ["xdot"])
-
-    @cached_property
-    def _logged(self) -> tuple:
-        """(x, t, tau, desired, extra): the symbols and the logged expressions.  extra holds the
-        optional plant.logged(x_plant) and controller.logged(t, q, qd, xc, ref) signals (task-space
+    def _graph(self) -> tuple:
+        """(x, t, p, xdot, tau, desired, extra) from one build of the law: the symbols, the
+        closed-loop derivative and the logged expressions.  extra holds the optional
+        plant.logged(x_plant) and controller.logged(t, q, qd, xc, ref) signals (task-space
         position, contact force, det J, ...)."""
+        loop_cache.count("graphs")
         controller = self._symbolic[0]
-        x, t = ca.SX.sym("x", self.nx), ca.SX.sym("t")
-        q, qd, ref, tau, _ = self._law(x, t)
-        xc = x[self.plant.n_states:]
+        x, t, p = ca.SX.sym("x", self.nx), ca.SX.sym("t"), ca.SX.sym("p", self.n_p)
+        q, qd, ref, tau, xc_dot = self._law(x, t)
+        xp, xc = x[: self.plant.n_states], x[self.plant.n_states:]
+        xdot = ca.vertcat(self.plant.dynamics(xp, tau, p), xc_dot)
         des = controller.desired(t, xc, ref)
         extra = {}
         if hasattr(self.plant, "logged"):
-            extra.update(self.plant.logged(x[: self.plant.n_states]))
+            extra.update(self.plant.logged(xp))
         if hasattr(controller, "logged"):
             extra.update(controller.logged(t, q, qd, xc, ref))
         clash = sorted(set(extra) & {"tau", *des})
         if clash:
             raise ValueError(f"logged signals {clash} clash with the desired signals")
+        return x, t, p, xdot, tau, des, extra
+
+    @property
+    def _logged(self) -> tuple:
+        """(x, t, tau, desired, extra) of _graph."""
+        x, t, _, _, tau, des, extra = self._graph
         return x, t, tau, des, extra
+
+    @cached_property
+    def ode(self) -> ca.Function:
+        """f(x, t, p, w) -> xdot."""
+        x, t, p, xdot = self._graph[:4]
+        return ca.Function("rrarm_cl_ode", [x, t, p, self._symbolic[3]], [xdot], ["x", "t", "p", "w"], ["xdot"])
+
+    @cached_property
+    def ode_signals(self) -> ca.Function:
+        """f(x, t, p, w) -> (xdot, s): the derivative and the logged signals stacked in one column,
+        from one evaluation of the law (the first RK4 stage of a sample logs what it computes)."""
+        x, t, p, xdot, tau, des, extra = self._graph
+        s = ca.vertcat(*(ca.vec(v) for v in (tau, *des.values(), *extra.values())))
+        return ca.Function("rrarm_cl_ode_signals", [x, t, p, self._symbolic[3]], [xdot, s], ["x", "t", "p", "w"],
+                           ["xdot", "s"])
 
     @cached_property
     def signals(self) -> ca.Function:
@@ -194,6 +208,15 @@ class ClosedLoop:
                            ["state", "time", "w"], names)
 
     @cached_property
+    def layout_function(self) -> ca.Function:
+        """w -> zeros shaped and named as the outputs of `signals`: their layout, kept inside the
+        compiled library without a second copy of the law."""
+        f = self.signals
+        return ca.Function("rrarm_cl_layout", [self._symbolic[3]], [ca.SX.zeros(f.sparsity_out(i).shape)
+                                                                     for i in range(f.n_out())],
+                           ["w"], [f.name_out(i) for i in range(f.n_out())])
+
+    @cached_property
     def extra(self) -> ca.Function:
         """w -> one empty output per extra logged signal, named by it: the split of the signals
         into desired and extra, kept inside the compiled library."""
@@ -202,41 +225,53 @@ class ClosedLoop:
         return ca.Function("rrarm_cl_extra", [w], [ca.SX(0, 1) for _ in names], ["w"], names)
 
     @cached_property
-    def step(self) -> ca.Function:
-        """One classical RK4 step on z: an SX graph with the ODE inlined into each stage, or, for
-        an ODE of more than STAGES_INLINE_MAX operations, an MX graph of four calls of it (the
-        same operations in the same order: the same numbers, in a quarter of the C)."""
-        sym = ca.SX if self.ode.n_instructions() <= STAGES_INLINE_MAX else ca.MX
+    def _inline_stages(self) -> bool:
+        return self.ode.n_instructions() <= STAGES_INLINE_MAX
+
+    def _rk4(self, first: bool) -> ca.Function:
+        """One classical RK4 step on z (first: also the signals at z, from its first stage): an SX
+        graph with the ODE inlined into each stage, or, for an ODE of more than STAGES_INLINE_MAX
+        operations, an MX graph of four calls of it (the same operations in the same order: the
+        same numbers, in a quarter of the C)."""
+        sym = ca.SX if self._inline_stages else ca.MX
         z, w = sym.sym("z", self.nz), sym.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
         h, t = self.dt, z[self.nx] * self.dt
         f = self.ode
-        k1 = f(x, t, p, w)
+        k1, *logged = self.ode_signals(x, t, p, w) if first else (f(x, t, p, w),)
         k2 = f(x + h / 2 * k1, t + h / 2, p, w)
         k3 = f(x + h / 2 * k2, t + h / 2, p, w)
         k4 = f(x + h * k3, t + h, p, w)
         x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return ca.Function("rrarm_cl_step", [z, w], [ca.vertcat(x_next, n + 1, p)], ["z", "w"], ["z_next"])
+        name, outs = ("rrarm_cl_step0", ["z_next", "s"]) if first else ("rrarm_cl_step", ["z_next"])
+        return ca.Function(name, [z, w], [ca.vertcat(x_next, n + 1, p), *logged], ["z", "w"], outs)
+
+    @cached_property
+    def step(self) -> ca.Function:
+        """(z, w) -> z after one RK4 step."""
+        return self._rk4(first=False)
 
     @cached_property
     def sample(self) -> ca.Function:
-        # A chain of k step calls that all read the same w (mapaccum / fold would copy w per step).
+        """(z, w) -> (z one output sample later, the signals at z): a chain of k step calls that all
+        read the same w, the first of which logs."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        out = z
-        for _ in range(self.steps_per_sample):
+        out, s = self._rk4(first=True)(z, w)
+        for _ in range(self.steps_per_sample - 1):
             out = self.step(out, w)
-        return ca.Function("rrarm_cl_sample", [z, w], [out], ["z", "w"], ["z_next"])
+        return ca.Function("rrarm_cl_sample", [z, w], [out, s], ["z", "w"], ["z_next", "s"])
 
     @cached_property
     def chunk(self) -> ca.Function:
-        """M samples, kept: CasADi's mapaccum over the sample function, a tower of loops of at most
-        ten calls each, so that the C does not grow with M (an explicit chain of M calls took gcc
-        1-1.7 s of a loop's compile time).  mapaccum maps its other inputs column by column: w is
-        repeated into M columns once per chunk (nw M copies against M samples of k RK4 steps)."""
+        """(z, w) -> (Z, S): M samples and the signals of the M states they start from (z and the
+        first M - 1 of Z), kept.  CasADi's mapaccum over the sample function, a tower of loops of at
+        most ten calls each, so that the C does not grow with M (an explicit chain of M calls took
+        gcc 1-1.7 s of a loop's compile time).  mapaccum maps its other inputs column by column: w
+        is repeated into M columns once per chunk (nw M copies against M samples of k RK4 steps)."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
         M = self.samples_per_chunk
-        Z = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
-        return ca.Function("rrarm_cl_chunk", [z, w], [Z], ["z", "w"], ["Z"])
+        Z, S = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
+        return ca.Function("rrarm_cl_chunk", [z, w], [Z, S], ["z", "w"], ["Z", "S"])
 
     @property
     def signal_layout(self) -> tuple:
@@ -256,20 +291,11 @@ class ClosedLoop:
 
     @cached_property
     def signal_vector(self) -> ca.Function:
-        """(z, w) -> all logged signals stacked in one column (t = n dt from z, like the step): a call
-        of `signals` (MX), so that the law's code is in the library once."""
+        """(z, w) -> all logged signals stacked in one column (t = n dt from z, like the step), by
+        the same code as the chunk's (a call of ode_signals: the last sample of a run)."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        outs = self.signals(z[: self.nx], z[self.nx] * self.dt, w)
-        outs = outs if isinstance(outs, (list, tuple)) else [outs]
-        return ca.Function("rrarm_cl_sig", [z, w], [ca.vertcat(*(ca.vec(o) for o in outs))], ["z", "w"], ["s"])
-
-    @cached_property
-    def signal_chunk(self) -> ca.Function:
-        """The signals of a whole chunk's samples: ((nz, M), w) -> (n_sig, M)."""
-        M = self.samples_per_chunk
-        Z, w = ca.MX.sym("Z", self.nz, M), ca.MX.sym("w", self.nw)
-        mapped = self.signal_vector.map("rrarm_cl_sig_map", "serial", M, [1], [])   # w shared, not repeated
-        return ca.Function("rrarm_cl_sig_chunk", [Z, w], [mapped(Z, w)], ["Z", "w"], ["S"])
+        _, s = self.ode_signals(z[: self.nx], z[self.nx] * self.dt, z[self.nx + 1:], w)
+        return ca.Function("rrarm_cl_sig", [z, w], [s], ["z", "w"], ["s"])
 
     def functions(self) -> "LoopFunctions":
         """The loop's functions as CasADi evaluates them (no compilation), once per structure."""
@@ -289,19 +315,18 @@ class ClosedLoop:
 
 @dataclass(frozen=True)
 class LoopFunctions:
-    """chunk: (z, w) -> (nz, M) states; sample: (z, w) -> z one output sample later;
-    signal_chunk: ((nz, M), w) -> (n_sig, M); signal_vector: (z, w) -> (n_sig,); signals: the
-    named signals (the layout); extra: the names of the extra signals."""
+    """chunk: (z, w) -> ((nz, M) states, (n_sig, M) their signals); sample: (z, w) -> (z one output
+    sample later, the signals at z); signal_vector: (z, w) -> (n_sig,); signals: the named signals
+    (compiled: their layout only, rrarm_cl_layout); extra: the names of the extra signals."""
 
     chunk: ca.Function
     sample: ca.Function
-    signal_chunk: ca.Function
     signal_vector: ca.Function
     signals: ca.Function
     extra: ca.Function
 
     def __iter__(self):
-        return iter((self.chunk, self.sample, self.signal_chunk, self.signal_vector, self.signals, self.extra))
+        return iter((self.chunk, self.sample, self.signal_vector, self.signals, self.extra))
 
     @property
     def layout(self) -> tuple:
@@ -311,15 +336,16 @@ class LoopFunctions:
 
 
 def buffered(f: ca.Function):
-    """call(*inputs, out): evaluate a one-output Function from and into numpy buffers (C-contiguous
+    """call(*inputs, *outputs): evaluate a Function from and into numpy buffers (C-contiguous
     float64; a (M, n) row block is CasADi's column-major (n, M)), without CasADi's per-call
-    conversion of numpy arrays."""
+    conversion of numpy arrays.  Outputs not given are not written."""
     buf, evaluate = f.buffer()
     n_in = f.n_in()
 
     def call(*arrays) -> None:
         for i in range(n_in):
             buf.set_arg(i, memoryview(arrays[i]))
-        buf.set_res(0, memoryview(arrays[n_in]))
+        for i, a in enumerate(arrays[n_in:]):
+            buf.set_res(i, memoryview(a))
         evaluate()
     return call

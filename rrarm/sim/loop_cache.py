@@ -136,10 +136,9 @@ def _build(loop, compiled: bool):
     if not compiled:
         if loop.structure.parametric:
             check_against_baked(loop)
-        return LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
+        return LoopFunctions(loop.chunk, loop.sample, loop.signal_vector, loop.signals, loop.extra)
     digest = loop.structure.digest
-    names = ("rrarm_cl_chunk", "rrarm_cl_sample", "rrarm_cl_sig_chunk", "rrarm_cl_sig", "rrarm_cl_signals",
-             "rrarm_cl_extra")
+    names = ("rrarm_cl_chunk", "rrarm_cl_sample", "rrarm_cl_sig", "rrarm_cl_layout", "rrarm_cl_extra")
     lib = None
     if digest is not None:
         # The folder is named by the key and the record holds the whole digest: a library copied
@@ -161,7 +160,7 @@ def _source(loop) -> tuple:
     from rrarm.sim.closed_loop import LoopFunctions
     if loop.structure.parametric:
         check_against_baked(loop)          # once, when the structure's graph is built
-    fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_chunk, loop.signal_vector, loop.signals, loop.extra)
+    fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_vector, loop.layout_function, loop.extra)
     cg = ca.CodeGenerator("rrarm_closed_loop.c")
     for f in fns:
         cg.add(f)

@@ -41,7 +41,7 @@ class SimResult:
     @classmethod
     def from_states(cls, loop, Z: np.ndarray, S: np.ndarray, name: str, events=()) -> "SimResult":
         """Z: (N, nz) stored z = (x, n, p) per sample; S: (N, n_sig) the loop's logged signals
-        (loop.signal_layout gives their names and sizes)."""
+        (loop.signal_layout gives their names and sizes); the result keeps views of both."""
         nx, np_, n = loop.nx, loop.plant.n_states, loop.plant.n
         named, k = {}, 0
         for key, size in loop.signal_layout:
@@ -54,11 +54,12 @@ class SimResult:
         if robot is not None:
             # The truth's robot (folder as text): the analysis layer's true theta and base parameters.
             meta.update(robot=robot.name, robot_folder=str(robot.folder))
-        # q, qd from the plant's declared layout (JointStates: q1..qn, qd1..qdn).
+        # q, qd from the plant's declared layout (JointStates: q1..qn, qd1..qdn).  Every array but
+        # t is a view of Z or S (no copy: rrarm.sim.simulate computes them for this result alone).
         q, qd = loop.plant.outputs(Z[:, :np_].T)
-        return cls(name=name, t=Z[:, nx] * loop.dt, q=np.array(q.T), qd=np.array(qd.T), tau=named.pop("tau"),
-                   xc=Z[:, np_:nx].copy(), xc_names=list(loop.controller.state_names()), desired=named,
-                   p=Z[:, nx + 1:].copy(), events=tuple(events), meta=meta, signals=extra)
+        return cls(name=name, t=Z[:, nx] * loop.dt, q=np.asarray(q).T, qd=np.asarray(qd).T, tau=named.pop("tau"),
+                   xc=Z[:, np_:nx], xc_names=list(loop.controller.state_names()), desired=named,
+                   p=Z[:, nx + 1:], events=tuple(events), meta=meta, signals=extra)
 
     @property
     def e(self) -> np.ndarray:

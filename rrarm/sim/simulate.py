@@ -3,7 +3,6 @@ with timed events and divergence detection.  Python runs once per chunk, never p
 from __future__ import annotations
 
 import bisect
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,8 +41,8 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
 
     Refused up front, with a ValueError naming the argument (rrarm.sim.limits): more than
     MAX_RK4_STEPS steps, a reference time scale shorter than MIN_STEPS_PER_PERIOD steps, and
-    stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays and one
-    chunk of states and signals, nothing else that grows with the number of samples.
+    stored samples over max_memory_mb (default 2048 MB).  Memory: the result's arrays (views of
+    the states and signals as computed), nothing else that grows with the number of samples.
 
     The compiled loop is shared by every run of the same structure (rrarm.sim.loop_cache): a
     changed gain, belief, reference amplitude, torque limit or initial state does not recompile.
@@ -64,39 +63,33 @@ def simulate(plant, controller, reference, t_final: float, dt: float = 1e-3, out
     chunk, sample = buffered(fns.chunk), buffered(fns.sample)
     w = np.ascontiguousarray(loop.w)
 
-    # Z holds the samples not stored yet: row 0 is z at sample i0, rows 1..j the j samples after
-    # it, each chunk written in place (a block of M rows is the (nz, M) column-major output of a
-    # chunk).  When the block is full (STAGE_BYTES) and at the end, it is checked and goes into
-    # the result (_Store): Python runs once per block, not per chunk, and all of z is never held
-    # beside the result.
+    # Every sample is computed in place into the run's own arrays (_Run): a chunk writes its M
+    # samples as rows i+1..i+M of Z (a block of M rows is the (nz, M) column-major output of a
+    # chunk) and the signals of rows i..i+M-1 into S (logged by the first RK4 stage of each
+    # sample), then the new rows are checked; the SimResult's arrays are views of Z and S.
+    # Python runs once per chunk.
     M = loop.samples_per_chunk
-    stage = _Stage(loop, M, n_samples)
-    stage.Z[0] = loop.initial()
-    store = _Store(loop, fns, n_samples + 1, name, tuple(events), w)
-    p_slice = slice(loop.nx + 1, loop.nz)
+    run = _Run(loop, fns, n_samples, w)
+    Z, S, p_slice = run.Z, run.S, slice(loop.nx + 1, loop.nz)
     i = 0
     with _progress(progress, n_samples, name) as advance:
         while i < n_samples:
             if i in stops:
                 # From the event time on (its own sample included) the plant has the new parameters.
-                stage.Z[stage.j, p_slice] = stops[i].p
+                Z[i, p_slice] = stops[i].p
             later = bisect.bisect_right(stop_at, i)
             stop = stop_at[later] if later < len(stop_at) else n_samples
-            if stage.full(M):
-                stage.flush(store, output_dt, state_bound)
-            Z, j = stage.Z, stage.j
             if stop - i >= M:
-                chunk(Z[j], w, Z[j + 1:j + 1 + M])
+                chunk(Z[i], w, Z[i + 1:i + 1 + M], S[i:i + M])
                 k = M
             else:
-                k = min(stop - i, len(Z) - 1 - j)
-                for r in range(j, j + k):
-                    sample(Z[r], w, Z[r + 1])
-            stage.j += k
+                k = stop - i
+                for r in range(i, i + k):
+                    sample(Z[r], w, Z[r + 1], S[r])
+            run.check(i, k, output_dt, state_bound)
             i += k
             advance(k)
-    stage.flush(store, output_dt, state_bound, last=True)
-    result = store.result()
+    result = run.result(name, tuple(events))
     result.meta.update(reference=reference, t_final=float(t_final), output_dt=float(output_dt))
     return result
 
@@ -113,41 +106,33 @@ def closed_loop(plant, controller, reference, t_final: float, dt: float = 1e-3, 
                       parametric=parametric).resolved()
 
 
-# What the samples computed but not stored yet may take (z and the logged signals): Python runs
-# once per block of that size instead of once per chunk (at least one chunk; MRAC on rr: 2, PD: 3), and
-# the memory of a run stays its result plus one such block (tests/scenarios/test_scenario_limits.py).
-STAGE_BYTES = 320 * 1024
+class _Run:
+    """The samples of one run: Z (N + 1, nz), row i the state z at sample i (written in place by
+    the compiled loop), and S (N + 1, n_sig) the logged signals of each row.  They are the
+    SimResult's memory (its arrays are views of them): a run holds its result and nothing else
+    that grows with its samples (tests/scenarios/test_scenario_limits.py)."""
 
+    def __init__(self, loop: ClosedLoop, fns, n_samples: int, w: np.ndarray):
+        self.loop, self.w = loop, w
+        self.Z = np.empty((n_samples + 1, loop.nz))
+        self.Z[0] = loop.initial()
+        self.S = np.empty((n_samples + 1, sum(size for _, size in loop.signal_layout)))
+        self.single = buffered(fns.signal_vector)
 
-def stage_rows(M: int, n_samples: int, columns: int) -> int:
-    """Rows after row 0 of the stage: whole chunks (at least one) of `columns` float64 values
-    within STAGE_BYTES, no more than the run needs."""
-    fit = STAGE_BYTES // (8 * max(1, columns)) // M
-    return min(max(1, fit), -(-n_samples // M)) * M
+    def check(self, i: int, k: int, output_dt: float, state_bound: float) -> None:
+        """Rows i + 1 .. i + k are new: SimulationDiverged at the first that is not finite or not
+        inside the bound."""
+        X = self.Z[i + 1:i + 1 + k]
+        # The common case first: min and max of the contiguous rows (the step counter and the
+        # plant parameters inside the bound too), no temporary; NaN compares False.
+        if not (X.max() <= state_bound and X.min() >= -state_bound):
+            _check(X, (i + 1 + np.arange(k)) * output_dt, state_bound, self.loop.nx)
 
-
-class _Stage:
-    """The samples computed but not stored yet: Z[0] is sample i0 (stored with the block),
-    Z[1..j] the samples after it."""
-
-    def __init__(self, loop, M: int, n_samples: int):
-        self.loop, self.M = loop, M
-        self.Z = np.empty((stage_rows(M, n_samples, loop.stored_columns) + 1, loop.nz))
-        self.i0, self.j = 0, 0
-
-    def full(self, M: int) -> bool:
-        return self.j + M > len(self.Z) - 1
-
-    def flush(self, store, output_dt: float, state_bound: float, last: bool = False) -> None:
-        """Check and store samples i0 .. i0 + j - 1 (and the last one, i0 + j, at the end: until
-        then it may still get an event's parameters)."""
-        j = self.j
-        if j:
-            _check(self.Z[1:1 + j], (self.i0 + 1 + np.arange(j)) * output_dt, state_bound, self.loop.nx)
-        store.put(self.i0, self.Z[:j + 1] if last else self.Z[:j])
-        self.Z[0] = self.Z[j]
-        self.i0 += j
-        self.j = 0
+    def result(self, name: str, events: tuple) -> SimResult:
+        """The SimResult over Z and S, once the last row's signals are in (the chunks log the
+        states they start from)."""
+        self.single(self.Z[-1], self.w, self.S[-1])
+        return SimResult.from_states(self.loop, self.Z, self.S, name=name, events=events)
 
 
 def _per_joint(tau_max, n: int) -> tuple:
@@ -156,68 +141,6 @@ def _per_joint(tau_max, n: int) -> tuple:
     if a.shape not in ((1,), (n,)):
         raise ValueError(f"tau_max must be a number or {n} numbers (one per joint), got {a.size}")
     return tuple(np.broadcast_to(a, (n,)))
-
-
-class _Store:
-    """The SimResult of a run, filled a block of samples at a time: SimResult.from_states on each
-    block (it owns the layout of z and of the signals) is copied into arrays of all N samples,
-    allocated at the first block -- every ndarray field, and every ndarray of a dict field."""
-
-    def __init__(self, loop: ClosedLoop, fns, n: int, name: str, events: tuple, w: np.ndarray):
-        self.loop, self.n, self.name, self.events, self.w = loop, n, name, events, w
-        self.block, self.single = buffered(fns.signal_chunk), buffered(fns.signal_vector)
-        rows = stage_rows(loop.samples_per_chunk, n - 1, loop.stored_columns) + 1
-        self.S = np.empty((rows, sum(size for _, size in loop.signal_layout)))
-        self.first, self.full, self.whole = None, {}, False
-
-    def put(self, i: int, Z: np.ndarray) -> None:
-        if Z.shape[0] == 0:
-            return
-        S = self.S[: Z.shape[0]]
-        _signals(self.loop, self.block, self.single, Z, self.w, S)
-        part = SimResult.from_states(self.loop, Z, S, name=self.name, events=self.events)
-        if i == 0 and Z.shape[0] == self.n:
-            # A short run in one block: its arrays are the result's (from_states copied them out
-            # of Z; the signals are views of S, which nothing writes again).
-            self.first, self.whole = part, True
-            return
-        if self.first is None:
-            self.first = part
-            self.full = {key: np.empty((self.n, *a.shape[1:]), a.dtype) for key, a in _arrays(part)}
-        for key, a in _arrays(part):
-            self.full[key][i:i + Z.shape[0]] = a
-
-    def result(self) -> SimResult:
-        if self.whole:
-            return self.first
-        fields = {}
-        for (f, sub), a in self.full.items():
-            if sub is None:
-                fields[f] = a
-            else:
-                fields.setdefault(f, {})[sub] = a
-        return dataclasses.replace(self.first, **fields)
-
-
-def _arrays(result: SimResult):
-    """((field, None), array) and ((field, key), array) of the per-sample arrays of a SimResult."""
-    for f in dataclasses.fields(result):
-        v = getattr(result, f.name)
-        if isinstance(v, np.ndarray):
-            yield (f.name, None), v
-        elif isinstance(v, dict) and v and all(isinstance(a, np.ndarray) for a in v.values()):
-            for key, a in v.items():
-                yield (f.name, key), a
-
-
-def _signals(loop: ClosedLoop, block, single, Z: np.ndarray, w: np.ndarray, S: np.ndarray) -> None:
-    """S (k, n_sig) = the logged signals of the k states Z (k, nz): one call per whole chunk of rows."""
-    M, k = loop.samples_per_chunk, Z.shape[0]
-    whole = k - k % M
-    for r in range(0, whole, M):
-        block(Z[r:r + M], w, S[r:r + M])
-    for r in range(whole, k):
-        single(Z[r], w, S[r])
 
 
 def _functions(loop: ClosedLoop, compiled: bool):

@@ -162,19 +162,21 @@ def test_a_spatial_loop_calls_the_compiled_dynamics_and_equals_the_inlined_loop(
     assert "int rrarm_puma560_Y(" in declared and "int rrarm_puma560_forward_dynamics(" in declared
     z, w = np.ascontiguousarray(loop.initial()), np.ascontiguousarray(loop.w)
     Z = np.empty((loop.samples_per_chunk, loop.nz))
-    buffered(fns.chunk)(z, w, Z)
+    S = np.empty((loop.samples_per_chunk, sum(n for _, n in loop.signal_layout)))
+    buffered(fns.chunk)(z, w, Z, S)
     # the same loop with every function inlined (no compiler: the uncompiled path), on CasADi's VM
     monkeypatch.setenv(symbolic.NO_COMPILE_ENV, "1")
     symbolic.functions.cache_clear()
     try:
         inlined = puma_loop()
         assert not symbolic.functions("puma560").is_call("Y")
-        Z_inline = np.array(inlined.functions().chunk(z, w)).T
+        Z_inline, S_inline = (np.array(v).T for v in inlined.functions().chunk(z, w))
     finally:
         monkeypatch.delenv(symbolic.NO_COMPILE_ENV)
         symbolic.functions.cache_clear()
     assert np.abs(Z[-1, :6]).max() > 0, "the arm did not move: the comparison would say nothing"
     np.testing.assert_allclose(Z, Z_inline, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(S, S_inline, rtol=1e-12, atol=1e-14)      # the logged signals (tau, q_d, ...)
 
 
 BIG_C = "double rrarm_big(double x) { return 3.0 * x; }\n/*" + "x" * ccompile.ANNOUNCE_BYTES + "*/\n"
