@@ -204,6 +204,7 @@ def run(args):
             notes.append(why)
         load0 = _load()
         T: dict = {}          # (version, robot, what) -> [(wall, cpu)]
+        C_SIZE: dict = {}     # (version, robot) -> bytes of the first run's largest closed-loop C
         caches: dict = {}
         for rep in range(repeats):
             for robot, first, label, second, urdf in cases:
@@ -219,6 +220,9 @@ def run(args):
                     for what, cmd in steps:
                         T.setdefault((v.name, robot, what), []).append(_timed(cmd, env, v.folder))
                         shutil.rmtree(out, ignore_errors=True)
+                        if what == "first":     # the largest loop C the first run compiled
+                            sizes = [p.stat().st_size for p in (cache / "rrarm" / "closed_loop").glob("*/*.c")]
+                            C_SIZE[v.name, robot] = max(sizes, default=0)
         load1 = _load()
         # per step: the versions' processes alternated, on their warm caches
         P: dict = {}
@@ -258,6 +262,9 @@ def run(args):
                 + " (panda's: a Slotine-Li and a computed-torque scenario written by bench/first_run.py, 10 s).",
                 f"before: {args.fr_baseline[:10]} (loops inline the dynamics; one library of all of a robot's "
                 "functions at its first Robot.load); after: this checkout.",
+                "The first run's largest closed-loop C, before / after: "
+                + "; ".join(f"{c[0]} {C_SIZE.get(('before', c[0]), 0) / 1e6:.2f} / {C_SIZE.get(('after', c[0]), 0) / 1e6:.2f} MB"
+                            for c in cases) + ".",
                 "User CPU s (the command and its compilers), first run before / after: "
                 + "; ".join(f"{c[0]} {fmt_s(med(('before', c[0], 'first'), 1))} / {fmt_s(med(('after', c[0], 'first'), 1))}"
                             for c in cases) + ".",

@@ -295,28 +295,30 @@ def build_loops(robot, model, tmp: Path) -> tuple[dict, list[str]]:
     return exes, notes
 
 
-def build_pin(robot, model, source: str, what: str) -> tuple[Path | None, str]:
-    """A C++ source against Pinocchio for the robot (model.h, pin_model.h beside it), built once per
-    (source, model, flags, Pinocchio) and cached: (executable, "") or (None, why not)."""
+def build_pin(robot, model, source: str, what: str, header: str | None = None,
+              pin_model: str = PIN_MODEL) -> tuple[Path | None, str]:
+    """A C++ source against Pinocchio for the robot (model.h, pin_model.h beside it: by default
+    model_header's and PIN_MODEL), built once per (source, model, flags, Pinocchio) and cached:
+    (executable, "") or (None, why not)."""
     prefix_pin = _pin_prefix()
     cxx = os.environ.get("CXX") or "g++"
     if prefix_pin is None or not shutil.which(cxx):
         return None, "no Pinocchio headers or C++ compiler"
-    header = model_header(robot, model)
+    header = model_header(robot, model) if header is None else header
     flags = ["-O3", "-DNDEBUG", "-std=c++17", "-w", f"-DNDOF={robot.n}", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
              "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
              "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
              f"-I{BENCH_DIR / 'c'}", f"-I{prefix_pin / 'include'}", f"-I{_eigen_include(prefix_pin)}"]
     libs = [f"-L{prefix_pin / 'lib'}", f"-Wl,-rpath,{prefix_pin / 'lib'}", "-lpinocchio_default"]
     import pinocchio
-    key = digest(source, PIN_MODEL, header, " ".join(flags + libs), pinocchio.__version__)
+    key = digest(source, pin_model, header, " ".join(flags + libs), pinocchio.__version__)
     out = cache_dir(f"pinocchio-spatial-{key}") / "loop"
     if not out.is_file():
         print(f"(building the Pinocchio C++ {what} for {robot.name}: about 30 s, once)", file=sys.stderr, flush=True)
         src = out.parent / "loop.cpp"
         src.write_text(source)
         (out.parent / "model.h").write_text(header)
-        (out.parent / "pin_model.h").write_text(PIN_MODEL)
+        (out.parent / "pin_model.h").write_text(pin_model)
         tmp_exe = out.with_name(f"loop.tmp{os.getpid()}")
         proc = subprocess.run([cxx, *flags, f"-I{out.parent}", str(src), "-o", str(tmp_exe), *libs],
                               capture_output=True, text=True)
