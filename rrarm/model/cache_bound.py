@@ -70,6 +70,8 @@ def hold(folder: Path) -> bool:
             fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         except (FileNotFoundError, NotADirectoryError):
             return False
+        except OSError:
+            return folder.is_dir()    # no lock file (out of descriptors, read-only): used, but unprotected
         try:
             fcntl.flock(fd, fcntl.LOCK_SH)
         except OSError:

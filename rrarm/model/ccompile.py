@@ -156,10 +156,14 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
             built = _build(lib.parent, **job)
         except FileNotFoundError:
             built = _build(lib.parent, **job)      # the folder was evicted under the build: once more
-        cache_bound.enforce(cache_root())
-        return built
     except OSError as exc:
         folder = _process_folder(exc) / kind / key
+    else:
+        try:
+            cache_bound.enforce(cache_root())
+        except OSError:
+            pass                                   # the bound is kept at a later build
+        return built
     if verified(folder / name, key, sources_hash):
         return folder / name
     try:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from contextlib import nullcontext
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
@@ -115,19 +116,11 @@ def _build_all(folder: Path, units: list[str], build, kind: str) -> dict:
         names = ", ".join(sorted("all functions" if u == WHOLE else u.removeprefix(info["prefix"]) for u in missing))
         why = ccompile.reason(kind, _unit_key(folder, missing[0]))
         ccompile.announce(f"{info['robot']}'s {names}", why, sum(len(_units(folder)[0][u]) for u in missing))
-    with ccompile.compiling(f"{manifest(folder)['robot']}'s functions") if missing else _nothing():
+    with ccompile.compiling(f"{manifest(folder)['robot']}'s functions") if missing else nullcontext():
         if len(units) > 1:
             with ThreadPoolExecutor(min(jobs(), len(units))) as pool:
                 return dict(zip(units, pool.map(lambda u: build(folder, u), units)))
         return {u: build(folder, u) for u in units}
-
-
-class _nothing:
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *exc):
-        return False
 
 
 def objects(robot, names) -> list[Path]:
