@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install sim test derive check-generated bench clean
+.PHONY: install sim test derive check-generated bench sweep-report clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,8 +18,11 @@ install: $(STAMP)
 sim: $(STAMP)
 	$(VENV)/bin/rrarm-sim scenarios/mrac.yaml
 
+# On every core (pytest-xdist); a module's tests stay on one worker, so that its module-scoped
+# fixtures (a derivation, a long run several tests look at) are computed once.  The compile cache
+# is shared by the workers: each library is compiled once (rrarm.model.ccompile's build lock).
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadscope
 
 derive: $(STAMP)
 	$(PY) -m derive
@@ -34,6 +37,18 @@ check-generated: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+# The sweep numbers the README and docs/sweeps.md quote: run the shipped sweeps, keep their tables
+# in docs/data/ (tests/sweep/test_docs_numbers.py checks the docs against them) and their figures in
+# docs/figures/, and rewrite the docs' sweep-report blocks from the tables (rrarm.sweep.report).
+sweep-report: $(STAMP)
+	$(VENV)/bin/rrarm-sweep scenarios/sweep_payload.yaml --out runs/sweep_payload --no-progress
+	$(VENV)/bin/rrarm-sweep scenarios/sweep_gains.yaml --out runs/sweep_gains --no-progress
+	cp runs/sweep_payload/table.csv docs/data/sweep_payload.csv
+	cp runs/sweep_gains/table.csv docs/data/sweep_gains.csv
+	cp runs/sweep_payload/figures/distributions.png docs/figures/sweep_payload.png
+	cp runs/sweep_payload/figures/binned.png docs/figures/sweep_payload_binned.png
+	$(PY) -m rrarm.sweep.report README.md docs/sweeps.md
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -1,16 +1,31 @@
 """Operational-space adaptive motion control, paper V.B (eqs. 12-15), with the corrected signs of
-docs/design.md §3 carried over to the task space:
+docs/design.md §3 carried over to the task space, on any robot with square task coordinates x
+(rrarm.control.task_space: the tip position for 2 joints, the tip position and the last link's angle
+phi for 3; x(q), J(q), Jdot(q, qd) the belief's task functions; the notation of law blocks:
+docs/design.md §3):
 
-    x = fk(q),  xd = J qd,  x_e = x - x_d,  xd_e = xd - xd_d
-    s_x = xd_e + lambda x_e,  xrd = xd_d - lambda x_e,  xrdd = xdd_d - lambda xd_e   (so s_x = xd - xrd)
-    F = Y_x(q, qd, xrd, xrdd) theta_hat - K_D s_x,   tau = J^T F                       (eqs. 6, 12)
-    theta_hat_dot = -Gamma Y_x^T s_x                                                    (eq. 7)
+```law OperationalSpace
+J = J(q)
+x_d = stack(x_d, phi_d) if phi_d is not None else x_d       # planar3: (x, y, phi), phi held at phi_d
+xd_d = stack(xd_d, 0) if phi_d is not None else xd_d
+xdd_d = stack(xdd_d, 0) if phi_d is not None else xdd_d
+x_e = x(q) - x_d
+xd_e = J @ qd - xd_d
+s = xd_e + lam @ x_e                        # s_x = xd - xrd
+xrd = xd_d - lam @ x_e
+xrdd = xdd_d - lam @ xd_e
+w = abs(det(J)) / det_scale                 # singularity measure (rr, planar3: |sin q2|)
+mu2 = mu_max^2 * (1 - (w / w0)^2) if w < w0 else 0
+J_inv = J^T @ (J @ J^T + mu2 * I)^-1        # J^-1 outside the band w < w0, damped inside it
+qrd = J_inv @ xrd
+qrdd = J_inv @ (xrdd - Jdot(q, qd) @ qrd)
+Y_x = J_inv^T @ Y(q, qd, qrd, qrdd)         # eq. 13
+F = Y_x @ theta_hat - K_D @ s               # eqs. 6, 12
+tau = J^T @ F
+theta_hat_dot = -Gamma @ Y_x^T @ s if mu2 == 0 else 0 * theta_hat      # eq. 7; held inside the band
+```
 
-on any robot with square task coordinates x (rrarm.control.task_space: the tip position for 2 joints,
-the tip position and the last link's angle phi for 3), with
-
-    qrd = J^-1 xrd,  qrdd = J^-1 (xrdd - Jdot qrd),  Y_x = J^-T Y(q, qd, qrd, qrdd)
-
+Outside the band J_inv = J^-1: qrd = J^-1 xrd, qrdd = J^-1 (xrdd - Jdot qrd), Y_x = J^-T Y(q, qd, qrd, qrdd),
 so that Y_x theta = M_x xrdd + V_x xrd + G_x, M_x = J^-T H J^-1, V_x = J^-T (C - H J^-1 Jdot) J^-1,
 G_x = J^-T G (eq. 13; for rr this is the generated rrarm_rr_Yx of derive/opspace.py, checked in the
 tests), theta the robot's (rr: the 9 entries of eq. 22).  With the plant M_x xdd + V_x xd + G_x = F (eq. 13) the error dynamics are
@@ -35,7 +50,7 @@ least-squares inverse
 
     J# = J^T (J J^T + mu^2 I)^-1,   mu^2 = mu_max^2 (1 - (w / w0)^2)       (variable damping,
                                                                             Nakamura & Hanafusa 1986)
-    Y_x = J#^T Y(q, qd, J# xrd, J# (xrdd - Jdot J# xrd))                   (Y_x above with J^-1 -> J#)
+    Y_x = J#^T Y(q, qd, J# xrd, J# (xrdd - Jdot J# xrd))                   (the block's J_inv = J#)
 
 mu = 0 at w = w0, so the switch is continuous; at w = 0 everything stays bounded (never a NaN).
 Inside the band the adaptation is held (theta_hat_dot = 0): Y_x grows like |J^-1|^2 ~ 1/w^2 (and
@@ -68,6 +83,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import ClassVar, Literal, Union
 
 import casadi as ca
@@ -77,7 +93,8 @@ from pydantic import Field, field_validator
 from rrarm.model.spec_robot import belief, default_robot, robot_of
 from rrarm.model.spec_types import Elbow, Gain, Number, Spec
 from rrarm.model.workspace import check_task_path_of, sample_path
-from rrarm.control.base import ModelBelief, check_shape, gain_matrix, robot_functions
+from rrarm.control import certified
+from rrarm.control.base import ModelBelief, as_ca, check_shape, gain_matrix, robot_functions
 from rrarm.control.registry import Certificate, ControllerEntry, register_controller
 from rrarm.control.pose import pose_coordinates, rotation_matrix
 from rrarm.control.specs import joint_gain, model_params, n_theta, sized, theta0
@@ -96,6 +113,10 @@ class OperationalSpace(ModelBelief):
     phi_d: float | None = None   # desired last-link angle [rad] when the task has orientation
     orientation_d: tuple | None = None   # desired tip orientation (rotation vector [rad]) when the task is the pose
     name: ClassVar[str] = "opspace"
+    parametric: ClassVar[bool] = True    # gains, theta_hat0, the belief's p, damping, phi_d may be symbols
+    # R_d is the rotation matrix of orientation_d (NumPy, rrarm.model.rotations): the twin gets it as
+    # numbers of its own (rrarm.sim.twin).
+    derived_inputs: ClassVar[tuple] = ("R_d",)
 
     def __post_init__(self):
         robot = self.robot
@@ -119,7 +140,7 @@ class OperationalSpace(ModelBelief):
 
     @property
     def n_states(self) -> int:
-        return len(self.theta_hat0)
+        return self.theta_hat0.shape[0]        # a column of symbols on the twin
 
     def initial_state(self):
         return np.asarray(self.theta_hat0, float)
@@ -143,8 +164,8 @@ class OperationalSpace(ModelBelief):
         """(F, theta_hat_dot, aux): the task-space force of eq. 12's F and the adaptive law; aux
         holds J, x, xd, s (s_x), det_J, mu2, Yx."""
         task, robot = self.task, self.robot
-        p = ca.DM(robot.p)
-        lam = ca.DM(self.lam)
+        p = as_ca(robot.p)
+        lam = as_ca(self.lam)
         x, J, Jdot = task.x(q, p), task.J(q, p), task.Jdot(q, qd, p)
         xd = ca.mtimes(J, qd)
         xd_e = xd - xd_d
@@ -165,17 +186,17 @@ class OperationalSpace(ModelBelief):
         qrd = ca.mtimes(Jp, xrd)
         qrdd = ca.mtimes(Jp, xrdd - ca.mtimes(Jdot, qrd))
         Yx = ca.mtimes(Jp.T, robot_functions(robot).Y(q, qd, qrd, qrdd, p))
-        F = ca.mtimes(Yx, theta_hat) - ca.mtimes(ca.DM(self.K_D), s)
+        F = ca.mtimes(Yx, theta_hat) - ca.mtimes(as_ca(self.K_D), s)
         # Adaptation is held inside the band: there Y_x ~ |J#|^2 is large and the estimates would
         # be driven by an inertia the law does not model (see the module docstring).
-        theta_hat_dot = ca.if_else(mu2 > 0, ca.DM.zeros(self.n_states), -ca.mtimes(ca.DM(self.Gamma), ca.mtimes(Yx.T, s)))
+        theta_hat_dot = ca.if_else(mu2 > 0, ca.DM.zeros(self.n_states), -ca.mtimes(as_ca(self.Gamma), ca.mtimes(Yx.T, s)))
         return F, theta_hat_dot, {"J": J, "x": x, "xd": xd, "s": s, "det_J": det_J, "mu2": mu2, "Yx": Yx,
                                     "qrd": qrd, "qrdd": qrdd}
 
-    @property
-    def R_d(self) -> np.ndarray:
-        """The desired tip orientation as a rotation matrix (the pose task)."""
-        return rotation_matrix(self.orientation_d)
+    @cached_property
+    def R_d(self) -> np.ndarray | None:
+        """The desired tip orientation as a rotation matrix (the pose task; None otherwise)."""
+        return None if self.orientation_d is None else rotation_matrix(self.orientation_d)
 
     def law(self, t, q, qd, xc, ref):
         F, theta_hat_dot, aux = self.task_law(q, qd, xc, *self.task_reference(ref))
@@ -188,7 +209,7 @@ class OperationalSpace(ModelBelief):
     def desired_of_task(self, x_d, xd_d, xdd_d) -> dict:
         """The task reference and its joint-space image (module docstring)."""
         out = {"x_d": x_d, "xd_d": xd_d, "xdd_d": xdd_d}
-        task, p = self.task, ca.DM(self.robot.p)
+        task, p = self.task, as_ca(self.robot.p)
         q_d = task.inverse_kinematics(x_d, p, self.elbow)
         if q_d is None:                      # no closed form for this robot: not logged (docstring)
             nan = ca.DM.nan(self.n, 1) + 0 * x_d[0]
@@ -259,8 +280,16 @@ class OpSpaceSpec(TaskLawSpec):
         robot = robot_of(info)
         return sized(v, n_theta(robot, False), info, robot)
 
-    def build(self, plant_kind, robot=None):
+    def build(self, plant, robot=None):
         return OperationalSpace(**self.task_law_fields(robot or default_robot()), orientation_d=self.orientation_d)
+
+
+def task_coordinates(scenario, label: str) -> list:
+    """The names of the scenario robot's task coordinates; ValueError (naming `label`) without them."""
+    try:
+        return task_of(scenario.robot_model)["coordinates"]
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
 
 
 def check_task_path(spec, scenario, label: str) -> None:
@@ -268,15 +297,9 @@ def check_task_path(spec, scenario, label: str) -> None:
     plant.q0, and the desired task path against the workspace and its singular configurations,
     sampled densely over [0, t_final] (rrarm.model.workspace)."""
     robot = scenario.robot_model
-    try:
-        coordinates = task_of(robot)["coordinates"]
-    except ValueError as exc:
-        raise ValueError(f"{label}: {exc}") from None
+    coordinates = task_coordinates(scenario, label)
     if ("phi" in coordinates) != (spec.phi_d is not None):
         raise ValueError(f"{label}.{phi_d_problem(robot, coordinates)}")
-    if spec.type != "opspace" and "z" in coordinates:
-        raise ValueError(f"{label}.type: {spec.type} (a wall in the x-y plane) is planar; robot {robot.name}'s "
-                         f"task coordinates are {', '.join(coordinates)} (opspace only)")
     pose = "orientation" in task_of(robot)
     if pose != (getattr(spec, "orientation_d", None) is not None):
         raise ValueError(f"{label}.{orientation_d_problem(robot, pose)}")
@@ -286,7 +309,7 @@ def check_task_path(spec, scenario, label: str) -> None:
         raise ValueError(f"reference.center: robot {robot.name}'s tip position is ({', '.join(position)}): "
                          f"{len(position)} entries, got {len(center)}")
     try:
-        controller = spec.build(scenario.plant.kind, robot)
+        controller = spec.build(scenario.plant_entry, robot)
     except ValueError as exc:
         raise ValueError(f"{label}: {exc}") from None
     plant = scenario.build_plant()
@@ -297,8 +320,8 @@ def check_task_path(spec, scenario, label: str) -> None:
                          "(the other elbow branch)")
     reference, sim = scenario.reference.build(), scenario.simulation
     spacing = min(sim.output_dt, sim.t_final / 20000)
-    if scenario.reference.type == "circle":
-        spacing = min(spacing, abs(reference.period) / 2000)
+    for _, seconds, _ in getattr(reference, "time_scales", list)():    # 2000 samples per period at least
+        spacing = min(spacing, seconds / 2000)
     t, x = sample_path(lambda ts: controller.task_reference(reference.signals(ts))[0], sim.t_final, spacing)
     problem = check_task_path_of(plant.robot, task.info, t, x, plant.q0, spec.singularity.min_distance,
                                  law.damping.w0, R_d=law.R_d if law.orientation_d is not None else None)
@@ -320,7 +343,20 @@ def orientation_d_problem(robot, pose: bool) -> str:
     return f"orientation_d: robot {robot.name}'s task has no spatial orientation"
 
 
-register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, plants=("arm", "arm_wall"),
-                                    references=("circle",), task=True, check=check_task_path,
-                                    certificate=lambda c, plant: Certificate("adaptive_operational_space"),
+def certified_law(c: OperationalSpace, t, q, qd, xc, sig):
+    # certificate adaptive_operational_space: tau = J^T F (rrarm.control.certified.task_law), or the
+    # pose law on a 6-joint spatial robot (rrarm.control.certified.pose_law)
+    if c.orientation_d is not None:
+        return certified.pose_law(c, q, qd, xc, *(certified.m(sig[k]) for k in ("x_d", "xd_d", "xdd_d")))
+    F, theta_hat_dot, J = certified.task_law(c, q, qd, xc, *certified.task_reference(c, sig))
+    return J.T @ F, theta_hat_dot
+
+
+OperationalSpace.certified_law = staticmethod(certified_law)
+
+register_controller(ControllerEntry("opspace", OperationalSpace, OpSpaceSpec, space="task",
+                                    consumes=("x_d", "xd_d", "xdd_d"), plant_spaces=("joint", "task"),
+                                    needs_robot=True, check=check_task_path,
+                                    certificate=Certificate("adaptive_operational_space"),
+                                    certified_law=certified_law, exportable=True,
                                     examples=lambda n, plant: [{"phi_d": 0.5} if n == 3 else {}]))

@@ -11,8 +11,10 @@ once, in place.
 Builds are atomic: compiled in a temporary folder beside the target, then renamed, the library
 first and its record second.  A record therefore never names a library that is not in place yet;
 a reader that sees a library and a record from two different builds gets a hash mismatch and
-rebuilds.  (Builds are reproducible -- the same sources and compiler give the same bytes, checked
-with gcc -- so concurrent first builds of one key agree; if they did not, a reader would rebuild.)
+rebuilds.  One process builds an entry at a time (an exclusive flock on its .build.lock): the
+others wait, then find it built, so each library is compiled once however many processes (a
+second rrarm-sim, pytest-xdist workers) want it at once.  (Builds are reproducible -- the same
+sources and compiler give the same bytes, checked with gcc.)
 
 A cache that cannot be written (XDG_CACHE_HOME is a file, a read-only folder, ...) is replaced by
 a temporary folder of the process, removed at exit, with one warning.
@@ -24,6 +26,7 @@ process (rrarm.model.cache_bound).  A build says on stderr what it compiles and 
 from __future__ import annotations
 
 import atexit
+import fcntl
 import hashlib
 import json
 import os
@@ -40,6 +43,8 @@ from rrarm.model import cache_bound
 # -O3 without -ffast-math: results stay bit-comparable with CasADi's own evaluation.
 CFLAGS = ("-O3", "-fPIC", "-shared", "-Wall", "-Werror")
 RECORD = cache_bound.RECORD
+# Held exclusively while one process builds an entry (cache_bound.LOCK is the shared in-use lock).
+BUILD_LOCK = ".build.lock"
 
 
 class CompilerError(RuntimeError):
@@ -148,14 +153,11 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
     # Checked before touching the file system: without a compiler there is nothing to rebuild.
     job = dict(name=name, key=key, sources_hash=sources_hash, cc=shutil.which(compiler()), sources=sources,
                written=written or {}, include_dirs=include_dirs, flags=flags, objects=objects)
-    if what is not None:
-        size = sum(len(t) for t in (written or {}).values()) + sum(os.path.getsize(f) for f in sources)
-        announce(what, reason(kind, key), size)
     try:
         try:
-            built = _build(lib.parent, **job)
+            built = _locked_build(lib, kind, what, job)
         except FileNotFoundError:
-            built = _build(lib.parent, **job)      # the folder was evicted under the build: once more
+            built = _locked_build(lib, kind, what, job)      # the folder was evicted under the build: once more
     except OSError as exc:
         folder = _process_folder(exc) / kind / key
     else:
@@ -166,6 +168,7 @@ def cached_library(kind: str, key: str, name: str, sources_hash: str, sources=()
         return built
     if verified(folder / name, key, sources_hash):
         return folder / name
+    _announce_job(kind, what, job)
     try:
         return _build(folder, **job)
     except OSError as exc:
@@ -215,6 +218,39 @@ def compiling(what: str):
                   console=Console(file=stream), transient=True) as bar:
         bar.add_task(what, total=None)
         yield
+
+
+def _locked_build(lib: Path, kind: str, what: str | None, job: dict) -> Path:
+    """Build ``lib`` under its folder's build lock: one process builds, the others wait and then
+    find it built (a second rrarm-sim, a test worker), so each library is compiled once however
+    many processes want it at the same time.  The entry is held (cache_bound.hold, a shared lock
+    on another file) before the wait: no process evicts it meanwhile."""
+    folder = lib.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    cache_bound.hold(folder)
+    with _build_lock(folder):
+        if verified(lib, job["key"], job["sources_hash"]):
+            return lib
+        _announce_job(kind, what, job)
+        return _build(folder, **job)
+
+
+def _announce_job(kind: str, what: str | None, job: dict) -> None:
+    if what is not None:
+        size = sum(len(t) for t in job["written"].values()) + sum(os.path.getsize(f) for f in job["sources"])
+        announce(what, reason(kind, job["key"]), size)
+
+
+@contextmanager
+def _build_lock(folder: Path):
+    """An exclusive flock on ``folder/BUILD_LOCK`` while the library is built.  The lock file
+    stays (empty; unlinking it would let a waiter lock a file that no longer has the path)."""
+    fd = os.open(folder / BUILD_LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)              # releases the lock
 
 
 def _build(folder: Path, name, key, sources_hash, cc, sources, written, include_dirs, flags, objects=()) -> Path:

@@ -22,10 +22,12 @@ def prepare(scenario: Scenario) -> None:
     loop_cache.prepare(loops)
 
 
-def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
+def run_scenario(scenario: Scenario, progress: bool = False, compiled: bool = True) -> dict:
     """Run every controller of the scenario on its plant and reference; {label: SimResult}
-    (label 'controller' for a single-controller scenario, the compare keys otherwise)."""
-    prepare(scenario)
+    (label 'controller' for a single-controller scenario, the compare keys otherwise).
+    compiled=False: CasADi evaluates the loop (nothing is compiled; for short previews)."""
+    if compiled:
+        prepare(scenario)
     plant = scenario.build_plant()
     reference = scenario.reference.build()
     sim = scenario.simulation
@@ -36,7 +38,7 @@ def run_scenario(scenario: Scenario, progress: bool = False) -> dict:
         try:
             out[label] = simulate_loop(plant, controller, reference, t_final=sim.t_final, dt=sim.dt,
                                        output_dt=sim.output_dt, events=events, tau_max=sim.tau_max,
-                                       state_bound=sim.state_bound, progress=progress, name=name,
+                                       state_bound=sim.state_bound, progress=progress, name=name, compiled=compiled,
                                        max_memory_mb=scenario.max_memory_mb)
         except SimulationDiverged as exc:
             if label == "controller":

@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from rrarm.scenario.schema import ScenarioError, parse_scenario
-from rrarm.sweep import paths
-from rrarm.sweep.spec import DEFAULT_MAX_RUNS, Axis, Draw, SweepError, load_sweep
+from rrarm.scenario import paths
+from rrarm.sweep.inputs import plan_inputs
+from rrarm.sweep.metric_check import check_metrics
+from rrarm.sweep.spec import DEFAULT_MAX_RUNS, MAX_PLANNED_RUNS, Axis, Draw, SweepError, grid_count, load_sweep
 
 TARGET_CHUNK_STEPS = 2.0e6     # RK4 steps per chunk: a few seconds of compiled work on one core
 MAX_CHUNK_RUNS = 50
@@ -59,6 +61,8 @@ class Plan:
     chunks: tuple
     cluster: str | None
     digest: str
+    inputs: dict               # plan_inputs: the digests of what the runs depend on
+    binned: object = None      # the file's binned: (rrarm.sweep.spec.Binned), or None
 
     def chunk_runs(self, chunk: Chunk) -> list:
         return [self.runs[i] for i in chunk.runs]
@@ -88,22 +92,18 @@ class _Base:
         self.sweep, self.path = sweep_path, base_path
         data = copy.deepcopy(data)
         data.pop("expect", None)           # a sweep checks no regression bounds
-        for key, value in overrides.items():
-            parts = paths.parse(key)
-            found, got = paths.lookup(data, parts[:-1])
-            parent, missing = (got, ()) if found else (paths.lookup(data, got)[1], parts[len(got):-1])
-            if (any(isinstance(p, int) for p in missing) or not isinstance(parent, (dict, list))
-                    or (isinstance(parts[-1], int) and not paths.lookup(data, parts)[0])):
-                raise SweepError(f"{sweep_path}: overrides.{key}: no such field in the base scenario {base_path} "
-                                 f"(only mapping keys are added, never list items)")
-            paths.assign(data, parts, copy.deepcopy(value))
         try:
-            self.scenario = parse_scenario(data, str(base_path))
+            data = paths.apply_overrides(data, overrides)
+        except paths.OverrideError as exc:
+            raise SweepError(f"{sweep_path}: overrides.{exc.path}: no such field in the base scenario {base_path} "
+                             f"(only mapping keys are added, never list items)") from None
+        try:
+            self.scenario = parse_scenario(data, str(base_path), folder=base_path.parent)
         except ScenarioError as exc:
             what = " (with the sweep's overrides)" if overrides else ""
             raise SweepError(f"{sweep_path}: base{what}: {exc}") from None
         self.data = data
-        self.defaults = self.scenario.model_dump(mode="json")
+        self.defaults = self.scenario.model_dump(mode="json", warnings=False)
         self.robot = self.scenario.robot_model
 
     def value(self, where: str, parts: tuple):
@@ -181,6 +181,9 @@ def _draws(spec, base: _Base, rng) -> list:
         value = base.value(where, parts)
         b = _numeric(base, where, value) if d.within_pct is not None else None
         _check_support(base, where, parts, *d.support(b))
+        if d.size is not None and isinstance(value, list) and len(value) != d.size:
+            raise SweepError(f"{base.sweep}: {where}.size: {d.size} entries, but {paths.text(parts)} has "
+                             f"{len(value)} in the base scenario")
         shape = (mc.draws,) + ((d.size,) if d.size else ())
         if d.uniform is not None:
             samples = list(rng.uniform(*d.uniform, size=shape))
@@ -209,6 +212,30 @@ def _controllers(spec, base: _Base) -> tuple:
     return tuple(labels)
 
 
+PARSE_PROBE = 20             # runs of a controller parsed in the parent before any starts
+
+
+def _check_runs_parse(sweep_path: Path, base_path: Path, labels, runs) -> None:
+    """SweepError when the first PARSE_PROBE runs of a controller (every run, when it has fewer)
+    are all refused by the scenario parser: a sweep whose varied values never make a valid
+    scenario (a drawn vector of the wrong size, a value of the wrong type) would otherwise run to
+    a table of refused rows.  Stops at the first run that parses (one parse per controller)."""
+    for label in labels:
+        mine = [r for r in runs if r.controller == label][:PARSE_PROBE]
+        first = None
+        for r in mine:
+            try:
+                parse_scenario(r.scenario, str(base_path))
+                break
+            except ScenarioError as exc:
+                first = first or (r.run, str(exc))
+        else:
+            which = "every run" if len(mine) < PARSE_PROBE else f"the first {PARSE_PROBE} runs"
+            who = f" of controller {label}" if len(labels) > 1 else ""
+            raise SweepError(f"{sweep_path}: {which}{who} would be refused by the scenario parser, e.g. run "
+                             f"{first[0]}: {first[1]}")
+
+
 def _chunk_size(spec, base: _Base, n_runs: int) -> int:
     """Runs per chunk: the file's chunk_runs, else about TARGET_CHUNK_STEPS RK4 steps of work, but
     at most n_runs / MIN_CHUNKS -- a function of the plan only, so chunk ids do not depend on the
@@ -224,18 +251,25 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
     """The plan of a sweep file; SweepError (one line naming the file and the field) for bad input.
     More runs than the file's max_runs, or than DEFAULT_MAX_RUNS without yes=True, are refused."""
     sweep_path = Path(sweep_path)
-    spec, base_path, base_data = load_sweep(sweep_path)
+    spec, base_path, base_data, sweep_data = load_sweep(sweep_path)
     base = _Base(sweep_path, base_path, base_data, spec.overrides)
     labels = _controllers(spec, base)
+    # Counted from the file alone, before any value is made (a linspace of 10^12 points is a
+    # number here, never an array).
     if spec.grid is not None:
-        counts = [len(a.values()) if isinstance(a, Axis) else len(a) for a in spec.grid.values()]
-        n_points, where = math.prod(counts), "grid"
+        n_points, where = grid_count(spec), "grid"
     else:
         n_points, where = spec.monte_carlo.draws, "monte_carlo.draws"
     n_runs = n_points * len(labels)
-    limit = spec.max_runs if spec.max_runs is not None else (math.inf if yes else DEFAULT_MAX_RUNS)
-    if n_runs > limit:
-        why = "max_runs" if spec.max_runs is not None else f"the default limit of {DEFAULT_MAX_RUNS} (--yes to run them)"
+    if n_runs > MAX_PLANNED_RUNS:
+        why = (f"the most one sweep file plans ({MAX_PLANNED_RUNS}, --yes or not: each run is planned in memory); "
+               "split it into several sweep files")
+    elif spec.max_runs is not None:
+        why = "max_runs" if n_runs > spec.max_runs else None
+    else:
+        why = f"the default limit of {DEFAULT_MAX_RUNS} (--yes to run them)" if n_runs > DEFAULT_MAX_RUNS and not yes \
+            else None
+    if why is not None:
         raise SweepError(f"{sweep_path}: {where}: {n_runs} runs ({n_points} x {len(labels)} controllers) is over {why}")
 
     if spec.grid is not None:
@@ -250,6 +284,10 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
         axes = ()
     points = list(points)
     columns = tuple(c for _, _, values in fields for c in values[0][1])
+    if spec.binned is not None and spec.binned.input not in columns:
+        raise SweepError(f"{sweep_path}: binned.input: {spec.binned.input!r} is not an input column of the table "
+                         f"(the inputs are {', '.join(columns)})")
+    check_metrics(base, labels, spec.metrics, sweep_path)
 
     runs = []
     for label in labels:
@@ -263,12 +301,14 @@ def make_plan(sweep_path, yes: bool = False) -> Plan:
                 data["controller"] = data.pop("compare")[label]
             runs.append(Run(len(runs), k, label, inputs, data))
 
+    _check_runs_parse(sweep_path, base_path, labels, runs)
     size = _chunk_size(spec, base, len(runs))
     chunks = []
     for k, start in enumerate(range(0, len(runs), size)):
         part = runs[start:start + size]
         h = _digest([spec.metrics, [(r.run, r.controller, r.scenario) for r in part]])
         chunks.append(Chunk(f"{k:05d}-{h[:12]}", tuple(r.run for r in part)))
-    digest = _digest([spec.metrics, [c.id for c in chunks], list(columns)])
+    inputs = plan_inputs(sweep_data, base_path, base_data, runs)
+    digest = _digest([spec.metrics, [c.id for c in chunks], list(columns), inputs])
     return Plan(spec.name, sweep_path, base_path, spec.grid and "grid" or "monte_carlo", tuple(spec.metrics), columns,
-                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest)
+                axes, labels, tuple(runs), tuple(chunks), spec.cluster, digest, inputs, spec.binned)

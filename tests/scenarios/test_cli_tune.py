@@ -68,7 +68,9 @@ def test_write_copies_the_scenario_with_the_gains_and_it_simulates(tmp_path, cap
     assert listing(tmp_path) == ["n.json", "pid_tuned.yaml"]          # no temporary file left
     doc = json.loads((tmp_path / "n.json").read_text())
     scenario = rrarm.load_scenario(out_file)
-    assert scenario.name == "pid_tuned"
+    assert scenario.name == "pid_tuned_wc10_pm60"                   # named for the gains it holds
+    assert "Table II" not in scenario.description and "crossover 10 rad/s, phase margin 60 deg" in scenario.description
+    assert out.err.startswith(f"checked: {out_file} simulated over its 400 s without diverging")
     gains = {b: spec.model_dump() for b, spec in scenario.controller.gains.items()}
     assert gains == doc["scenario_gains"]
     assert gains["q1"]["Kp"] < 0 and gains["qd2"] == {"Kp": 0.0, "Ki": 0.0, "Kd": 0.0, "N": 100.0}
@@ -183,7 +185,7 @@ def test_the_entry_point_refuses_in_one_line(paths):
     """`rrarm-tune` is declared in pyproject.toml; python -m runs the same main()."""
     assert 'rrarm-tune = "rrarm.cli.tune:main"' in (paths.root / "pyproject.toml").read_text()
     proc = subprocess.run([sys.executable, "-m", "rrarm.cli.tune", "--phase-margin", "95"],
-                          capture_output=True, text=True, timeout=120, cwd=paths.root)
+                          capture_output=True, text=True, timeout=600, cwd=paths.root)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ["error: --phase-margin: must be between 0 and 90 degrees "
                                                 "(exclusive), got 95"]
@@ -193,6 +195,6 @@ def test_a_closed_stdout_is_not_an_error(tmp_path, paths):
     """`rrarm-tune ... >&-`: no table to show, the --json file is written, exit 0."""
     path = tmp_path / "n.json"
     proc = subprocess.run(["bash", "-c", f'"{sys.executable}" -m rrarm.cli.tune --json "{path}" >&-'],
-                          capture_output=True, text=True, timeout=120, cwd=paths.root)
+                          capture_output=True, text=True, timeout=600, cwd=paths.root)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == "" and json.loads(path.read_text())["joints"][0]["loop"]["stable"] is True
