@@ -32,7 +32,7 @@ from pathlib import Path
 from ._common import ROOT, Section, fmt_ratio, fmt_s, markdown_table
 
 ORDER = 40
-BASELINE = "447c17c01e9f6e7bdc6bf8fc22c0cb23a5d4b2d7"     # the last commit with loops inlining the dynamics
+BASELINE = "447c17cfcf808d4fa488b507745b72750355fe3e"     # the last commit with loops inlining the dynamics
 PANDA_TIP = "panda_link8"
 
 # (robot, first scenario, its first controller's label, second scenario)

@@ -137,7 +137,6 @@ def _urdf_root() -> Path | None:
 def load_robot(name: str):
     """(rrarm.Robot, note): a shipped robot, or a URDF of example-robot-data derived once into the
     benchmark's cache (keyed by the file and derive/'s code)."""
-    from rrarm.model.generated import derivation_input_hash
     from rrarm.model.robot import Robot
     if name not in URDF_ROBOTS:
         return Robot.load(name), ""
@@ -146,7 +145,9 @@ def load_robot(name: str):
         return None, f"{name}: example-robot-data is not installed (pip install '.[bench]')"
     path, tip = URDF_ROBOTS[name]
     urdf = root / path
-    key = digest(urdf.read_bytes(), tip, derivation_input_hash(ROOT / "derive"))
+    derive_code = sorted((p.relative_to(ROOT).as_posix(), p.read_bytes()) for p in (ROOT / "derive").rglob("*")
+                         if p.is_file() and "__pycache__" not in p.parts)
+    key = digest(urdf.read_bytes(), tip, *(x for pair in derive_code for x in pair))
     folder = cache_dir("robots") / f"{name}-{key}"
     if not (folder / "manifest.json").is_file():
         proc = subprocess.run([sys.executable, "-m", "derive.cli", str(urdf), "--tip", tip, "--out", str(folder)],
