@@ -3,7 +3,7 @@
 Per robot -- rr, planar3, puma560 (shipped) and a 7-joint URDF (example-robot-data's Franka panda,
 derived with ``rrarm-derive`` first) -- and per code version -- this checkout ("after") and the
 commit BASELINE ("before": ``git archive`` of it, run from its own folder with PYTHONPATH there,
-on this checkout's generated robots), each in fresh processes with an empty XDG_CACHE_HOME:
+on its own generated robots), each in fresh processes with an empty XDG_CACHE_HOME:
 
 - first run: ``rrarm-sim FIRST --no-figures`` on the empty cache (wall time of the command; for the
   URDF robot ``rrarm-derive URDF --tip LINK`` before it, timed apart and in the total);
@@ -154,6 +154,9 @@ def _baseline(rev: str, tmp: Path) -> tuple[Version | None, str]:
     try:
         archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True, check=True).stdout
         subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+        # Its own shipped robots (rrarm.generated is this checkout's generated/ in an editable install):
+        # a package folder inside its rrarm is found first.
+        (folder / "rrarm" / "generated").symlink_to("../generated")
     except (OSError, subprocess.CalledProcessError) as exc:
         return None, f"the baseline {rev[:10]} could not be checked out ({exc})"
     return Version("before", folder, str(folder)), ""
