@@ -33,12 +33,20 @@ class PlanarChain:
     g: sp.Symbol      # gravitational acceleration
     joints: tuple = ()     # "revolute" | "prismatic" per joint (default: all revolute)
     angles: tuple = ()     # fixed angle per joint (sympy numbers; default 0)
+    # The joint terms a description declares (derive/joints.py); empty when not declared.
+    Im: tuple = ()         # rotor inertias (armature, motor side)
+    gear: tuple = ()       # gear ratios: the reflected armature is Im_i gear_i^2
+    Fc: tuple = ()         # Coulomb friction, F_c tanh(qd / eps)
+    offset: tuple = ()     # constant offset torques
+    eps: tuple = ()        # (eps,) with Coulomb friction
 
     @property
     def parameters(self) -> tuple:
         """Physical parameters in the order of the generated functions' input ``p``:
-        m1..mn, L1..Ln, lc1..lcn, I1..In, g, d1..dn (for RR: m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2)."""
-        return (*self.m, *self.L, *self.lc, *self.I, self.g, *self.d)
+        m1..mn, L1..Ln, lc1..lcn, I1..In, g, d1..dn (for RR: m1 m2 L1 L2 lc1 lc2 I1 I2 g d1 d2),
+        then the declared joint terms Im, gear, Fc, offset, eps (derive/joints.py)."""
+        return (*self.m, *self.L, *self.lc, *self.I, self.g, *self.d, *self.Im, *self.gear, *self.Fc,
+                *self.offset, *self.eps)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -70,8 +78,10 @@ def exact_angle(value: float) -> sp.Expr:
     return sp.Float(value)
 
 
-def planar_chain(n: int, joints: tuple | None = None, angles: tuple | None = None) -> PlanarChain:
-    """The symbols of an n-link planar chain (n >= 1); all revolute unless ``joints`` says."""
+def planar_chain(n: int, joints: tuple | None = None, angles: tuple | None = None,
+                 terms: tuple = ()) -> PlanarChain:
+    """The symbols of an n-link planar chain (n >= 1); all revolute unless ``joints`` says; with
+    the joint terms of the kinds ``terms`` ('armature', 'coulomb', 'offset'; derive/joints.py)."""
     if n < 1:
         raise ValueError(f"a chain needs at least one link, got n={n}")
     joints = tuple(joints) if joints is not None else ("revolute",) * n
@@ -94,9 +104,15 @@ def planar_chain(n: int, joints: tuple | None = None, angles: tuple | None = Non
         g=sp.Symbol("g", nonnegative=True),
         joints=joints,
         angles=angles,
+        Im=syms("Im", nonnegative=True) if "armature" in terms else (),
+        gear=syms("gear", positive=True) if "armature" in terms else (),
+        Fc=syms("Fc", nonnegative=True) if "coulomb" in terms else (),
+        offset=syms("offset", real=True) if "offset" in terms else (),
+        eps=(sp.Symbol("eps", positive=True),) if "coulomb" in terms else (),
     )
 
 
 def chain_of(description) -> PlanarChain:
     """The chain of a derive.description.RobotDescription."""
-    return planar_chain(description.n, description.joint_types, [link.angle for link in description.links])
+    return planar_chain(description.n, description.joint_types, [link.angle for link in description.links],
+                        description.terms.declared)

@@ -12,6 +12,9 @@
         inertia: 0.8333                # I_i about the centre of mass [kg m^2] (default m L^2 / 12)
         friction: 0.0                  # d_i viscous joint friction (default 0)
         angle: 0.0                     # fixed angle [rad] added to the joint (see docs/robots.md)
+    joints:                            # optional, one entry per link (derive/joints.py, docs/robots.md)
+      - {armature: 1.0e-4, gear_ratio: 100, coulomb: 0.5, offset: 0.1}
+    coulomb_eps: 0.01                  # eps of F_c tanh(qd / eps) [rad/s or m/s] (default 0.01)
 
 The numbers are the defaults of the physical parameters (m1.., L1.., lc1.., I1.., g, d1..), which
 the runtime can override.  ``load_description(path)`` raises DescriptionError with one line
@@ -32,6 +35,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .joints import DEFAULT_EPS, JointEntry, JointTerms
 from .inputs import (DescriptionError, check_joint_count, number, read_yaml, robot_name,  # noqa: F401 -- re-exported
                      validation_error)
 
@@ -68,6 +72,32 @@ class RobotDescription(_Spec):
     theta: Literal["standard", "paper"] = "standard"
     gravity: Number = Field(9.81, ge=0, description="[m/s^2] along -y")
     links: list[LinkSpec] = Field(min_length=1)
+    joints: list[JointEntry] | None = Field(None, description="armature, gear ratio, Coulomb friction, offset "
+                                                             "per joint (derive/joints.py)")
+    coulomb_eps: Number = Field(DEFAULT_EPS, gt=0, description="eps of F_c tanh(qd / eps) [rad/s or m/s]")
+
+    @field_validator("joints", mode="before")
+    @classmethod
+    def _joint_list(cls, v):
+        if v is not None and not isinstance(v, list):
+            raise ValueError(f"must be a list with one entry per link, got {type(v).__name__}")
+        return v
+
+    @model_validator(mode="after")
+    def _joint_terms(self):
+        if self.joints is not None and len(self.joints) != len(self.links):
+            raise ValueError(f"joints: {len(self.joints)} entries for {len(self.links)} links (one per link)")
+        terms = self.terms
+        if terms.declared and self.theta == "paper":
+            raise ValueError(f"joints: {terms.declared[0]} needs theta: standard (eq. 22's products have no "
+                             f"joint terms)")
+        if "coulomb_eps" in self.model_fields_set and terms.coulomb is None:
+            raise ValueError("coulomb_eps: no joint declares coulomb friction")
+        return self
+
+    @property
+    def terms(self) -> JointTerms:
+        return JointTerms.of(self.joints, len(self.links), self.coulomb_eps)
 
     @model_validator(mode="after")
     def _paper_theta_needs_revolute(self):
@@ -102,6 +132,7 @@ class RobotDescription(_Spec):
             out.update({f"{key}{i + 1}": float(getattr(link, attr)) for i, link in enumerate(self.links)})
         out["g"] = self.gravity
         out.update({f"d{i + 1}": link.friction for i, link in enumerate(self.links)})
+        out.update(self.terms.defaults())
         return out
 
 

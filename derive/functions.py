@@ -71,12 +71,16 @@ def build_functions(dyn: Dynamics, reg: Regressor, reg_friction: Regressor, base
         _function("J", {"q": q, "p": p}, {"J": dyn.J}),
         _function("Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": dyn.Jdot}),
         _function("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
-                  {"tau": dyn.H * sp.Matrix(qdd) + (dyn.C + dyn.D) * c.qd + dyn.G}),
+                  {"tau": dyn.H * sp.Matrix(qdd) + (dyn.C + dyn.D) * c.qd + dyn.G + dyn.F}),
     ]
-    funcs.append(forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix))
+    # F(qd, p): Coulomb friction and offsets, only for the robots that declare them (derive/joints.py).
+    F = _function("F", {"qd": qd, "p": p}, {"F": dyn.F}) if (c.Fc or c.offset) else None
+    funcs.append(forward_dynamics(funcs[0], funcs[1], funcs[2], funcs[3], prefix, F))
+    if F is not None:
+        funcs.append(F)
     by_name = {f.name().removeprefix(prefix): f for f in sc_funcs}
     if {"H_sc", "C_sc", "G_sc"} <= set(by_name):
-        sc_funcs.append(forward_dynamics_sc(by_name["H_sc"], by_name["C_sc"], by_name["G_sc"], funcs[3], prefix))
+        sc_funcs.append(forward_dynamics_sc(by_name["H_sc"], by_name["C_sc"], by_name["G_sc"], funcs[3], prefix, F))
     # Operational space (eq. 13, derive/opspace.py) needs a square tip Jacobian with
     # det J = L1 L2 sin q2: two revolute joints without fixed angles.
     if c.n == 2 and all(c.revolute(i) and c.angles[i] == 0 for i in range(2)):

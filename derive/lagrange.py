@@ -1,11 +1,16 @@
 """Lagrangian dynamics of a planar chain of revolute and prismatic joints (paper eq. 5):
 
-    H(q) qdd + C(q, qd) qd + D qd + G(q) = tau
+    H(q) qdd + C(q, qd) qd + D qd + G(q) + F(qd) = tau
 
     T = 1/2 qd^T H(q) qd,   V = sum_i m_i g y_ci(q),   L = T - V
     C_kj = sum_i c_ijk qd_i,  c_ijk = 1/2 (dH_kj/dq_i + dH_ki/dq_j - dH_ij/dq_k)
            (Christoffel symbols of the first kind, so Hdot - 2C is skew-symmetric)
     G = dV/dq,   D = diag(d)
+
+with the joint terms a description declares (derive/joints.py): the reflected armature
+Im_i gear_i^2 on H's diagonal (a rotor turning gear_i times as fast as its joint adds
+1/2 Im_i (gear_i qd_i)^2 to T, and nothing to C: it is constant), and
+F_i = Fc_i tanh(qd_i / eps) + offset_i (zero without them).
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ class Dynamics:
     C: sp.Matrix      # (n, n) Coriolis/centripetal matrix (Christoffel form)
     G: sp.Matrix      # (n, 1) gravity torque
     D: sp.Matrix      # (n, n) viscous friction
+    F: sp.Matrix      # (n, 1) Coulomb friction and offsets, Fc_i tanh(qd_i / eps) + offset_i
     fk: sp.Matrix     # (2, 1) tip position (x, y)
     J: sp.Matrix      # (2, n) tip Jacobian d fk / dq
     Jdot: sp.Matrix   # (2, n) time derivative of J along qd
@@ -78,6 +84,8 @@ def derive_dynamics(chain: PlanarChain) -> Dynamics:
                                       sp.S.Zero)
                 if chain.revolute(j) and chain.revolute(k):
                     h += chain.I[i]
+            if j == k and chain.Im:
+                h += chain.Im[j] * chain.gear[j] ** 2
             H[j, k] = H[k, j] = sp.expand(h)
 
     T = sp.Rational(1, 2) * (qd.T * H * qd)[0, 0]
@@ -96,6 +104,8 @@ def derive_dynamics(chain: PlanarChain) -> Dynamics:
     C = C.applyfunc(sp.expand)
     G = sp.Matrix([sp.expand(sp.diff(V, qi)) for qi in q])
     D = sp.diag(*chain.d)
+    F = sp.Matrix([(chain.Fc[i] * sp.tanh(qd[i] / chain.eps[0]) if chain.Fc else 0)
+                   + (chain.offset[i] if chain.offset else 0) for i in range(n)])
 
     # Tip: the last link's segments at full length.
     tip_rho = [chain.L[a] if chain.revolute(a) else q[a] + chain.L[a] for a in range(n)]
@@ -103,4 +113,4 @@ def derive_dynamics(chain: PlanarChain) -> Dynamics:
                     sum((r * sp.sin(phi[a]) for a, r in enumerate(tip_rho)), sp.S.Zero)])
     J = fk.jacobian(q)
     Jdot = sum((sp.diff(J, q[i]) * qd[i] for i in range(n)), sp.zeros(2, n))
-    return Dynamics(chain, H, C, G, D, fk, J, Jdot, T, V)
+    return Dynamics(chain, H, C, G, D, F, fk, J, Jdot, T, V)

@@ -3,7 +3,8 @@ and recorded in its manifest ("lemmas"), so that rrarm-verify can apply the cert
 derive/certificates/ (proved on an abstract model with these properties) to any robot:
 
 - regressor_identity:          Y(q, qd, qrd, qrdd) theta(p) == H qrdd + C qrd + G      (paper eq. 21)
-- regressor_identity_friction: Y_f theta_f(p) == H qrdd + C qrd + G + D qrd
+- regressor_identity_friction: Y_f theta_f(p) == H qrdd + C qrd + G + D qrd (+ F(qd), the declared
+                               Coulomb friction and offsets, derive/joints.py)
 - skew_symmetry:               Hdot - 2C is skew-symmetric, i.e. Hdot == C + C^T (Christoffel C)
 - inertia_symmetric:           H == H^T
 
@@ -29,7 +30,7 @@ def robot_lemmas(der) -> dict:
     Hdot = sum((sp.diff(dyn.H, c.q[i]) * c.qd[i] for i in range(c.n)), sp.zeros(c.n, c.n))
     return {
         "regressor_identity": _zero(reg.Y * theta - tau_r),
-        "regressor_identity_friction": _zero(reg_f.Y * theta_f - tau_r - dyn.D * reg.qrd),
+        "regressor_identity_friction": _zero(reg_f.Y * theta_f - tau_r - dyn.D * reg.qrd - dyn.F),
         "skew_symmetry": _zero(Hdot - dyn.C - dyn.C.T),
         "inertia_symmetric": _zero(dyn.H - dyn.H.T),
     }

@@ -46,14 +46,15 @@ class Derivation:
 
     def manifest_extra(self) -> dict:
         c, reg, reg_f = self.chain, self.regressor, self.regressor_friction
-        positive = {str(s) for s in (*c.m, *c.L, *c.lc)}
+        positive = {str(s) for s in (*c.m, *c.L, *c.lc, *c.gear, *c.eps)}
+        real = {str(s) for s in c.offset}
         extra = {
             "n": c.n,
             "links": c.n,
             "joint_types": list(c.joints),
             "parameters": list(c.parameter_names),
-            "parameter_constraints": {name: "positive" if name in positive else "nonnegative"
-                                      for name in c.parameter_names},
+            "parameter_constraints": {name: "positive" if name in positive else "real" if name in real
+                                      else "nonnegative" for name in c.parameter_names},
             # Per link: which parameters are its mass, centre of mass (lc_i along the link) and
             # inertia (I_i about the centre of mass, normal to the plane): the runtime's
             # physical-consistency check reads them (rrarm/model/physical.py).
@@ -72,6 +73,8 @@ class Derivation:
         if self.description is not None:
             d = self.description
             extra.update(name=d.name, title=d.title, defaults=d.defaults())
+            if d.terms.declared:
+                extra["joint_terms"] = d.terms.manifest()
         return extra
 
 

@@ -1,5 +1,10 @@
 """Linear parametrisation  Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G (+ D qrd), paper eq. 21.
 
+With the joint terms a description declares (derive/joints.py): the reflected armature
+Ia_i = Im_i gear_i^2 is part of H, so theta gains Ia_1..Ia_n (Y: the columns qrdd_i e_i); the
+friction regressor appends, after d_1..d_n, Fc_1..Fc_n (columns tanh(qd_i / eps) e_i, the plant's
+smooth form at the measured velocity) and offset_1..offset_n (columns e_i).
+
 Two parametrisations (docs/robots.md):
 - "paper": the distinct products of physical parameters (below);
 - "standard": mass, first moment and inertia about the origin of each link (standard_theta).
@@ -85,6 +90,9 @@ def standard_theta(chain: PlanarChain) -> tuple[list, list]:
         m, lc, inertia = chain.m[i], chain.lc[i], chain.I[i]
         exprs += [m, m * lc, inertia + m * lc**2]
         names += [f"m{i + 1}", f"mx{i + 1}", f"Izz{i + 1}"]
+    if chain.Im:                           # the reflected armature, after the links' parameters
+        exprs += [chain.Im[i] * chain.gear[i] ** 2 for i in range(chain.n)]
+        names += [f"Ia{i + 1}" for i in range(chain.n)]
     return exprs, names
 
 
@@ -99,29 +107,34 @@ def derive_standard_regressor(dyn: Dynamics) -> Regressor:
     exprs, names = standard_theta(chain)
     mx = sp.symbols(f"mx1:{chain.n + 1}", real=True)
     Izz = sp.symbols(f"Izz1:{chain.n + 1}", real=True)
+    Ia = sp.symbols(f"Ia1:{chain.n + 1}", real=True) if chain.Im else ()
     tau_r = dyn.H * qrdd + dyn.C * qrd + dyn.G
     sub_I = {chain.I[i]: Izz[i] - chain.m[i] * chain.lc[i] ** 2 for i in range(chain.n)}
+    sub_I.update({chain.Im[i]: Ia[i] / chain.gear[i] ** 2 for i in range(len(Ia))})
     sub_lc = {chain.lc[i]: mx[i] / chain.m[i] for i in range(chain.n)}
     tau_std = tau_r.applyfunc(lambda e: sp.expand(sp.expand(e.xreplace(sub_I)).xreplace(sub_lc)))
-    standard = [s for i in range(chain.n) for s in (chain.m[i], mx[i], Izz[i])]
+    standard = [s for i in range(chain.n) for s in (chain.m[i], mx[i], Izz[i])] + list(Ia)
     theta = sp.Matrix(sp.symbols(f"theta1:{len(standard) + 1}", real=True))
     tau_theta = tau_std.xreplace(dict(zip(standard, theta)))
     Y = tau_theta.jacobian(theta)
-    left = set().union(*(e.free_symbols for e in Y)) & {*chain.m, *chain.lc, *chain.I, *mx, *Izz}
+    left = set().union(*(e.free_symbols for e in Y)) & {*chain.m, *chain.lc, *chain.I, *mx, *Izz, *Ia, *chain.Im,
+                                                        *chain.gear}
     if left:
         raise ArithmeticError(f"the dynamics are not linear in the standard parameters: Y still has {sorted(map(str, left))}")
     return Regressor(tuple(exprs), theta, Y, qrd, qrdd, False, tuple(names), "standard")
 
 
 def with_friction(reg: Regressor, dyn: Dynamics) -> Regressor:
-    """The regressor of H qrdd + C qrd + G + D qrd over theta followed by d_1..d_n: the columns of
-    Y are kept and d(D qrd)/dd = diag(qrd) is appended (the rest does not depend on d)."""
+    """The regressor of H qrdd + C qrd + G + D qrd + F over theta followed by d_1..d_n (and the
+    declared Fc_1..Fc_n, offset_1..offset_n): the columns of Y are kept and d(D qrd + F)/d(d, Fc,
+    offset) = [diag(qrd), diag(tanh(qd / eps)), E] is appended (the rest does not depend on them)."""
     if reg.friction:
         return reg
-    d = list(dyn.chain.d)
+    c = dyn.chain
+    d = [*c.d, *c.Fc, *c.offset]
     n_theta = len(reg.theta_expr)
     theta = sp.Matrix(sp.symbols(f"theta1:{n_theta + len(d) + 1}", real=True))
-    Y = reg.Y.row_join((dyn.D * reg.qrd).jacobian(sp.Matrix(d)))
+    Y = reg.Y.row_join((dyn.D * reg.qrd + dyn.F).jacobian(sp.Matrix(d)))
     names = (*reg.names, *(str(s) for s in d)) if reg.kind == "standard" else tuple(str(t) for t in theta)
     return Regressor((*reg.theta_expr, *d), theta, Y, reg.qrd, reg.qrdd, True, names, reg.kind)
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import sympy as sp
 
-_FUNCS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
+_FUNCS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.tanh: ca.tanh, sp.exp: ca.exp, sp.log: ca.log,
           sp.sqrt: ca.sqrt, sp.Abs: ca.fabs}
 
 

@@ -143,7 +143,7 @@ def test_every_built_law_has_a_certified_law():
 def _theta_size(robot: str, friction: bool) -> int:
     from rrarm.model.robot import Robot
     r = Robot.load(robot)
-    return len(r.theta_names) + (r.n if friction else 0)
+    return len(r.theta_friction_names if friction else r.theta_names)
 
 
 def variant_cases():

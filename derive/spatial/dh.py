@@ -16,6 +16,9 @@
         com: [0, 0, 0.1]               # centre of mass in link frame i [m]
         inertia: [[..], [..], [..]]    # about the centre of mass, axes of frame i [kg m^2]
         friction: 0.0                  # viscous d_i [N m s/rad] (default 0)
+    joints:                            # optional, one entry per row: armature, gear_ratio, coulomb,
+      - {armature: 2.0e-4, gear_ratio: 62.6}   #  offset (derive/joints.py, docs/robots.md)
+    coulomb_eps: 0.01                  # eps of F_c tanh(qd / eps) (default 0.01)
 
 `load_dh(data, source)` gives a derive.spatial.model.SpatialRobot or raises DescriptionError
 ('FILE: field: reason', one line).
@@ -27,9 +30,10 @@ import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..inputs import number, robot_name, shown, validation_error
+from ..joints import DEFAULT_EPS, JointEntry, JointTerms
 from .model import Body, Joint, SpatialRobot, inertia_problem, rot, snap, trans
 
 _PI = re.compile(r"^\s*(-)?\s*(?:(\d{1,6}(?:\.\d{1,15})?)\s*\*\s*)?pi\s*(?:/\s*(\d{1,6}))?\s*$")
@@ -98,6 +102,27 @@ class SpatialDescription(_Spec):
     gravity: Annotated[list, BeforeValidator(_vector3)] = [0.0, 0.0, -9.81]
     source: str = ""
     dh: list[DHRow] = Field(min_length=1)
+    joints: list[JointEntry] | None = None
+    coulomb_eps: Number = Field(DEFAULT_EPS, gt=0)
+
+    @field_validator("joints", mode="before")
+    @classmethod
+    def _joint_list(cls, v):
+        if v is not None and not isinstance(v, list):
+            raise ValueError(f"must be a list with one entry per DH row, got {type(v).__name__}")
+        return v
+
+    @model_validator(mode="after")
+    def _joint_terms(self):
+        if self.joints is not None and len(self.joints) != len(self.dh):
+            raise ValueError(f"joints: {len(self.joints)} entries for {len(self.dh)} DH rows (one per row)")
+        if "coulomb_eps" in self.model_fields_set and self.terms.coulomb is None:
+            raise ValueError("coulomb_eps: no joint declares coulomb friction")
+        return self
+
+    @property
+    def terms(self) -> JointTerms:
+        return JointTerms.of(self.joints, len(self.dh), self.coulomb_eps)
 
     @field_validator("dh", mode="before")
     @classmethod
@@ -123,7 +148,7 @@ def chain_of(desc: SpatialDescription) -> SpatialRobot:
         joints.append(Joint(row.joint, A, z, B))
     bodies = tuple(Body(row.mass, np.array(row.com), np.array(row.inertia)) for row in desc.dh)
     return SpatialRobot(desc.name, desc.title, tuple(joints), bodies, tuple(r.friction for r in desc.dh),
-                        np.array(desc.gravity), f"dh {desc.convention}")
+                        np.array(desc.gravity), f"dh {desc.convention}", terms=desc.terms)
 
 
 def load_dh(data, source: str) -> SpatialRobot:

@@ -22,6 +22,9 @@ G = RNEA(q, 0, 0); C from the Christoffel symbols of H,
     C = 1/2 (Hdot + d(H qd)/dq - (d(H qd)/dq)^T),   Hdot = sum_k dH/dq_k qd_k
 so Hdot - 2C = (d(H qd)/dq)^T - d(H qd)/dq is skew; Y = d/dtheta [H qrdd + C qrd + G], with
 C qrd by directional derivatives of H v = RNEA(q, 0, v) (below; equal to the matrix form above).
+
+A declared armature (derive/joints.py) appends Ia_1..Ia_n to theta and diag(Ia) to H (constant:
+C is unchanged), so tau and Y gain Ia_i qdd_i and the columns qrdd_i e_i.
 """
 from __future__ import annotations
 
@@ -167,8 +170,11 @@ class SpatialDynamics:
 
 def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
     n = robot.n
+    armature = robot.joint_terms.armature is not None
     q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
-    qrd, qrdd, theta = ca.SX.sym("qrd", n), ca.SX.sym("qrdd", n), ca.SX.sym("theta", 10 * n)
+    qrd, qrdd = ca.SX.sym("qrd", n), ca.SX.sym("qrdd", n)
+    theta = ca.SX.sym("theta", 11 * n if armature else 10 * n)
+    Ia = theta[10 * n:] if armature else ca.SX.zeros(n)
     kin = kinematics(robot, q)
     zero = ca.DM.zeros(n)
     H = ca.SX.zeros(n, n)
@@ -177,8 +183,9 @@ def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
         for i in range(j, n):
             H[i, j] = col[i]
             H[j, i] = col[i]
+    H = H + ca.diag(Ia)
     G = rnea(robot, kin, theta, zero, zero, gravity=True)
-    tau = rnea(robot, kin, theta, qd, qdd, gravity=True)
+    tau = rnea(robot, kin, theta, qd, qdd, gravity=True) + Ia * qdd
     Hqd = ca.mtimes(H, qd)
     dHqd = ca.jacobian(Hqd, q)                                    # (d(H qd)/dq)_ik = dH_ij/dq_k qd_j
     Hdot = ca.reshape(ca.mtimes(ca.jacobian(ca.vec(H), q), qd), n, n)
@@ -190,7 +197,7 @@ def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
         return rnea(robot, kin, theta, zero, v, gravity=False)
     Hqrd, Hqd_r = Hv(qrd), Hv(qd)
     Cqrd = 0.5 * (ca.jtimes(Hqrd, q, qd) + ca.jtimes(Hqd_r, q, qrd) - ca.gradient(ca.dot(qrd, Hqd_r), q))
-    tau_r = Hv(qrdd) + Cqrd + G
+    tau_r = Hv(qrdd) + Ia * qrdd + Cqrd + G
     Y = ca.jacobian(tau_r, theta)
     pose = kin.T0[-1]
     tip = pose[:3, 3]

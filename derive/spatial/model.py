@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..joints import JointTerms
+
 _EXACT = (0.0, 0.5, 1.0, math.sqrt(0.5), math.sqrt(0.75))
 
 
@@ -136,10 +138,15 @@ class SpatialRobot:
     urdf: dict | None = None  # a URDF's chain: tip, root, joint names, merged links, locked joints (manifest)
     notice: str = ""          # one line rrarm-derive prints (the locked joints and the mass merged)
     extra_files: tuple = ()   # (file name, bytes) written into the generated folder beside the description
+    terms: JointTerms | None = None   # armature, Coulomb friction, offsets (derive/joints.py); None: none
 
     @property
     def n(self) -> int:
         return len(self.joints)
+
+    @property
+    def joint_terms(self) -> JointTerms:
+        return self.terms if self.terms is not None else JointTerms(self.n)
 
     @property
     def joint_types(self) -> tuple:
@@ -153,6 +160,7 @@ class SpatialRobot:
             out.update({f"c{a}{i}": float(v) for a, v in zip("xyz", b.com)})
             out.update({f"I{k}{i}": float(b.inertia[INERTIA_INDEX[k]]) for k in INERTIA_KEYS})
         out.update({f"d{i}": float(d) for i, d in enumerate(self.friction, start=1)})
+        out.update(self.joint_terms.defaults())
         return out
 
 
@@ -161,16 +169,17 @@ INERTIA_KEYS = ("xx", "xy", "xz", "yy", "yz", "zz")
 INERTIA_INDEX = {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2), "zz": (2, 2)}
 
 
-def parameter_names(n: int) -> list[str]:
+def parameter_names(n: int, terms: JointTerms | None = None) -> list[str]:
     names = []
     for i in range(1, n + 1):
         names += [f"m{i}", f"cx{i}", f"cy{i}", f"cz{i}", *(f"I{k}{i}" for k in INERTIA_KEYS)]
-    return names + [f"d{i}" for i in range(1, n + 1)]
+    return names + [f"d{i}" for i in range(1, n + 1)] + (terms.parameter_names() if terms is not None else [])
 
 
-def theta_names(n: int) -> list[str]:
-    """Standard inertial parameters per link: m, m c (3), inertia about the link frame's origin (6)."""
+def theta_names(n: int, terms: JointTerms | None = None) -> list[str]:
+    """Standard inertial parameters per link: m, m c (3), inertia about the link frame's origin (6);
+    then the reflected armature Ia_i when declared."""
     names = []
     for i in range(1, n + 1):
         names += [f"m{i}", f"mx{i}", f"my{i}", f"mz{i}", *(f"{k.upper()}{i}" for k in INERTIA_KEYS)]
-    return names
+    return names + (terms.theta_names() if terms is not None else [])

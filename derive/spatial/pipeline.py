@@ -2,7 +2,8 @@
 offers it to derive/write.py: ``functions()`` (the same names, inputs, outputs and manifest keys
 as the planar robots where the meaning is the same) and ``manifest_extra()``.
 
-Functions (p = per link m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, then d1..dn):
+Functions (p = per link m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, then d1..dn, then the declared
+joint terms Im, gear, Fc, offset, eps of derive/joints.py; with Coulomb friction or offsets also F(qd, p)):
     H(q, p), C(q, qd, p), G(q, p), D(p), Y / Y_friction / Y_b(q, qd, qrd, qrdd, p),
     theta / theta_friction / theta_b(p), fk(q, p) -> x (3,) tip position, pose(q, p) -> T (4x4),
     J(q, p) -> (6, n) [linear; angular] in the base frame, Jdot(q, qd, p), inverse_dynamics(q, qd, qdd, p)
@@ -33,9 +34,28 @@ class SpatialDerivation:
         self.prefix = robot_prefix(robot.name)
         self.dyn: SpatialDynamics = derive_spatial(robot)
         n = self.n
-        self.p = ca.SX.sym("p", 11 * n)
-        self.theta_p = theta_of_parameters(n, self.p[:10 * n])
-        self.d = self.p[10 * n:]
+        self.terms = terms = robot.joint_terms
+        names = parameter_names(n, terms)
+        self.p = ca.SX.sym("p", len(names))
+        by_name = {k: self.p[i] for i, k in enumerate(names)}
+
+        def block(symbol):
+            return ca.vertcat(*(by_name[f"{symbol}{i}"] for i in range(1, n + 1)))
+
+        theta_p = theta_of_parameters(n, self.p[:10 * n])
+        if terms.armature is not None:          # the reflected armature Ia_i = Im_i gear_i^2
+            theta_p = ca.vertcat(theta_p, block("Im") * block("gear") ** 2)
+        self.theta_p = theta_p
+        self.d = block("d")
+        # The friction blocks after d (Fc, offset) and F(qd) = Fc tanh(qd / eps) + offset.
+        self.friction_extra, F, qd = [], ca.SX.zeros(n), self.dyn.qd
+        if terms.coulomb is not None:
+            self.friction_extra.append(block("Fc"))
+            F = F + block("Fc") * ca.tanh(qd / by_name["eps"])
+        if terms.offset is not None:
+            self.friction_extra.append(block("offset"))
+            F = F + block("offset")
+        self.F = F
 
     def _of_p(self, expr):
         """expr(theta) at theta = theta(p)."""
@@ -63,8 +83,12 @@ class SpatialDerivation:
         q, qd, qdd, qrd, qrdd = d.q, d.qd, d.qdd, d.qrd, d.qrdd
         D = ca.diag(self.d)
         base = self.base
+        n_theta = self.theta_p.numel()
         Y_b = d.Y[:, list(base.independent)]
-        theta_b = ca.mtimes(ca.DM(base.matrix(10 * n)), self.theta_p)
+        theta_b = ca.mtimes(ca.DM(base.matrix(n_theta)), self.theta_p)
+        extra = self.friction_extra
+        # d(D qrd + F)/d(d, Fc, offset): diag(qrd), diag(tanh(qd / eps)), E (derive/regressor.py's planar twin)
+        Y_f = ca.horzcat(d.Y, ca.jacobian(ca.mtimes(D, qrd) + self.F, ca.vertcat(self.d, *extra)))
         state_r = {"q": q, "qd": qd, "qrd": qrd, "qrdd": qrdd, "p": p}
         H = self._fn("H", {"q": q, "p": p}, {"H": self._of_p(d.H)})
         C = self._fn("C", {"q": q, "qd": qd, "p": p}, {"C": self._of_p(d.C)})
@@ -73,19 +97,22 @@ class SpatialDerivation:
         funcs = [
             H, C, G, Df,
             self._fn("Y", state_r, {"Y": d.Y}),
-            self._fn("Y_friction", state_r, {"Y": ca.horzcat(d.Y, ca.diag(qrd))}),
+            self._fn("Y_friction", state_r, {"Y": Y_f}),
             self._fn("Y_b", state_r, {"Y_b": Y_b}),
             self._fn("theta", {"p": p}, {"theta": self.theta_p}),
-            self._fn("theta_friction", {"p": p}, {"theta": ca.vertcat(self.theta_p, self.d)}),
+            self._fn("theta_friction", {"p": p}, {"theta": ca.vertcat(self.theta_p, self.d, *extra)}),
             self._fn("theta_b", {"p": p}, {"theta_b": theta_b}),
             self._fn("fk", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
             self._fn("pose", {"q": q, "p": p}, {"T": d.pose}),
             self._fn("J", {"q": q, "p": p}, {"J": d.J}),
             self._fn("Jdot", {"q": q, "qd": qd, "p": p}, {"Jdot": d.Jdot}),
             self._fn("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
-                     {"tau": self._of_p(d.tau) + ca.mtimes(D, qd)}),
+                     {"tau": self._of_p(d.tau) + ca.mtimes(D, qd) + self.F}),
         ]
-        funcs.append(forward_dynamics(H, C, G, Df, self.prefix))
+        F = self._fn("F", {"qd": qd, "p": p}, {"F": self.F}) if extra else None
+        funcs.append(forward_dynamics(H, C, G, Df, self.prefix, F))
+        if F is not None:
+            funcs.append(F)
         rows = task_rows(self.robot)
         if rows is not None:
             funcs += [self._fn("task_x", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
@@ -97,7 +124,7 @@ class SpatialDerivation:
         """The identities of derive/lemmas.py, checked numerically with the emitted Functions at
         LEMMA_POINTS random states and physical parameters (random masses, centres of mass and
         positive definite inertias), relative tolerance LEMMA_TOL:
-        Y theta == H qrdd + C qrd + G (and with friction), Hdot - 2C skew (Hdot by the exact
+        Y theta == H qrdd + C qrd + G (and with friction: + D qrd + F), Hdot - 2C skew (Hdot by the exact
         derivative of the H graph along qd), H == H^T."""
         f = {fn.name().removeprefix(self.prefix): fn for fn in funcs}
         n = self.n
@@ -111,25 +138,32 @@ class SpatialDerivation:
             return np.abs(a - b).max() <= LEMMA_TOL * max(1.0, np.abs(b).max())
 
         for _ in range(LEMMA_POINTS):
-            p = random_parameters(n, rng)
+            p = random_parameters(n, rng, self.terms)
             q, qd, qrd, qrdd = rng.uniform(-np.pi, np.pi, (4, n))
             H, C, G = (np.array(f["H"](q, p)), np.array(f["C"](q, qd, p)), np.array(f["G"](q, p)).ravel())
             D = np.array(f["D"](p))
+            Fq = np.array(f["F"](qd, p)).ravel() if "F" in f else 0.0
             tau_r = H @ qrdd + C @ qrd + G
             Y, th = np.array(f["Y"](q, qd, qrd, qrdd, p)), np.array(f["theta"](p)).ravel()
             Yf, thf = np.array(f["Y_friction"](q, qd, qrd, qrdd, p)), np.array(f["theta_friction"](p)).ravel()
             N = np.array(Hdot(q, qd, p)) - 2 * C
             ok["regressor_identity"] &= bool(close(Y @ th, tau_r))
-            ok["regressor_identity_friction"] &= bool(close(Yf @ thf, tau_r + D @ qrd))
+            ok["regressor_identity_friction"] &= bool(close(Yf @ thf, tau_r + D @ qrd + Fq))
             ok["skew_symmetry"] &= bool(np.abs(N + N.T).max() <= LEMMA_TOL * max(1.0, np.abs(C).max()))
             ok["inertia_symmetric"] &= bool(np.array_equal(H, H.T))
         return ok
 
     def manifest_extra(self, funcs) -> dict:
         r, n = self.robot, self.n
-        names = parameter_names(n)
-        constraints = {k: "positive" if k[0] == "m" else "nonnegative" if k[0] == "d" else "real" for k in names}
+        terms = self.terms
+        names = parameter_names(n, terms)
+        constraints = {k: "positive" if k[0] == "m" else "nonnegative" if k[0] == "d" else "real"
+                       for k in parameter_names(n)}
+        constraints.update(terms.constraints())
         theta = [t.format(i=i) for i in range(1, n + 1) for t in THETA_TEXT]
+        if terms.armature is not None:
+            theta += [f"Im{i}*gear{i}**2" for i in range(1, n + 1)]
+        friction = [f"d{i}" for i in range(1, n + 1)] + terms.friction_names()[n:]
         defaults = r.defaults()
         return {
             "n": n, "links": n, "kind": "spatial", "joint_types": list(r.joint_types),
@@ -140,10 +174,10 @@ class SpatialDerivation:
             "bodies": [{"link": i, "mass": f"m{i}", "com": [f"c{a}{i}" for a in "xyz"],
                         "inertia": [f"I{k}{i}" for k in ("xx", "xy", "xz", "yy", "yz", "zz")]}
                        for i in range(1, n + 1)],
-            "theta_kind": "standard", "theta": theta, "theta_names": theta_names(n),
-            "theta_friction": theta + [f"d{i}" for i in range(1, n + 1)],
-            "theta_friction_names": theta_names(n) + [f"d{i}" for i in range(1, n + 1)],
-            "theta_b": self.base.expressions(10 * n), "base_columns": list(self.base.independent),
+            "theta_kind": "standard", "theta": theta, "theta_names": theta_names(n, terms),
+            "theta_friction": theta + friction,
+            "theta_friction_names": theta_names(n, terms) + friction,
+            "theta_b": self.base.expressions(len(theta)), "base_columns": list(self.base.independent),
             "lemmas": self.lemmas(funcs),
             "lemmas_method": (f"numeric: the emitted Functions at {LEMMA_POINTS} random states and parameters, "
                               f"relative tolerance {LEMMA_TOL:g} (derive/spatial/pipeline.py)"),
@@ -157,12 +191,14 @@ class SpatialDerivation:
                         "tip": "origin of the last link's frame L_n",
                         **({"urdf": r.urdf} if r.urdf is not None else {})},
             "name": r.name, "title": r.title, "defaults": defaults,
+            **({"joint_terms": terms.manifest()} if terms.declared else {}),
         }
 
 
-def random_parameters(n: int, rng) -> np.ndarray:
+def random_parameters(n: int, rng, terms=None) -> np.ndarray:
     """Physical parameters p of a random physical robot: per link m > 0, c, I_C symmetric positive
-    definite with the triangle inequality (R diag(a) R^T, a from sums of squares), d >= 0."""
+    definite with the triangle inequality (R diag(a) R^T, a from sums of squares), d >= 0; the
+    declared joint terms (``terms``, derive/joints.py) in their ranges: Im, Fc >= 0, gear, eps > 0."""
     p = []
     for _ in range(n):
         x = rng.uniform(0.1, 1.0, 3) ** 2
@@ -170,4 +206,8 @@ def random_parameters(n: int, rng) -> np.ndarray:
         Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
         I = Q @ np.diag(a) @ Q.T
         p += [rng.uniform(0.5, 5.0), *rng.uniform(-0.3, 0.3, 3), I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]]
-    return np.array(p + list(rng.uniform(0, 1, n)))
+    p += list(rng.uniform(0, 1, n))
+    if terms is not None:
+        ranges = {"Im": (0.0, 1e-3), "gear": (1.0, 100.0), "Fc": (0.0, 2.0), "offset": (-1.0, 1.0), "eps": (0.05, 1.0)}
+        p += [rng.uniform(*ranges[k.rstrip("0123456789")]) for k in terms.parameter_names()]
+    return np.array(p)

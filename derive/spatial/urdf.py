@@ -21,7 +21,10 @@ root link to a named tip link, and every other part of the robot rigidly attache
   derive.inputs.MAX_JOINTS moving joints, a locked joint that does not exist or is fixed.
 
 Defaults of the parameters: the merged bodies' masses, centres of mass and inertias (in the link
-frames), <dynamics damping> as viscous friction; gravity (0, 0, -9.81).
+frames), <dynamics damping> as viscous friction, <dynamics friction> as Coulomb friction F_c (in
+its smooth form, derive/joints.py; declared when a joint of the chain has a non-zero one);
+gravity (0, 0, -9.81).  Armature, gear ratios, offsets, Coulomb friction the URDF lacks and eps
+come from the YAML beside the URDF (urdf_options.py, `joints:`), as ``joints`` and ``eps``.
 """
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..inputs import check_joint_count, fail, identifier, number_problem, shown
+from ..joints import DEFAULT_EPS, JointEntry, JointTerms
 from .model import Body, Joint, SpatialRobot, axis_motion, inertia_problem, snap
 from .urdf_tree import UrdfTree, read_tree
 
@@ -56,12 +60,14 @@ class Locks:
 
 
 def load_urdf(path, tip: str | None, lock: dict, options=None, name: str | None = None,
-              title: str | None = None) -> SpatialRobot:
+              title: str | None = None, joints: dict | None = None, eps: float | None = None) -> SpatialRobot:
     """The chain of the URDF at ``path`` from its root to ``tip``; ``lock`` maps joint names to
     values; ``name`` the robot (default: the URDF's <robot name> as a valid identifier,
     derive.inputs.identifier).  ``options``: the YAML file that gave tip, lock and name
     (urdf_options.py), which errors in those fields name; without it they are the command line's
-    --tip and --lock.  Errors in the URDF's own content name the URDF."""
+    --tip and --lock.  Errors in the URDF's own content name the URDF.  ``joints`` (joint name ->
+    derive.joints.JointEntry) and ``eps`` come from the options file (its `joints:` and
+    `coulomb_eps:`)."""
     path = Path(path)
     source = str(path)
     given, tip_field, lock_field = (str(options), "tip", "lock") if options is not None else (source, "--tip", "--lock")
@@ -96,7 +102,22 @@ def load_urdf(path, tip: str | None, lock: dict, options=None, name: str | None 
                                + (" that is not locked" if lock else ""))
     check_joint_count(len(chain), given, tip_field, f" between the root and {tip!r}: lock some "
                                                     f"({lock_field} JOINT=VALUE)")
+    for joint_name in joints or {}:
+        if joint_name not in {j.name for j in chain}:
+            fail(given, f"joints.{joint_name}", f"no joint {shown(joint_name)} on the chain from {root!r} to {tip!r} "
+                                                f"(its joints: {', '.join(j.name for j in chain)})")
     robot = _Assembly(tree, source, chain, lock).robot(root, tip, name, title, path.name)
+    coulomb = [c for c in robot.terms.coulomb] if robot.terms.coulomb is not None else None
+    entries = []
+    for k, j in enumerate(chain):
+        entry = (joints or {}).get(j.name) or JointEntry()
+        if coulomb is not None and entry.coulomb is None:
+            entry = entry.model_copy(update={"coulomb": coulomb[k]})
+        entries.append(entry)
+    terms = JointTerms.of(entries, len(chain), DEFAULT_EPS if eps is None else eps)
+    if eps is not None and terms.coulomb is None:
+        fail(given, "coulomb_eps", "no joint declares coulomb friction (joints: or the URDF's <dynamics friction>)")
+    robot = replace(robot, terms=terms)
     if options is not None:                 # the YAML is the description; the URDF is written beside it
         robot = replace(robot, extra_files=(("description.urdf", tree.text.encode("utf-8")),))
     return robot
@@ -159,7 +180,7 @@ class _Assembly:
 
     def robot(self, root: str, tip: str, name, title, filename) -> SpatialRobot:
         root_frames, fixed_mass = self.rigid(root)
-        joints, bodies, friction, merged, moving_mass = [], [], [], [], 0.0
+        joints, bodies, friction, coulomb, merged, moving_mass = [], [], [], [], [], 0.0
         frames = root_frames
         for k, j in enumerate(self.chain):
             A = snap(frames[j.parent] @ self._origin(j))
@@ -173,14 +194,16 @@ class _Assembly:
                 body = body.moved(B)
             joints.append(Joint(MOVABLE[j.type], A, axis, B))
             bodies.append(body)
-            friction.append(self._damping(j))
+            friction.append(self._dynamics(j, "damping"))
+            coulomb.append(self._dynamics(j, "friction"))
             merged.append(sorted(frames))
         locks = Locks(dict(sorted(self.locked.items())), moving_mass, fixed_mass)
         details = {"tip": tip, "root": root, "joints": [j.name for j in self.chain], "links": merged,
                    "locked": locks.values, "locked_mass_merged": moving_mass, "locked_mass_on_base": fixed_mass}
         return SpatialRobot(name or identifier(self.tree.name), title or f"{self.tree.name} (URDF {filename}, tip {tip})",
                             tuple(joints), tuple(bodies), tuple(friction), np.array([0.0, 0.0, -9.81]), "urdf",
-                            urdf=details, notice=locks.line())
+                            urdf=details, notice=locks.line(),
+                            terms=JointTerms(len(joints), coulomb=tuple(coulomb) if any(coulomb) else None))
 
     # -- the numbers used, checked where they are used --------------------------------------------
     def _check(self, field: str, values) -> None:
@@ -209,18 +232,20 @@ class _Assembly:
         R = link.origin[:3, :3]
         return Body(link.mass, link.origin[:3, 3].copy(), R @ link.inertia @ R.T)
 
-    def _damping(self, joint) -> float:
-        field = f"joint {joint.name}.dynamics.damping"
-        if joint.damping is None:
+    def _dynamics(self, joint, attribute: str) -> float:
+        """<dynamics damping> (viscous) or <dynamics friction> (Coulomb): a number >= 0, 0 when absent."""
+        field = f"joint {joint.name}.dynamics.{attribute}"
+        text = getattr(joint, attribute)
+        if text is None:
             return 0.0
         try:
-            damping = float(joint.damping)          # yourdfpy keeps the attribute's text
+            value = float(text)          # yourdfpy keeps the attribute's text
         except (TypeError, ValueError):
-            fail(self.source, field, f"must be a number, got {shown(joint.damping)}")
-        self._check(field, [damping])
-        if damping < 0:
-            fail(self.source, field, f"must be non-negative, got {damping:g}")
-        return damping
+            fail(self.source, field, f"must be a number, got {shown(text)}")
+        self._check(field, [value])
+        if value < 0:
+            fail(self.source, field, f"must be non-negative, got {value:g}")
+        return value
 
 
 def _names(links, listed: int = LISTED) -> str:

@@ -44,6 +44,7 @@ class UrdfJoint:
     axis: np.ndarray          # (3,), in the joint frame
     damping: object           # the <dynamics damping> text or number, None when absent
     mimic: bool
+    friction: object = None   # the <dynamics friction> (Coulomb) text or number, None when absent
 
 
 @dataclass(frozen=True)
@@ -166,4 +167,5 @@ def _joint(source, j) -> UrdfJoint:
     origin = np.eye(4) if j.origin is None else _array(source, f"joint {j.name}.origin", j.origin, (4, 4))
     axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else _array(source, f"joint {j.name}.axis", j.axis, (3,))
     damping = j.dynamics.damping if j.dynamics is not None else None
-    return UrdfJoint(j.name, j.type, j.parent, j.child, origin, axis, damping, j.mimic is not None)
+    friction = j.dynamics.friction if j.dynamics is not None else None
+    return UrdfJoint(j.name, j.type, j.parent, j.child, origin, axis, damping, j.mimic is not None, friction)

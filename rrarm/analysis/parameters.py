@@ -70,7 +70,7 @@ def true_theta(result, n: int = 9) -> np.ndarray | None:
     """(N, n) theta of the plant's true parameters at each sample (rr: eq. 22, n = 9), or with
     d1..dn appended (n = len(theta) + joints); None when the plant is not an arm, or n is neither."""
     robot, _ = arm_of(result)
-    if robot is None or n not in (len(robot.theta_names), len(robot.theta_names) + robot.n):
+    if robot is None or n not in (len(robot.theta_names), len(robot.theta_friction_names)):
         return None
     # p is piecewise constant (it changes at payload events only): one theta per run of equal rows,
     # found by comparing neighbours (np.unique's sort of 40 000 rows took 0.14 s of a run).
@@ -86,7 +86,7 @@ def true_theta(result, n: int = 9) -> np.ndarray | None:
 def _friction_names(n: int, robot) -> list[str]:
     if robot is None:
         return list(FRICTION_NAMES) if n == 11 else []
-    return [f"d{i + 1}" for i in range(robot.n)] if n > len(robot.theta_names) else []
+    return list(robot.theta_friction_names[len(robot.theta_names):]) if n > len(robot.theta_names) else []
 
 
 def theta_names(n: int = 9, robot=None) -> list[str]:
@@ -128,7 +128,7 @@ def _estimate(hat: np.ndarray, true: np.ndarray | None, names: list[str]) -> dic
 def _parameters_at(hat: np.ndarray, true: np.ndarray | None, i: int, robot=None, params=None) -> dict:
     """{'theta': ..., 'base_parameters': ...} at sample i (see _estimate); robot, params: arm_of(result)."""
     n = hat.shape[1]
-    if true is None and robot is not None and n not in (len(robot.theta_names), len(robot.theta_names) + robot.n):
+    if true is None and robot is not None and n not in (len(robot.theta_names), len(robot.theta_friction_names)):
         return {"theta": _estimate(hat[i], None, [f"theta{k + 1}" for k in range(n)])}
     return {"theta": _estimate(hat[i], None if true is None else true[i], theta_names(n, robot)),
             "base_parameters": _estimate(base_of(hat[i], robot, params),

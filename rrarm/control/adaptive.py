@@ -13,7 +13,9 @@ theta_hat_dot = -Gamma @ Y^T @ s         # eq. 7
 ```
 
 On any robot (`model`, the controller's belief: a rrarm.Robot, or ArmParameters for rr): theta_hat
-has len(robot.theta_names) entries (rr: the 9 of eq. 22), or n more with the friction d1..dn.
+has len(robot.theta_names) entries (rr: the 9 of eq. 22), or len(robot.theta_friction_names) with
+the friction d1..dn (and the Coulomb and offset terms of a robot that declares them, F_c tanh(qd / eps)
+at the measured qd and tau_0: docs/robots.md, "Joint terms").
 Y takes the belief's p: eq. 22's Y does not depend on it (any valid p gives the same Y), a
 standard-theta Y does through the known lengths L_i and g (docs/robots.md).
 """
@@ -59,9 +61,8 @@ class SlotineLi(ModelBelief):
 
     @property
     def n_theta(self) -> int:
-        """len(theta), plus n with the friction parameters."""
-        robot = self.robot
-        return len(robot.theta_names) + (robot.n if self.friction else 0)
+        """len(theta), or len(theta_friction) with the friction parameters."""
+        return n_theta(self.robot, self.friction)
 
     @property
     def n_states(self) -> int:
@@ -93,7 +94,8 @@ class SlotineLi(ModelBelief):
 
 
 class AdaptiveLawSpec(Spec):
-    friction: Flag = Field(False, description="estimate d1..dn too (theta of len(theta) + n; rr: 11)")
+    friction: Flag = Field(False, description="estimate d1..dn too, and the declared Coulomb and offset terms "
+                           "(theta_friction; rr: 11)")
     K_D: Gain = 100.0
     lam: Gain = 5.0
     Gamma: Gain = Field(10.0, description="adaptation gain, len(theta) square (rr: 9x9, 11x11 with friction); "

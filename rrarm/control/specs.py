@@ -30,8 +30,9 @@ def model_params(cls, v, info: ValidationInfo):
 
 
 def n_theta(robot, friction: bool) -> int:
-    """len(theta) of the robot's manifest, plus d1..dn with friction (rr: 9 of eq. 22, or 11)."""
-    return len(robot.theta_names) + (robot.n if friction else 0)
+    """len(theta) of the robot's manifest, or len(theta_friction) with friction: theta, d1..dn and
+    the declared Coulomb and offset terms (rr: 9 of eq. 22, or 11)."""
+    return len(robot.theta_friction_names if friction else robot.theta_names)
 
 
 def theta0(value, n: int) -> np.ndarray:

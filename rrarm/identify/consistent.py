@@ -3,7 +3,8 @@ with cvxpy (Clarabel; SCS when Clarabel is not installed or fails) (docs/identif
 
     minimise    ||R [K pi; d] - z|| / ||z||  +  GAMMA ||N^T S^-1 (pi - pi_0)||
     subject to  J_i(pi_i) >= EPSILON I   for every link i      (pseudo-inertia, rrarm.identify.standard)
-                d >= 0                                         (viscous friction)
+                d >= 0, Fc >= 0                                (viscous and Coulomb friction)
+                Ia >= 0                                        (reflected armature, when declared)
                 mx_i >= EPSILON          (planar links: the centre of mass on the link's positive
                                           axis, as a description states it, docs/robots.md)
 
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import null_space
 
+from rrarm.identify.regressor import robot_terms
 from rrarm.identify.standard import PLANAR, base_map, is_spatial, link_size, of_parameters, smallest_eigenvalues
 
 GAMMA = 1e-6
@@ -45,7 +47,7 @@ class SolverError(RuntimeError):
 @dataclass(frozen=True)
 class Consistent:
     pi: np.ndarray            # standard parameters per link
-    d: np.ndarray             # viscous friction per joint
+    d: np.ndarray             # the joint terms, block after block (viscous, then the declared Coulomb, offset)
     x: np.ndarray             # [K pi; d]: the base parameters and joint terms of the estimate
     solver: str
     min_eigenvalues: np.ndarray   # per link, of the pseudo-inertia
@@ -64,6 +66,7 @@ def scales(robot, pi0: np.ndarray) -> np.ndarray:
         else:
             length = np.sqrt(max(float(link[2]) / m, 1e-8))
             out += [m, m * length, m * length ** 2]
+    out += [max(float(v), 1e-6) for v in pi0[robot.n * k:]]      # the reflected armature Ia_i
     return np.array(out)
 
 
@@ -81,10 +84,13 @@ def pseudo_inertia_expr(cp, pi_link, spatial: bool):
                     [h[0], h[1], h[2], m]])
 
 
-def solve(robot, R: np.ndarray, z: np.ndarray, n_terms: int = 1) -> Consistent:
-    """The consistent estimate of the standard parameters and viscous friction (module docstring).
-    R, z: the triangular factor over x = [theta_b; d1..dn] (and further joint terms: n_terms blocks)."""
+def solve(robot, R: np.ndarray, z: np.ndarray, terms=None) -> Consistent:
+    """The consistent estimate of the standard parameters and the joint terms (module docstring).
+    R, z: the triangular factor over x = [theta_b; d1..dn; ...] (terms: the FrictionTerm blocks,
+    default the robot's, rrarm.identify.regressor.robot_terms)."""
     import cvxpy as cp
+    terms_of = robot_terms(robot) if terms is None else terms
+    n_terms = len(terms_of)
     n, k = robot.n, link_size(robot)
     spatial = is_spatial(robot)
     K = base_map(robot)
@@ -100,7 +106,9 @@ def solve(robot, R: np.ndarray, z: np.ndarray, n_terms: int = 1) -> Consistent:
     cost = cp.norm((R / norm) @ x - z / norm)
     if N.shape[1]:
         cost = cost + GAMMA * cp.norm(N.T @ (u - pi0 / S))
-    cons = [terms[:n] >= 0]
+    cons = [terms[b * n:(b + 1) * n] >= 0 for b, t in enumerate(terms_of) if t.nonnegative]
+    if n_pi > n * k:
+        cons.append(pi[n * k:] >= 0)
     for i in range(n):
         J = pseudo_inertia_expr(cp, pi[i * k:(i + 1) * k], spatial)
         size = J.shape[0]

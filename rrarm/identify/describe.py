@@ -52,6 +52,10 @@ def description_text(robot, params: dict) -> str:
         for i, link in enumerate(data["links"][:n], start=1):
             link.update({"mass": params[f"m{i}"], "com": params[f"lc{i}"], "inertia": params[f"I{i}"],
                          "friction": params[f"d{i}"]})
+    for i, entry in enumerate(data.get("joints") or [], start=1):      # the declared joint terms
+        for key, name in (("coulomb", "Fc"), ("offset", "offset"), ("armature", "Im")):
+            if f"{name}{i}" in params and entry is not None:
+                entry[key] = params[f"{name}{i}"]
     header = (f"# {robot.name} with the physically consistent estimate of rrarm-identify; "
               "derive it with rrarm-derive.\n")
     return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=120)

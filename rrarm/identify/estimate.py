@@ -17,7 +17,7 @@ from rrarm.identify.data import Measurements
 from rrarm.identify.derivatives import DEFAULT_CUTOFF_HZ, complete
 from rrarm.identify.least_squares import Estimate, ordinary, weighted
 from rrarm.identify.regressor import Layout, compress
-from rrarm.identify.standard import smallest_eigenvalues, standard_names, to_parameters
+from rrarm.identify.standard import link_size, smallest_eigenvalues, standard_names, to_parameters
 from rrarm.model.robot import Robot
 
 PHYSICAL_TOL = -1e-12      # a pseudo-inertia eigenvalue or a friction below this is not physical (rounding)
@@ -50,7 +50,7 @@ class Identification:
     @cached_property
     def parameters(self) -> dict[str, float]:
         """The consistent estimate as the robot's physical parameters by name."""
-        return to_parameters(self.robot, self.consistent.pi, self.consistent.d)
+        return to_parameters(self.robot, self.consistent.pi, self.consistent.d, self.layout.term_names)
 
     @cached_property
     def identified(self) -> Robot:
@@ -70,7 +70,7 @@ class Identification:
     def standard_table(self) -> list[dict]:
         """Per link: the consistent standard parameters, the OLS ones, and their pseudo-inertias'
         smallest eigenvalues."""
-        names, k = standard_names(self.robot), len(self.consistent.pi) // self.robot.n
+        names, k = standard_names(self.robot), link_size(self.robot)
         eig_c = smallest_eigenvalues(self.robot, self.consistent.pi)
         eig_o = smallest_eigenvalues(self.robot, self.ols_standard)
         out = []
@@ -97,5 +97,5 @@ def identify(robot, meas: Measurements, derivatives: str = "butterworth",
     comp = compress(layout, meas)
     ols = ordinary(comp, layout.names)
     wls = weighted(comp, layout.names, ols)
-    cons = sdp.solve(robot, wls.R, wls.z, n_terms=len(layout.terms))
+    cons = sdp.solve(robot, wls.R, wls.z, terms=layout.terms)
     return Identification(robot, layout, ols, wls, cons, len(meas))

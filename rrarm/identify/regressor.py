@@ -6,10 +6,17 @@ Y_b the robot's base regressor (its manifest's theta_b, rrarm.model.Robot.Y_b wi
 joint terms: one block per kind of term, each n columns with joint i's column nonzero in row i
 only (a diagonal block), so each term of each joint is one parameter.  The blocks, in order:
 
-    viscous   d_i    qd_i         (the model's D, Robot.Y_friction; implemented)
-    coulomb   fc_i   sign(qd_i)   (slot: added with the model's Coulomb friction)
-    offset    o_i    1            (slot)
-    armature  Ia_i   qdd_i        (slot)
+    viscous   d_i        qd_i         (the model's D, every robot)
+    coulomb   Fc_i       sign(qd_i)   (robots that declare Coulomb friction)
+    offset    offset_i   1            (robots that declare offsets)
+
+A robot's blocks are the manifest's joint_terms.friction_blocks (docs/robots.md, "Joint terms"):
+the kinds its description declares, in the order of its theta_friction.  Identification fits the
+exact dry friction Fc_i sign(qd_i), where the model, its plant and its adaptive laws use the smooth
+Fc_i tanh(qd_i / eps): the two agree for |qd_i| >> eps, and a sample near qd_i = 0 (a reversal)
+is where they differ.  A declared armature is no joint term here: the reflected Ia_i = Im_i gear_i^2
+is part of H, so of theta and of Y_b (its column qdd_i e_i merges with the link inertias about the
+same axis: for a first joint about a fixed axis only Izz1 + Ia1 is identifiable).
 
 A new term is one FrictionTerm in JOINT_TERMS; nothing else names the terms.
 
@@ -40,11 +47,20 @@ class FrictionTerm:
     kind: str
     symbol: str                                  # parameter names symbol1..symboln
     column: Callable                             # (qd, qdd) -> (N, n), joint i's column in row i
+    nonnegative: bool = True                     # the consistent estimate keeps it >= 0
 
 
 JOINT_TERMS = (
     FrictionTerm("viscous", "d", lambda qd, qdd: qd),
+    FrictionTerm("coulomb", "Fc", lambda qd, qdd: np.sign(qd)),
+    FrictionTerm("offset", "offset", lambda qd, qdd: np.ones_like(qd), nonnegative=False),
 )
+
+
+def robot_terms(robot) -> tuple:
+    """The JOINT_TERMS of a robot: viscous, and the kinds its description declares."""
+    blocks = robot.manifest.get("joint_terms", {}).get("friction_blocks", ["viscous"])
+    return tuple(t for t in JOINT_TERMS if t.kind in blocks)
 
 
 def _readable(expr: str, theta_names) -> str:
@@ -58,7 +74,11 @@ class Layout:
     """The parameters x = [theta_b; joint terms] of a robot and their names."""
 
     robot: object
-    terms: tuple = JOINT_TERMS
+    terms: tuple | None = None         # default: the robot's (robot_terms)
+
+    def __post_init__(self):
+        if self.terms is None:
+            object.__setattr__(self, "terms", robot_terms(self.robot))
 
     @property
     def n(self) -> int:
@@ -90,9 +110,9 @@ class Layout:
                    f"{t.kind} of joint {i + 1}" for t in self.terms for i in range(self.n)])
 
     def true_values(self, robot) -> np.ndarray:
-        """x of a robot whose parameters are known (robot.theta_b and its d)."""
-        d = np.array([robot.parameters[f"d{i + 1}"] for i in range(self.n)])
-        return np.concatenate([robot.theta_b, d])
+        """x of a robot whose parameters are known (robot.theta_b and its joint terms d, Fc, offset)."""
+        terms = np.array([robot.parameters[name] for name in self.term_names])
+        return np.concatenate([robot.theta_b, terms])
 
     def rows(self, q, qd, qdd) -> np.ndarray:
         """W : (N, n, p) for N states."""

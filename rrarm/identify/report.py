@@ -81,7 +81,7 @@ def adaptive_scenario(result: Identification, description: str) -> str:
     gamma = [float(0.1 * v ** 2) for v in s]
     if len(gamma) != len(robot.theta_names):       # the paper's theta (rr): one scale for all
         gamma = [0.1] * len(robot.theta_names)
-    gamma += [0.1] * n                             # the friction d1..dn
+    gamma += [0.1] * (len(robot.theta_friction_names) - len(robot.theta_names))   # d1..dn (Fc, offset)
     name = f"{result.robot.name}_identified_adaptive"
     doc = {
         "name": name,
@@ -92,7 +92,7 @@ def adaptive_scenario(result: Identification, description: str) -> str:
         "reference": {"type": "sinusoid", "amplitude": [0.3] * n, "omega": [1.0 + 0.25 * i for i in range(n)]},
         "controller": {"type": "adaptive", "friction": True, "K_D": K_D, "lam": 5.0, "Gamma": gamma,
                        "theta_hat0": [float(v) for v in result.theta_hat0]
-                       + [float(result.parameters[f"d{i + 1}"]) for i in range(n)]},
+                       + [float(result.parameters[k]) for k in robot.theta_friction_names[len(robot.theta_names):]]},
         "simulation": {"t_final": 10.0, "dt": 0.001},
     }
     header = (f"# Written by rrarm-identify.  The plant is the identified arm itself; to run the law on\n"

@@ -22,6 +22,10 @@ when the 2 x 2
 
 (S_yy = S_xy = 0 gives it; conversely S_xx <= Izz and S_xx m >= h_x^2).  The planar analogue of the
 3-D condition, then, is m >= 0 and a non-negative inertia about the centre of mass.
+
+A robot that declares armature (docs/robots.md, "Joint terms") has n more entries after the links':
+pi = (links..., Ia_1..Ia_n), the reflected armature Ia_i = Im_i gear_i^2 (physical when >= 0; the
+gear ratio is known, as the geometry is).
 """
 from __future__ import annotations
 
@@ -36,6 +40,10 @@ _TENSOR = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 def is_spatial(robot) -> bool:
     return robot.manifest.get("kind") == "spatial"
+
+
+def has_armature(robot) -> bool:
+    return "armature" in robot.manifest.get("joint_terms", {}).get("declared", [])
 
 
 def link_size(robot) -> int:
@@ -84,12 +92,14 @@ def of_parameters(robot, params: dict) -> np.ndarray:
         else:
             lc, inertia = params[f"lc{i}"], params[f"I{i}"]
             out += [m, m * lc, inertia + m * lc ** 2]
+    if has_armature(robot):
+        out += [params[f"Im{i}"] * params[f"gear{i}"] ** 2 for i in range(1, robot.n + 1)]
     return np.array(out, float)
 
 
-def to_parameters(robot, pi: np.ndarray, d: np.ndarray) -> dict[str, float]:
-    """Physical parameters by name of standard parameters pi and viscous friction d (the geometry
-    L_i and g of a planar robot are the robot's own)."""
+def to_parameters(robot, pi: np.ndarray, d: np.ndarray, names=None) -> dict[str, float]:
+    """Physical parameters by name of standard parameters pi and the joint terms d (names: default
+    the viscous d1..dn; the geometry L_i, g and the gear ratios are the robot's own)."""
     out = dict(robot.parameters)
     k = link_size(robot)
     for i in range(robot.n):
@@ -105,7 +115,11 @@ def to_parameters(robot, pi: np.ndarray, d: np.ndarray) -> dict[str, float]:
         else:
             lc = float(link[1]) / m
             out.update({f"m{i + 1}": m, f"lc{i + 1}": lc, f"I{i + 1}": float(link[2]) - m * lc ** 2})
-    out.update({f"d{i + 1}": float(v) for i, v in enumerate(d)})
+    if has_armature(robot):
+        for i in range(robot.n):
+            out[f"Im{i + 1}"] = float(pi[robot.n * k + i]) / out[f"gear{i + 1}"] ** 2
+    names = [f"d{i + 1}" for i in range(robot.n)] if names is None else names
+    out.update({name: float(v) for name, v in zip(names, d)})
     return out
 
 

@@ -82,13 +82,14 @@ def base_names(robot=DEFAULT_ROBOT) -> list[str]:
 
 def base_of(theta: np.ndarray, robot=DEFAULT_ROBOT, params=None) -> np.ndarray:
     """(..., len(theta)) theta -> (..., n_b) base parameters; with the friction entries d1..dn
-    appended (theta_friction), those follow the combinations (identifiable by themselves)."""
+    (and a robot's declared Coulomb and offset terms) appended (theta_friction), those follow the
+    combinations (identifiable by themselves)."""
     B = base_matrix(robot, params)
     theta = np.asarray(theta, float)
     n = B.shape[1]
     if theta.shape[-1] == n:
         return theta @ B.T
-    joints = int(manifest(robot_folder(robot))["n"])
-    if theta.shape[-1] == n + joints:
+    friction = len(manifest(robot_folder(robot))["theta_friction_names"])
+    if theta.shape[-1] == friction:
         return np.concatenate([theta[..., :n] @ B.T, theta[..., n:]], axis=-1)
-    raise ValueError(f"theta must have {n} or {n + joints} entries in its last axis, got shape {theta.shape}")
+    raise ValueError(f"theta must have {n} or {friction} entries in its last axis, got shape {theta.shape}")

@@ -44,6 +44,7 @@ def optional(short: str, what: str):
 POSE = "the 4x4 tip pose is derived for spatial robots (planar robots: fk)"
 TASK = ("task coordinates are derived for robots with as many task coordinates as joints "
         "(docs/design.md §6; the manifest's task entry says why not)")
+JOINT_TERMS = "Coulomb friction and offsets exist for robots whose description declares them (docs/robots.md, Joint terms)"
 OPSPACE = "the operational-space dynamics of eq. 13 are derived for two revolute joints without fixed angles"
 
 
@@ -68,12 +69,17 @@ class GeneratedFunctions:
         """D : (n, n) viscous friction diag(d)."""
         return self._fn.D(self._p)
 
+    @optional("F", JOINT_TERMS)
+    def F(self, qd):
+        """F : (n,) Coulomb friction and offsets, Fc_i tanh(qd_i / eps) + offset_i."""
+        return self._fn.F(qd, self._p)
+
     def forward_dynamics(self, q, qd, tau):
-        """qdd : (n,) = H^-1 (tau - C qd - D qd - G), by an LDL^T solve."""
+        """qdd : (n,) = H^-1 (tau - C qd - D qd - G - F(qd)), by an LDL^T solve (F: zero unless declared)."""
         return self._fn.forward_dynamics(q, qd, tau, self._p)
 
     def inverse_dynamics(self, q, qd, qdd):
-        """tau : (n,) = H qdd + C qd + D qd + G."""
+        """tau : (n,) = H qdd + C qd + D qd + G + F(qd)."""
         return self._fn.inverse_dynamics(q, qd, qdd, self._p)
 
     # -- the regressor: Y(q, qd, qrd, qrdd) theta = H qrdd + C qrd + G (paper eq. 21) --------------
@@ -82,7 +88,7 @@ class GeneratedFunctions:
         return self._fn.Y(q, qd, qrd, qrdd, self._p)
 
     def Y_friction(self, q, qd, qrd, qrdd):
-        """Y : (n, len(theta) + n) with Y theta_friction = H qrdd + C qrd + G + D qrd."""
+        """Y : (n, len(theta_friction)) with Y theta_friction = H qrdd + C qrd + G + D qrd + F(qd)."""
         return self._fn.Y_friction(q, qd, qrd, qrdd, self._p)
 
     def Y_b(self, q, qd, qrd, qrdd):
@@ -96,7 +102,8 @@ class GeneratedFunctions:
 
     @property
     def theta_friction(self):
-        """theta_friction : (len(theta_names) + n,) theta followed by d1..dn."""
+        """theta_friction : (len(theta_friction_names),) theta followed by d1..dn (and the declared
+        Fc1..Fcn, offset1..offsetn: docs/robots.md, "Joint terms")."""
         return self._fn.theta_friction(self._p)
 
     @property
@@ -175,6 +182,11 @@ class GeneratedFunctions:
         """G : (N, n) at q (N, n)."""
         return self._fn.G_batch(q, self._p)
 
+    @optional("F", JOINT_TERMS)
+    def F_batch(self, qd):
+        """F : (N, n) at qd (N, n)."""
+        return self._fn.F_batch(qd, self._p)
+
     def forward_dynamics_batch(self, q, qd, tau):
         """qdd : (N, n) at q, qd, tau (N, n)."""
         return self._fn.forward_dynamics_batch(q, qd, tau, self._p)
@@ -188,7 +200,7 @@ class GeneratedFunctions:
         return self._fn.Y_batch(q, qd, qrd, qrdd, self._p)
 
     def Y_friction_batch(self, q, qd, qrd, qrdd):
-        """Y : (N, n, len(theta) + n) at q, qd, qrd, qrdd (N, n)."""
+        """Y : (N, n, len(theta_friction)) at q, qd, qrd, qrdd (N, n)."""
         return self._fn.Y_friction_batch(q, qd, qrd, qrdd, self._p)
 
     def Y_b_batch(self, q, qd, qrd, qrdd):

@@ -8,7 +8,10 @@ joint i sits at the previous link's tip (L_{i-1}, 0, 0), turned by the joint's f
 z; a revolute joint is JointModelRZ, a prismatic one JointModelPX (it slides along the turned x
 axis); link i has its centre of mass at (lc_i, 0, 0) and rotational inertia I_i about z; the tip
 frame is at (L_n, 0, 0); gravity (0, -g, 0).  Pinocchio has no viscous friction: D qd is added
-where it enters.
+where it enters.  A robot with joint terms (docs/robots.md, "Joint terms"; planar3_geared): the
+reflected armature Im_i gear_i^2, computed here from the parameters, is Pinocchio's
+``model.armature`` (added to the diagonal of M by crba, aba and rnea), and the Coulomb friction and
+offsets F = Fc tanh(qd / eps) + offset, written here in NumPy, are added where they enter, as D qd.
 """
 from __future__ import annotations
 
@@ -46,7 +49,20 @@ def pinocchio_model(description: dict, params: dict):
         parent, at = jid, np.array([params[f"L{i}"], 0.0, 0.0])
     tip = model.addFrame(pin.Frame("tip", parent, 0, pin.SE3(np.eye(3), at), pin.FrameType.OP_FRAME))
     model.gravity = pin.Motion(np.array([0.0, -params["g"], 0.0]), np.zeros(3))
+    if "Im1" in params:
+        model.armature = np.array([params[f"Im{i}"] * params[f"gear{i}"] ** 2 for i in range(1, len(links) + 1)])
     return model, model.createData(), tip
+
+
+def joint_torques(params: dict, qd) -> np.ndarray:
+    """F = Fc_i tanh(qd_i / eps) + offset_i of the parameters (zero for a robot without them)."""
+    n = len(qd)
+    out = np.zeros(n)
+    if "Fc1" in params:
+        out += np.array([params[f"Fc{i}"] for i in range(1, n + 1)]) * np.tanh(np.asarray(qd) / params["eps"])
+    if "offset1" in params:
+        out += np.array([params[f"offset{i}"] for i in range(1, n + 1)])
+    return out
 
 
 def random_parameters(robot: Robot, rng) -> dict:
@@ -56,7 +72,9 @@ def random_parameters(robot: Robot, rng) -> dict:
         if base == "lc":
             continue
         out[name] = {"m": rng.uniform(0.3, 5.0), "L": rng.uniform(0.2, 2.0), "I": rng.uniform(0.0, 1.0),
-                     "g": rng.uniform(1.0, 15.0), "d": rng.uniform(0.0, 3.0)}[base]
+                     "g": rng.uniform(1.0, 15.0), "d": rng.uniform(0.0, 3.0), "Im": rng.uniform(0.0, 1e-3),
+                     "gear": rng.uniform(1.0, 60.0), "Fc": rng.uniform(0.0, 3.0), "offset": rng.uniform(-1.0, 1.0),
+                     "eps": rng.uniform(0.05, 1.0)}[base]
     for i in range(1, robot.n + 1):
         out[f"lc{i}"] = out[f"L{i}"] * rng.uniform(0.1, 1.0)
     return out
@@ -89,7 +107,7 @@ def cases(request):
 
 
 def test_shipped_robots_include_the_issue_robots():
-    assert {"rr", "planar3", "rp"} <= set(ROBOTS)
+    assert {"rr", "planar3", "rp", "planar3_geared"} <= set(ROBOTS)
 
 
 def test_dynamics_and_kinematics_against_pinocchio(cases):
@@ -98,6 +116,7 @@ def test_dynamics_and_kinematics_against_pinocchio(cases):
     for robot, model, data, tip, states in draws:
         D = robot.D
         for q, qd, qdd, tau in states:
+            F = joint_torques(robot.parameters, qd)
             M = pin.crba(model, data, q).copy()
             M = np.triu(M) + np.triu(M, 1).T
             pin.forwardKinematics(model, data, q, qd)
@@ -111,8 +130,8 @@ def test_dynamics_and_kinematics_against_pinocchio(cases):
                 "H": (robot.H(q), M),
                 "C qd + G": (robot.C(q, qd) @ qd + robot.G(q), pin.nonLinearEffects(model, data, q, qd)),
                 "G": (robot.G(q), pin.computeGeneralizedGravity(model, data, q)),
-                "forward_dynamics": (robot.forward_dynamics(q, qd, tau), pin.aba(model, data, q, qd, tau - D @ qd)),
-                "inverse_dynamics": (robot.inverse_dynamics(q, qd, qdd), pin.rnea(model, data, q, qd, qdd) + D @ qd),
+                "forward_dynamics": (robot.forward_dynamics(q, qd, tau), pin.aba(model, data, q, qd, tau - D @ qd - F)),
+                "inverse_dynamics": (robot.inverse_dynamics(q, qd, qdd), pin.rnea(model, data, q, qd, qdd) + D @ qd + F),
                 "fk": (robot.fk(q), fk), "J": (robot.J(q), J), "Jdot": (robot.Jdot(q, qd), Jdot),
             }
             for key, (got, ref) in pairs.items():
@@ -122,19 +141,21 @@ def test_dynamics_and_kinematics_against_pinocchio(cases):
 
 
 def test_regressor_identity_and_pinocchio_regressor(cases):
-    """Y theta = H qrdd + C qrd + G (+ D qrd); and Pinocchio's computeJointTorqueRegressor times
-    its dynamic parameters equals Y(q, qd, qd, qdd) theta + D qd - D qd = rnea."""
+    """Y theta = H qrdd + C qrd + G (+ D qrd + F(qd)); and Pinocchio's computeJointTorqueRegressor
+    times its dynamic parameters (which have no armature) plus armature * qdd equals
+    Y(q, qd, qd, qdd) theta = rnea."""
     name, draws = cases
     for robot, model, data, tip, states in draws:
         pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
         for q, qd, qdd, _ in states[:10]:
+            F = joint_torques(robot.parameters, qd)
             qrd, qrdd = qd[::-1].copy() * 0.7, qdd * 1.3
             expected = robot.H(q) @ qrdd + robot.C(q, qd) @ qrd + robot.G(q)
             assert rel(robot.Y(q, qd, qrd, qrdd) @ robot.theta, expected) < RTOL, name
-            assert rel(robot.Y_friction(q, qd, qrd, qrdd) @ robot.theta_friction, expected + robot.D @ qrd) < RTOL
+            assert rel(robot.Y_friction(q, qd, qrd, qrdd) @ robot.theta_friction, expected + robot.D @ qrd + F) < RTOL
             assert rel(robot.Y_b(q, qd, qrd, qrdd) @ robot.theta_b, expected) < RTOL
             Y_pin = pin.computeJointTorqueRegressor(model, data, q, qd, qdd)
-            assert rel(robot.Y(q, qd, qd, qdd) @ robot.theta, Y_pin @ pi) < RTOL, name
+            assert rel(robot.Y(q, qd, qd, qdd) @ robot.theta, Y_pin @ pi + model.armature * qdd) < RTOL, name
 
 
 def test_base_parameter_count_is_the_numerical_rank(cases):
@@ -172,6 +193,23 @@ def test_comparison_detects_a_wrong_model(cases):
     model_w, data_w, _ = pinocchio_model(description, wrong)
     q = states[0][0]
     assert rel(robot.G(q), pin.computeGeneralizedGravity(model_w, data_w, q)) > 1e-3
+
+
+def test_armature_is_the_reflected_rotor_inertia_on_H_diagonal():
+    """planar3_geared against Pinocchio without its armature: H differs by diag(Im gear^2) exactly
+    (and so is not H of the rigid links alone: the broken variant of the comparison above)."""
+    robot = Robot.load("planar3_geared")
+    description = yaml.safe_load((robot_folder("planar3_geared") / "description.yaml").read_text())
+    params = robot.parameters
+    rigid = {k: v for k, v in params.items() if not k.startswith(("Im", "gear"))}
+    model, data, _ = pinocchio_model(description, rigid)
+    reflected = np.array([params[f"Im{i}"] * params[f"gear{i}"] ** 2 for i in range(1, 4)])
+    assert np.allclose(reflected, [0.75, 0.32, 0.09], rtol=1e-12)      # the description's comment
+    q = np.array([0.3, -0.7, 1.1])
+    M = pin.crba(model, data, q).copy()
+    M = np.triu(M) + np.triu(M, 1).T
+    assert rel(robot.H(q) - M, np.diag(reflected)) < RTOL
+    assert rel(robot.H(q), M) > 1e-3
 
 
 def test_standard_parametrisation_has_fewer_base_parameters_than_eq22():

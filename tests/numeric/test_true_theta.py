@@ -17,7 +17,7 @@ def test_true_theta_per_sample(robot, friction):
     a, b = r.p, r.with_payload(2.0).p
     p = np.vstack([np.tile(a, (5, 1)), np.tile(b, (3, 1)), np.tile(a, (4, 1)), b[None, :]])   # A B A B
     result = SimpleNamespace(p=p, meta={"robot": robot}, q=np.zeros((len(p), r.n)))
-    n = len(r.theta_names) + (r.n if friction else 0)
+    n = len(r.theta_friction_names if friction else r.theta_names)
     got = true_theta(result, n)
     for k, row in enumerate(p):
         arm = r.with_parameters(**dict(zip(r.parameter_names, row)))
