@@ -62,10 +62,12 @@ def _quat_of(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def puma_model(damping=None, description: Path = ROOT / "robots" / "puma560.yaml") -> mujoco.MjModel:
+def puma_model(damping=None, description: Path = ROOT / "robots" / "puma560.yaml", armature=None,
+               frictionloss=None) -> mujoco.MjModel:
     """Modified DH: body i sits at Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i) of body i-1 and
     turns about its own z; its centre of mass and inertia (about the centre of mass, axes of frame
-    i) are the table's."""
+    i) are the table's.  damping, armature, frictionloss: per joint (default 0), set before the
+    model is compiled (the frictionloss constraint's impedance uses the compiled inertia)."""
     data = yaml.safe_load(description.read_text())
     spec = mujoco.MjSpec()
     spec.option.gravity = data.get("gravity", [0, 0, -9.81])
@@ -78,7 +80,9 @@ def puma_model(damping=None, description: Path = ROOT / "robots" / "puma560.yaml
         Rz = np.array([[ct, -st, 0], [st, ct, 0], [0, 0, 1]])
         body = parent.add_body(name=f"link{i + 1}", pos=[a, 0, 0] + Rx @ (Rz @ [0, 0, d]), quat=_quat_of(Rx @ Rz))
         body.add_joint(name=f"joint{i + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
-                       damping=0.0 if damping is None else float(damping[i]))
+                       damping=0.0 if damping is None else float(damping[i]),
+                       armature=0.0 if armature is None else float(armature[i]),
+                       frictionloss=0.0 if frictionloss is None else float(frictionloss[i]))
         I = np.array(row["inertia"], float)
         body.mass = float(row["mass"])
         body.ipos = np.array(row["com"], float)
