@@ -240,11 +240,40 @@ def _from_certificate(entry: CertificateEntry, setting: Setting, extra=()) -> Ce
         for r in rec["holds_when"]:
             conds += _evaluate_condition(r, setting, source="holds_when")
     conds += list(extra)
+    conds += _joint_term_rows(rec, setting)
     notes = list(setting.notes)
     if not rec["accepted"]:
         notes.append("refused symbolically: " + "; ".join(rec["refused_by"]))
     return CertificateCheck(setting.label, setting.type, name, rec["title"], V=rec["V"], Vdot=rec["Vdot"], holds=rec["holds"],
                             residual=rec["residual"], conditions=tuple(conds), notes=tuple(notes))
+
+
+def _joint_term_rows(rec: dict, setting: Setting) -> list[ConditionCheck]:
+    """A plant with Coulomb friction or offsets F(qd) = Fc tanh(qd / eps) + offset (docs/design.md
+    §3, "Joint terms"): the certificate holds when the law has F in its model -- an adaptive law
+    with friction (Y_f theta_f includes F exactly, lemma regressor_identity_friction), a law whose
+    model = plant condition covers every parameter -- or when F is zero.  Otherwise F is a bounded
+    disturbance the proof leaves out: ultimate boundedness at best, not the certified convergence
+    (the checker does not credit the Coulomb term's passivity, qd^T Fc tanh(qd / eps) >= 0, to PD)."""
+    robot = getattr(setting.plant, "robot", None)
+    declared = robot.manifest.get("joint_terms", {}).get("declared", []) if robot is not None else []
+    if not ({"coulomb", "offset"} & set(declared)) or not setting.phases:
+        return []
+    subject, req = "F(qd) = Fc tanh(qd/eps) + offset", "in the law's model, or zero"
+    why = "the proof's closed loop has no torque outside H, C, G, D and the law's model"
+    if getattr(setting.controller, "friction", False):
+        return [ConditionCheck(subject, req, why, "in Y_f theta_f, estimated", True)]
+    if any("model" in r for r in rec["conditions"]):
+        return [ConditionCheck(subject, req, why, "in the model's dynamics (model = plant, above)", True)]
+    out = []
+    for text, params in setting.phases:
+        fc = max((abs(params.get(f"Fc{i}", 0.0)) for i in range(1, robot.n + 1)), default=0.0)
+        off = max((abs(params.get(f"offset{i}", 0.0)) for i in range(1, robot.n + 1)), default=0.0)
+        zero = fc == 0 and off == 0
+        value = "zero" if zero else (f"max Fc {_fmt(fc)}, max |offset| {_fmt(off)}: a bounded disturbance, "
+                                     "ultimate boundedness only")
+        out.append(ConditionCheck(subject, req, why, (f"{text}: " if text else "") + value, zero))
+    return out
 
 
 def _checks_for(setting: Setting) -> list[CertificateCheck]:

@@ -226,3 +226,31 @@ def test_regressor_identities_with_joint_terms(which, planar, puma_geared):
     assert np.linalg.matrix_rank(W, tol=1e-9 * np.linalg.norm(W, 2)) == len(robot.theta_b)
     assert [n for n in robot.theta_names if n.startswith("Ia")] == [f"Ia{i}" for i in range(1, robot.n + 1)]
     assert math.isclose(robot.theta[robot.theta_names.index("Ia2")], t["armature"][1], rel_tol=1e-14)
+
+
+# -- certificates --------------------------------------------------------------------------------------
+def _verify(overrides: dict):
+    from rrarm.stability.verify import verify_scenario
+    scenario = rrarm.load_scenario(ROOT / "scenarios" / "planar3_geared_adaptive.yaml").with_overrides(overrides)
+    (check,) = verify_scenario(scenario)
+    rows = [c for c in check.conditions if c.subject.startswith("F(qd)")]
+    return check, rows
+
+
+def test_certificate_with_the_joint_terms_estimated():
+    check, rows = _verify({})
+    assert check.certificate == "adaptive_joint_space" and rows and all(r.met for r in rows)
+
+
+def test_certificate_refused_when_the_law_leaves_coulomb_friction_out():
+    """friction: false on planar3_geared (its viscous d set to 0, so only F is left out): the
+    Coulomb friction and offsets are a disturbance the proof does not cover; with them zero the
+    row is met (the refusal is about F, not about the robot)."""
+    no_d = {f"plant.params.d{i}": 0.0 for i in range(1, 4)}
+    base = {"controller.friction": False, "controller.Gamma": 10.0, **no_d}
+    _, rows = _verify(base)
+    assert rows and not any(r.met for r in rows) and "ultimate boundedness" in rows[0].value
+    zero = {**base, **{f"plant.params.Fc{i}": 0.0 for i in range(1, 4)},
+            **{f"plant.params.offset{i}": 0.0 for i in range(1, 4)}}
+    _, rows = _verify(zero)
+    assert rows and all(r.met for r in rows)
