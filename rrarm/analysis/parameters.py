@@ -86,7 +86,11 @@ def true_theta(result, n: int = 9) -> np.ndarray | None:
 def _friction_names(n: int, robot) -> list[str]:
     if robot is None:
         return list(FRICTION_NAMES) if n == 11 else []
-    return list(robot.theta_friction_names[len(robot.theta_names):]) if n > len(robot.theta_names) else []
+    if n <= len(robot.theta_names):
+        return []
+    if robot.manifest.get("theta_kind") == "paper":      # eq. 22's theta10.. are the d_i (no joint terms)
+        return [f"d{i + 1}" for i in range(robot.n)]
+    return list(robot.theta_friction_names[len(robot.theta_names):])   # d_i, then the declared Fc_i, offset_i
 
 
 def theta_names(n: int = 9, robot=None) -> list[str]:

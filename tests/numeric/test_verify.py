@@ -45,6 +45,7 @@ EXPECTED = {
     "payload": (EXIT_NOT_CERTIFIED, "after 200 s (2 kg payload): differ in"),
     # other robots: the joint-space certificates of rr, through the lemmas of their manifests
     "planar3_adaptive": (EXIT_OK, None),
+    "planar3_geared_adaptive": (EXIT_OK, None),
     "planar3_mrac": (EXIT_OK, None),
     "rp_computed_torque": (EXIT_OK, None),
     "rr_standard_adaptive": (EXIT_OK, None),

@@ -105,6 +105,9 @@ def test_matches_pinocchios_reduced_model(derived, name):
     frame = model.getFrameId(tip)
     p = np.array(list(robot.defaults().values()))
     damping = np.asarray(model.damping)
+    # The URDF's <dynamics friction> is rrarm's Coulomb friction Fc tanh(qd / eps) (docs/robots.md,
+    # "Joint terms"); Pinocchio reads the same attribute into model.friction and applies none of it.
+    coulomb, eps = np.asarray(model.friction), robot.defaults().get("eps", 1.0)
     rng = np.random.default_rng(11)
     for _ in range(4):
         q, qd, qdd, tau = rng.uniform(-1.2, 1.2, (4, robot.n))
@@ -115,9 +118,9 @@ def test_matches_pinocchios_reduced_model(derived, name):
         assert rel(evaluate(f["G"], q, p).ravel(), g) < TOL
         assert rel(evaluate(f["C"], q, qd, p) @ qd, pin.nonLinearEffects(model, data, qp, qd) - g) < TOL
         assert rel(evaluate(f["inverse_dynamics"], q, qd, qdd, p).ravel(),
-                   pin.rnea(model, data, qp, qd, qdd) + damping * qd) < TOL
+                   pin.rnea(model, data, qp, qd, qdd) + damping * qd + coulomb * np.tanh(qd / eps)) < TOL
         assert rel(evaluate(f["forward_dynamics"], q, qd, tau, p).ravel(),
-                   pin.aba(model, data, qp, qd, tau - damping * qd)) < TOL
+                   pin.aba(model, data, qp, qd, tau - damping * qd - coulomb * np.tanh(qd / eps))) < TOL
         pin.framesForwardKinematics(model, data, qp)
         assert rel(evaluate(f["pose"], q, p), data.oMf[frame].homogeneous) < TOL
         pin.computeJointJacobians(model, data, qp)
