@@ -11,6 +11,7 @@ import pytest
 
 import rrarm
 from rrarm.analysis.expect import check_expect
+from rrarm.analysis.run_robot import axes_of, unit
 from rrarm.scenario.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,6 +35,11 @@ def table_rows(text: str) -> list[list[str]]:
 
 def shown(value, digits: int) -> str:
     return "-" if value is None else f"{value:.{digits}g}"
+
+
+def with_unit(value, unit: str) -> str:
+    """A number of the table with the unit its cell states ("" for the header's rad); "-" for none."""
+    return shown(value, 3) + (unit if value is not None else "")
 
 
 ROWS = table_rows((ROOT / "README.md").read_text())
@@ -64,8 +70,12 @@ def test_row_is_the_full_run(row, runs):
     result = results[label]
     m = result.metrics()
     base = m.get("base_parameters", {}).get("relative_error")
-    got = [shown(m["joints"][0]["iae"], 3), shown(m["joints"][1]["iae"], 3), shown(m["max_abs_e_settled"], 3),
-           shown(base, 2)]
+    # A metre axis says so in its cells (the header's units are rad); a plant's padding axis is no
+    # joint of the metrics, so its column is "-".
+    joints, units = m["joints"], [unit(result, j) for j in axes_of(result)]
+    iae = [with_unit(joints[i]["iae"], "" if units[i] == "rad" else f" {units[i]} s") if i < len(joints) else "-"
+           for i in (0, 1)]
+    got = [*iae, with_unit(m["max_abs_e_settled"], " m" if set(units) == {"m"} else ""), shown(base, 2)]
     checks = [c for c in check_expect(scenario.expect.bounds_for(label), result) if c.ok is not None]
     assert row[2:6] == got, f"{name}.yaml [{row[1]}]: README {row[2:6]}, the run {got}"
     assert row[6] == ("ok" if checks and all(c.ok for c in checks) else "FAIL")

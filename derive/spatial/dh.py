@@ -16,6 +16,9 @@
         com: [0, 0, 0.1]               # centre of mass in link frame i [m]
         inertia: [[..], [..], [..]]    # about the centre of mass, axes of frame i [kg m^2]
         friction: 0.0                  # viscous d_i [N m s/rad] (default 0)
+    joints:                            # optional, one entry per row: armature, gear_ratio, coulomb,
+      - {armature: 2.0e-4, gear_ratio: 62.6}   #  offset (derive/joints.py, docs/robots.md)
+    coulomb_eps: 0.01                  # eps of F_c tanh(qd / eps) (default 0.01)
 
 `load_dh(data, source)` gives a derive.spatial.model.SpatialRobot or raises DescriptionError
 ('FILE: field: reason', one line).
@@ -27,22 +30,13 @@ import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from ..inputs import number, robot_name, shown, validation_error
+from ..joints import DEFAULT_EPS, JointEntry, JointTerms
 from .model import Body, Joint, SpatialRobot, inertia_problem, rot, snap, trans
 
-MAX_JOINTS = 7
-
-
-def _number(value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"must be a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"must be finite, got {value}")
-    return float(value)
-
-
-_PI = re.compile(r"^\s*(-)?\s*(?:(\d+(?:\.\d+)?)\s*\*\s*)?pi\s*(?:/\s*(\d+))?\s*$")
+_PI = re.compile(r"^\s*(-)?\s*(?:(\d{1,6}(?:\.\d{1,15})?)\s*\*\s*)?pi\s*(?:/\s*(\d{1,6}))?\s*$")
 
 
 def _angle(value):
@@ -50,26 +44,29 @@ def _angle(value):
     if isinstance(value, str):
         m = _PI.match(value)
         if not m:
-            raise ValueError(f"must be a number or a multiple of pi such as 'pi/2', got {value!r}")
+            raise ValueError(f"must be a number or a multiple of pi such as 'pi/2' (k*pi/m, k and m of at most "
+                             f"6 digits), got {shown(value)}")
+        if m.group(3) is not None and int(m.group(3)) == 0:
+            raise ValueError(f"divides by zero: {shown(value)}")
         k = float(m.group(2) or 1) / float(m.group(3) or 1)
         return -k * math.pi if m.group(1) else k * math.pi
-    return _number(value)
+    return number(value)
 
 
-Number = Annotated[float, BeforeValidator(_number)]
+Number = Annotated[float, BeforeValidator(number)]
 Angle = Annotated[float, BeforeValidator(_angle)]
 
 
 def _vector3(value):
     if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"must be a list of 3 numbers, got {value!r}")
-    return [_number(v) for v in value]
+        raise ValueError(f"must be a list of 3 numbers, got {shown(value)}")
+    return [number(v) for v in value]
 
 
 def _matrix3(value):
     if not isinstance(value, list) or len(value) != 3 or not all(isinstance(r, list) and len(r) == 3 for r in value):
         raise ValueError("must be a 3x3 matrix (a list of 3 rows of 3 numbers)")
-    return [[_number(v) for v in row] for row in value]
+    return [[number(v) for v in row] for row in value]
 
 
 class _Spec(BaseModel):
@@ -97,14 +94,35 @@ class DHRow(_Spec):
 
 
 class SpatialDescription(_Spec):
-    name: str = Field(pattern=r"^[a-z][a-z0-9_]{0,31}$", description="lower case, digits, _ (a C identifier)")
+    name: Annotated[str, BeforeValidator(robot_name)] = Field(description="lower-case words joined by single _")
     title: str = ""
     kind: Literal["spatial"] = "spatial"
     convention: Literal["standard", "modified"]
     theta: Literal["standard"] = "standard"
     gravity: Annotated[list, BeforeValidator(_vector3)] = [0.0, 0.0, -9.81]
     source: str = ""
-    dh: list[DHRow] = Field(min_length=1, max_length=MAX_JOINTS)
+    dh: list[DHRow] = Field(min_length=1)
+    joints: list[JointEntry] | None = None
+    coulomb_eps: Number = Field(DEFAULT_EPS, gt=0)
+
+    @field_validator("joints", mode="before")
+    @classmethod
+    def _joint_list(cls, v):
+        if v is not None and not isinstance(v, list):
+            raise ValueError(f"must be a list with one entry per DH row, got {type(v).__name__}")
+        return v
+
+    @model_validator(mode="after")
+    def _joint_terms(self):
+        if self.joints is not None and len(self.joints) != len(self.dh):
+            raise ValueError(f"joints: {len(self.joints)} entries for {len(self.dh)} DH rows (one per row)")
+        if "coulomb_eps" in self.model_fields_set and self.terms.coulomb is None:
+            raise ValueError("coulomb_eps: no joint declares coulomb friction")
+        return self
+
+    @property
+    def terms(self) -> JointTerms:
+        return JointTerms.of(self.joints, len(self.dh), self.coulomb_eps)
 
     @field_validator("dh", mode="before")
     @classmethod
@@ -130,16 +148,12 @@ def chain_of(desc: SpatialDescription) -> SpatialRobot:
         joints.append(Joint(row.joint, A, z, B))
     bodies = tuple(Body(row.mass, np.array(row.com), np.array(row.inertia)) for row in desc.dh)
     return SpatialRobot(desc.name, desc.title, tuple(joints), bodies, tuple(r.friction for r in desc.dh),
-                        np.array(desc.gravity), f"dh {desc.convention}")
+                        np.array(desc.gravity), f"dh {desc.convention}", terms=desc.terms)
 
 
 def load_dh(data, source: str) -> SpatialRobot:
-    from ..description import DescriptionError, _location
     try:
         desc = SpatialDescription.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        msg = err["msg"].removeprefix("Value error, ")
-        where = _location(err["loc"])
-        raise DescriptionError(f"{source}: {where}: {msg}" if where else f"{source}: {msg}") from None
+        raise validation_error(exc, source) from None
     return chain_of(desc)

@@ -35,7 +35,10 @@ def build_report(scenario, results: dict) -> dict:
     for label, result in results.items():
         report["controllers"][label] = metrics(result, switch_times=switches)
         checks = check_expect(scenario.expect.bounds_for(label), result)
-        report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok) for c in checks]
+        # The key of the bound in the scenario file: expect.<field>, or the controller's own block.
+        block = f"expect.controllers.{label}" if label in scenario.expect.controllers else "expect"
+        report["expect"][label] = [dict(name=c.name, value=c.value, bound=c.bound, ok=c.ok, field=f"{block}.{c.field}")
+                                   for c in checks]
     if len(results) > 1 and switches:          # a pulse command: the switches of paper VII.C
         cmp = compare(results, switches=comparison_switches(switches, scenario.simulation.t_final))
         report["comparison"] = cmp
@@ -47,27 +50,52 @@ def build_report(scenario, results: dict) -> dict:
 
 def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -> dict:
     """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
-    the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations."""
-    report = build_report(scenario, results)
-    write_timeseries(results, folder / "timeseries.csv")
-    (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
-    if figures:
-        from rrarm.analysis.plots import compare_q1, figures_for, save_figures
-        figs = {}
-        for label, result in results.items():
-            prefix = "" if len(results) == 1 else f"{label}_"
-            figs.update({prefix + name: fig for name, fig in figures_for(result).items()})
-        if len(results) > 1:
-            figs["compare_q1.png"] = compare_q1(results)
-        save_figures(figs, folder)
+    the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations.
+
+    All at once: the figures are built and written by forked children from the start
+    (rrarm.analysis.parallel_save; forked before any thread exists), while the parent formats
+    timeseries.csv on a thread (in C, without Python's lock) and computes the metrics, then joins
+    in on the figures that are left."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from rrarm.analysis.parallel_save import in_parallel
+    jobs, write = _figure_jobs(results, folder) if figures else ([], None)
+    with in_parallel(jobs, write) as work:
+        with ThreadPoolExecutor(1) as pool:
+            csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
+            report = build_report(scenario, results)
+            (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
+            work()
+            csv.result()                     # raises what the writer raised (a full disk: OSError)
     return report
 
 
+def _figure_jobs(results: dict, folder: Path) -> tuple[list, object]:
+    """([(path, builder)], the function that does one) of every run's figures (prefixed `label_`
+    when several are compared) and the comparison of the runs."""
+    from rrarm.analysis.parallel_save import png_path
+    from rrarm.analysis.plots import compare_q1, figure_builders, write_built
+    builders = {}
+    for label, result in results.items():
+        prefix = "" if len(results) == 1 else f"{label}_"
+        builders.update({prefix + name: build for name, build in figure_builders(result).items()})
+    if len(results) > 1:
+        builders["compare_q1.png"] = lambda: compare_q1(results)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [(png_path(folder, name), build) for name, build in builders.items()], write_built
+
+
 def write_timeseries(results: dict, path: Path) -> None:
-    """timeseries.csv: column t, then the named columns of each run (prefixed `label.` when a
-    scenario compares several controllers on the same time grid)."""
+    """timeseries.csv: column t, the command r1..rn of a pulse-driven run (paper Fig. 4; one set,
+    the compared runs share their reference), then the named columns of each run (prefixed
+    `label.` when a scenario compares several controllers on the same time grid)."""
+    from rrarm.analysis.commands import reference_input
     runs = list(results.items())
     header, data = ["t"], [runs[0][1].t]
+    r = reference_input(runs[0][1])
+    if r is not None:
+        header += [f"r{i + 1}" for i in range(r.shape[1])]
+        data += list(r.T)
     for label, result in runs:
         for name, values in result.columns().items():
             if name == "t":
@@ -133,6 +161,21 @@ def summary(scenario, report: dict) -> str:
     for claim in report.get("paper_claims", []):
         lines.append(f"  paper: {claim['claim']}: {'confirmed' if claim['confirmed'] else 'NOT confirmed'} ({claim['evidence']})")
     return "\n".join(lines)
+
+
+def failed_expectations(report: dict, source) -> list[str]:
+    """One line per expectation the run failed (rrarm-sim --check): the scenario file, the bound's
+    key in it, the controller when several are compared, the measured value and the bound.  A
+    bound whose window starts after the run's end is not applicable, not failed."""
+    lines = []
+    several = len(report["expect"]) > 1
+    for label, checks in report["expect"].items():
+        for c in checks:
+            if c["ok"] is False:
+                who = f" [{label}]" if several else ""
+                value = "not measured (the run lacks the signal)" if c["value"] is None else _fmt(c["value"])
+                lines.append(f"check failed: {source}: {c['field']}{who}: {c['name']} = {value}, bound {_fmt(c['bound'])}")
+    return lines
 
 
 def _fmt(x) -> str:

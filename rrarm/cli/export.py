@@ -9,7 +9,7 @@ generator included unless --no-reference (then step takes the reference's signal
 
 Exit codes: 0 written; 2 bad input (one line on stderr: the scenario, a controller that cannot be
 exported and why, a bad --prefix, an unusable --out), nothing written; 128 + the signal number when
-interrupted.  DIR follows rrarm-sim's rules (rrarm/cli/outdir.py): its marker `.rrarm-run` lists
+interrupted.  DIR follows rrarm-sim's rules (rrfiles/outdir.py): its marker `.rrarm-run` lists
 the files rrarm wrote, an existing DIR is replaced only when it holds nothing else, the folder is
 written beside it and swapped into place at the end.
 """
@@ -35,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import Interrupted, interruption, raising_on_signals
+    from rrfiles.interrupts import Interrupted, interruption, raising_on_signals
     from rrarm.cli.streams import one_line_warnings
     with raising_on_signals(), one_line_warnings():
         try:
@@ -48,7 +48,7 @@ def main(argv=None) -> int:
 
 def _main(argv) -> int:
     args = _parser().parse_args(argv)
-    from rrarm.cli.outdir import OutDirError, Stage, resolve_target, write_marker
+    from rrfiles.outdir import OutDirError, Stage, resolve_target, write_marker
     from rrarm.export.build import plan_of
     from rrarm.export.files import render
     from rrarm.export.plan import ExportError
@@ -74,10 +74,10 @@ def _main(argv) -> int:
         return EXIT_BAD_INPUT
     stage = None
     try:
-        stage = Stage(target)
+        stage = Stage(target, TOOL)
         for name, text in files.items():
             (stage.run / name).write_text(text)
-        write_marker(stage.run, scenario.name, tool=TOOL)
+        write_marker(stage.run, TOOL, scenario=scenario.name)
         stage.install(shown)
     except (OutDirError, OSError) as exc:
         reason = f"cannot write {shown}: {exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)

@@ -13,7 +13,7 @@ or an rrarm-sim run folder.  DIR receives
                         the consistent estimate, for rrarm-derive
     adaptive.yaml       a Slotine-Li scenario on the identified robot from theta_hat0
     validation.png      with --validate: measured vs predicted torque
-with rrarm-sim's folder promises (rrarm/cli/outdir.py): a marker listing the files, written into a
+with rrarm-sim's folder promises (rrfiles/outdir.py): a marker listing the files, written into a
 hidden folder and swapped into place, an existing DIR replaced only when rrarm wrote it.
 
 Exit codes: 0 done; 2 bad input (one line naming the file and the column, row or option; nothing
@@ -66,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import run_interruptibly
+    from rrfiles.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
 
     def body() -> int:
@@ -98,7 +98,7 @@ def _robot(value: str, option: str):
 
 # -- identification ---------------------------------------------------------------------------
 def _identify(args) -> int:
-    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrfiles.outdir import OutDirError, resolve_target
     if args.data is None:
         raise BadInput("a data file is required (or --design ROBOT)")
     if args.robot is None:
@@ -108,7 +108,7 @@ def _identify(args) -> int:
     robot = _robot(args.robot, f"{args.data}: --robot")
     shown = args.out.rstrip("/") or args.out
     try:
-        target = resolve_target(args.out, shown)
+        target = resolve_target(args.out, shown, TOOL)
     except (OutDirError, OSError) as exc:
         raise BadInput(f"{args.data}: --out: {exc}") from None
     from rrarm.identify.derivatives import DEFAULT_CUTOFF_HZ
@@ -140,13 +140,13 @@ def _estimate(args, robot, cutoff):
 
 
 def _write(args, result, validate, target: Path, shown: str) -> dict | None:
-    from rrarm.cli.interrupts import signals_deferred
-    from rrarm.cli.outdir import OutDirError, Stage, write_marker
+    from rrfiles.interrupts import signals_deferred
+    from rrfiles.outdir import OutDirError, Stage, write_marker
     from rrarm.identify import describe, report
     stage = None
     try:
         with signals_deferred():
-            stage = Stage(target)
+            stage = Stage(target, TOOL)
         run = stage.run
         validation = None
         if validate is not None:
@@ -158,7 +158,7 @@ def _write(args, result, validate, target: Path, shown: str) -> dict | None:
         (run / name).write_text(describe.description_text(result.robot, result.parameters))
         (run / "adaptive.yaml").write_text(report.adaptive_scenario(result, name))
         report.write_json(run / "parameters.json", report.parameters_document(result, validation))
-        write_marker(run, result.robot.name, tool=TOOL)
+        write_marker(run, TOOL, robot=result.robot.name)
         stage.install(shown)
         return validation
     except (OutDirError, OSError) as exc:

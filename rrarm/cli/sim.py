@@ -4,13 +4,15 @@ animation.gif (the arm moving; written into the same hidden folder, so listed in
 
 Exit codes: 0 success; 2 bad input or an unusable --out (one line on stderr naming the file and
 the field, nothing written), including a write that fails (disk full: the errno text); 3 the
-simulation diverged (the time is printed, nothing written); 128 + the signal number when
+simulation diverged (the time is printed, nothing written); 4 with --check, an `expect:` bound of
+the scenario failed (one line on stderr per failed bound; the outputs are written, they show
+why); 128 + the signal number when
 interrupted (130 SIGINT, 143 SIGTERM, 129 SIGHUP; one line on stderr; a signal ignored at start,
 as `nohup` does SIGHUP, stays ignored).  A summary table that cannot be printed is one warning
 line and exit 0: the outputs are complete by then.  Any other exception is a bug and keeps its
 traceback, but the temporary folder is removed first.
 
-The rules that keep the user's files safe (rrarm/cli/outdir.py):
+The rules that keep the user's files safe (rrfiles/outdir.py):
 - rrarm writes a marker `.rrarm-run` into every run folder, listing the files of the run.  An
   existing DIR is replaced only if it is empty or holds the marker and nothing it does not
   list; otherwise exit 2 and nothing is touched.  DIR may not be "", the current folder or a
@@ -34,11 +36,19 @@ import os
 import sys
 from pathlib import Path
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_CHECK_FAILED = 0, 2, 3, 4
+EXIT_CODES = """exit codes:
+  0    success
+  2    bad input, an unusable --out or a failed write: one line on stderr naming the
+       file and the field; nothing written
+  3    the simulation diverged (the time is printed); nothing written
+  4    --check: an expect: bound failed (one line on stderr per failed bound); outputs written
+  130, 143, 129  interrupted by SIGINT, SIGTERM, SIGHUP; nothing written"""
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="rrarm-sim", description="Run an rrarm scenario file.")
+    ap = argparse.ArgumentParser(prog="rrarm-sim", description="Run an rrarm scenario file.", epilog=EXIT_CODES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="?", type=Path, help="scenario YAML file")
     # A str, not a Path: Path("") is Path("."), and --out "" must be refused, not read as ".".
     ap.add_argument("--out", help="output folder (default: runs/<scenario name>/); replaced only if an "
@@ -47,15 +57,27 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-memory", type=float, metavar="MB",
                     help="memory budget for the stored samples (default: rrarm.sim.limits.MAX_MEMORY_MB)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--check", action="store_true", help="exit 4 when an expect: bound of the scenario fails "
+                                                        "(one line on stderr per failed bound)")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif, the arm moving "
                                                           "(at most 200 frames; rrarm.analysis.animation)")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--no-progress", action="store_true", help="no live progress display (bar, spinner); "
+                                                                "the one-line messages stay")
     ap.add_argument("--schema", action="store_true", help="print the scenario JSON Schema and exit")
     return ap
 
 
+def command() -> int:
+    """The console entry point (`rrarm-sim`): main() under few collections, the objects frozen at
+    exit (rrarm.cli.collector).  Tests and other callers use main()."""
+    from rrarm.cli.collector import few_collections, frozen_at_exit
+    with few_collections():
+        code = main()
+    return frozen_at_exit(code)
+
+
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import run_interruptibly
+    from rrfiles.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings
     state = {}                                       # what the message on a signal needs to know
 
@@ -84,7 +106,7 @@ def _main(argv, state: dict) -> int:
         print("rrarm-sim: error: a scenario file is required", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    from rrarm.cli.outdir import OutDirError, resolve_target
+    from rrfiles.outdir import OutDirError, reason, resolve_target
     from rrarm.scenario.schema import ScenarioError, load_scenario
     try:
         scenario = load_scenario(args.scenario, max_memory_mb=args.max_memory)
@@ -103,19 +125,32 @@ def _main(argv, state: dict) -> int:
     try:
         target = resolve_target(raw, shown)
     except (OutDirError, OSError) as exc:            # OSError: an unreadable existing folder
-        print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+        print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
+    from rrarm.scenario.runner import prepare
     from rrarm.stability.verify import verify_warning
+    prepare(scenario)                # the first run's compiles at once, before the checks that use them
     if (warning := verify_warning(scenario)) is not None:
         print(f"warning: {warning}", file=sys.stderr)
-    return _run(args, scenario, target, shown, state)
+    from rrfiles.outdir import FolderLock
+    try:
+        # Held to the end: a folder another command is writing (a sweep, a second rrarm-sim) is
+        # refused at once, not waited for after the whole run.
+        lock = FolderLock(target, shown, "rrarm-sim")
+    except (OutDirError, OSError) as exc:
+        print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return _run(args, scenario, target, shown, state)
+    finally:
+        lock.release()
 
 
 def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
-    from rrarm.cli.interrupts import signals_deferred
-    from rrarm.cli.outdir import OutDirError, Stage, write_marker
-    from rrarm.analysis.report import summary, write_outputs
+    from rrfiles.interrupts import signals_deferred
+    from rrfiles.outdir import OutDirError, Stage, reason, write_marker
+    from rrarm.analysis.report import failed_expectations, summary, write_outputs
     from rrarm.scenario.runner import run_scenario
     from rrarm.sim.simulate import SimulationDiverged
     stage = None
@@ -126,12 +161,16 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             with signals_deferred():
                 state["stage"] = stage = Stage(target)
         except OSError as exc:
-            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         try:
             if args.animate:             # a drawing that cannot be made fails before the long run
                 _preview_animation(scenario, stage.path)
-            results = run_scenario(scenario, progress=not args.no_progress and sys.stderr.isatty())
+            from rrarm.model import progress
+            # --no-progress: no live display anywhere (the run's bar, a compile's spinner); the
+            # lines that say what happens (a first compile's) stay, terminal or not.
+            with progress.disabled(args.no_progress):
+                results = run_scenario(scenario, progress=progress.live(sys.stderr))
         except SimulationDiverged as exc:
             print(f"error: {args.scenario}: {exc}", file=sys.stderr)
             return EXIT_DIVERGED
@@ -140,17 +179,20 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             if args.animate:             # before the marker, which lists every file of the run
                 from rrarm.analysis.animation import write_animations
                 write_animations(results, stage.run, warn=False)    # warned by the preview
-            write_marker(stage.run, scenario.name)
+            write_marker(stage.run, scenario=scenario.name)
             text, failure = _render(summary, scenario, report)
-            stage.install(shown)             # the last step that changes any file
+            failed = failed_expectations(report, args.scenario) if args.check else []
+            stage.install(shown, held=True)             # the last step that changes any file
         except (OutDirError, OSError) as exc:
-            print(f"error: {args.scenario}: --out: {_reason(exc, shown)}", file=sys.stderr)
+            print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     finally:
         if stage is not None:
             stage.discard()
     _print(text, failure, shown)
-    return EXIT_OK
+    for line in failed:
+        print(line, file=sys.stderr)
+    return EXIT_CHECK_FAILED if failed else EXIT_OK
 
 
 def _preview_animation(scenario, folder: Path) -> None:
@@ -193,12 +235,6 @@ def _print(text, failure, shown: str) -> None:
     if failure is not None:
         print(f"warning: the summary could not be printed ({failure}); the outputs in {shown} are complete",
               file=sys.stderr)
-
-
-def _reason(exc: Exception, shown: str) -> str:
-    """The message of an OutDirError; for an OSError the folder and the errno text (ENOSPC:
-    "No space left on device"), not the hidden file it happened to be writing."""
-    return f"cannot write {shown}: {exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
 
 
 if __name__ == "__main__":

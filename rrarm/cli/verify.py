@@ -141,7 +141,7 @@ def _subject(rec: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from rrarm.cli.interrupts import run_interruptibly
+    from rrfiles.interrupts import run_interruptibly
     from rrarm.cli.streams import one_line_warnings, silence_stdout
 
     def body() -> int:

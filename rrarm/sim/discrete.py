@@ -94,7 +94,15 @@ class ControllerStep:
         return tuple(ref.sizes) if isinstance(ref, InputSignals) else ()
 
     def expressions(self) -> tuple:
-        """(inputs, tau, xc_next): the symbols and the step's expressions."""
+        """(inputs, tau, xc_next): the symbols and the step's expressions, every robot function
+        inlined (rrarm.model.symbolic.recording): `advance` differentiates the law, which a call of
+        compiled code (a spatial arm's regressor in rrarm's loops) cannot be, and rrarm-export's C
+        calls no code of rrarm's."""
+        from rrarm.model import symbolic
+        with symbolic.recording():
+            return self._expressions()
+
+    def _expressions(self) -> tuple:
         controller, reference, lim, w = self.loop._symbolic
         n, nc = self.n, self.loop.controller.n_states
         t, q, qd, xc = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("xc", nc)

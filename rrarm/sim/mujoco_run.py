@@ -16,8 +16,6 @@ z; p holds the robot's nominal parameters (the truth is the model file).
 """
 from __future__ import annotations
 
-import types
-
 import numpy as np
 
 from rrarm.sim import grid, noise
@@ -41,7 +39,9 @@ def simulate_mujoco(plant, controller, reference, t_final: float, dt: float, out
     rrarm.sim.simulate.simulate checks the grid and hands a MuJoCo plant here."""
     import mujoco
 
-    from rrarm.sim.simulate import SimulationDiverged, _Store, _check
+    from rrarm.sim.closed_loop import buffered
+    from rrarm.sim.result import SimResult
+    from rrarm.sim.simulate import SimulationDiverged, _check
     from rrarm.sim.stepper import ControllerStepper
     if events:
         raise ValueError("events: payload events change rrarm's plant; a MuJoCo plant's payload is a body of its model")
@@ -90,11 +90,12 @@ def simulate_mujoco(plant, controller, reference, t_final: float, dt: float, out
         raise SimulationDiverged(exc.time, f"{exc.reason} (MuJoCo plant {plant.model})") from None
     if last < n_samples:
         raise SimulationDiverged((last + 1) * output_dt, f"state is NaN/Inf (MuJoCo plant {plant.model})")
-    fns = types.SimpleNamespace(signal_chunk=loop.signal_chunk, signal_vector=loop.signal_vector)
-    store = _Store(loop, fns, n_samples + 1, name, (), w)
-    for i in range(0, n_samples + 1, loop.samples_per_chunk):
-        store.put(i, Z[i:i + loop.samples_per_chunk])
-    result = store.result()
+    # The logged signals of each stored sample, from its z (rrarm's sampled loop's signal function).
+    S = np.empty((n_samples + 1, sum(size for _, size in loop.signal_layout)))
+    signals = buffered(loop.signal_vector)
+    for r in range(n_samples + 1):
+        signals(Z[r], w, S[r])
+    result = SimResult.from_states(loop, Z, S, name=name, events=())
     result.meta.update(plant="mujoco", model=str(plant.model), integrator=_integrator(model),
                        timestep=float(model.opt.timestep))
     return result

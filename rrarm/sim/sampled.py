@@ -201,30 +201,41 @@ class SampledLoop:
         z_next = ca.vertcat(xp, xc_next, count + self.steps_per_period, p, B[self.n_y:], y)
         return ca.Function("rrarm_sd_period", [z, w, nu], [z_next], ["z", "w", "noise"], ["z_next"])
 
-    def _chain(self, name: str, f: ca.Function, count: int, width: int, keep: bool, noise_input: bool) -> ca.Function:
-        """count calls of f(z, w, noise), each with the next `width` columns of the noise input (one of
-        count * width columns; none without noise unless noise_input); keep: all the states (a chunk)."""
+    def _sample_logged(self, noise_input: bool) -> ca.Function:
+        """(z, w[, noise (n_noise, periods_per_sample)]) -> (z one stored sample later, the signals
+        at z): periods_per_sample period calls, each with its column of the noise (an input
+        without noise only when noise_input: the chunk's sample function)."""
+        k = self.periods_per_sample
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        nu = ca.MX.sym("noise", self.n_noise, count * width) if self.n_noise or noise_input else None
-        out, outs = z, []
-        for j in range(count):
-            piece = ca.MX(0, width) if nu is None else nu[:, j * width:(j + 1) * width]
-            out = f(out, w, piece)
-            outs.append(out)
+        nu = ca.MX.sym("noise", self.n_noise, k) if self.n_noise or noise_input else None
+        out = z
+        for j in range(k):
+            out = self.period(out, w, ca.MX(0, 1) if nu is None else nu[:, j])
         inputs, names = ([z, w], ["z", "w"]) if nu is None else ([z, w, nu], ["z", "w", "noise"])
-        return ca.Function(name, inputs, [ca.horzcat(*outs) if keep else out], names, ["Z" if keep else "z_next"])
+        name = "rrarm_sd_sample" if noise_input else "rrarm_cl_sample"
+        return ca.Function(name, inputs, [out, self.signal_vector(z, w)], names, ["z_next", "s"])
 
     @cached_property
     def sample(self) -> ca.Function:
-        """(z, w[, noise (2n, periods_per_sample)]) -> z one stored sample later."""
-        return self._chain("rrarm_cl_sample", self.period, self.periods_per_sample, 1, False, False)
+        """(z, w[, noise (2n, periods_per_sample)]) -> (z one stored sample later, the signals at z)."""
+        return self._sample_logged(noise_input=False)
 
     @cached_property
     def chunk(self) -> ca.Function:
-        """(z, w[, noise (2n, samples_per_chunk * periods_per_sample)]) -> (nz, samples_per_chunk)."""
-        k = self.periods_per_sample
-        inner = self._chain("rrarm_sd_sample", self.period, k, 1, False, True)
-        return self._chain("rrarm_cl_chunk", inner, self.samples_per_chunk, k, True, False)
+        """(z, w[, noise (2n, samples_per_chunk * periods_per_sample)]) -> (Z, S): the
+        samples_per_chunk samples after z, (nz, M), and the signals of the M states they start
+        from (z and the first M - 1 of Z), (n_sig, M)."""
+        M, k = self.samples_per_chunk, self.periods_per_sample
+        z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
+        nu = ca.MX.sym("noise", self.n_noise, M * k) if self.n_noise else None
+        inner = self._sample_logged(noise_input=True)
+        out, Z, S = z, [], []
+        for j in range(M):
+            out, s = inner(out, w, ca.MX(0, k) if nu is None else nu[:, j * k:(j + 1) * k])
+            Z.append(out)
+            S.append(s)
+        inputs, names = ([z, w], ["z", "w"]) if nu is None else ([z, w, nu], ["z", "w", "noise"])
+        return ca.Function("rrarm_cl_chunk", inputs, [ca.horzcat(*Z), ca.horzcat(*S)], names, ["Z", "S"])
 
     # -- logged signals ----------------------------------------------------------------------------
     @cached_property
@@ -272,11 +283,11 @@ class SampledLoop:
         return ca.Function("rrarm_cl_sig", [z, w], [ca.vertcat(*(ca.vec(o) for o in outs))], ["z", "w"], ["s"])
 
     @cached_property
-    def signal_chunk(self) -> ca.Function:
-        M = self.samples_per_chunk
-        Z, w = ca.MX.sym("Z", self.nz, M), ca.MX.sym("w", self.nw)
-        mapped = self.signal_vector.map("rrarm_cl_sig_map", "serial", M, [1], [])
-        return ca.Function("rrarm_cl_sig_chunk", [Z, w], [mapped(Z, w)], ["Z", "w"], ["S"])
+    def layout_function(self) -> ca.Function:
+        """w -> zeros shaped and named as the outputs of `signals` (their layout in the compiled library)."""
+        f, w = self.signals, ca.SX.sym("w", self.nw)
+        return ca.Function("rrarm_cl_layout", [w], [ca.SX.zeros(f.sparsity_out(i).shape) for i in range(f.n_out())],
+                           ["w"], [f.name_out(i) for i in range(f.n_out())])
 
     @property
     def signal_layout(self) -> tuple:

@@ -22,23 +22,30 @@ import numpy as np
 from rrarm.model import ccompile
 
 LIBRARY = "rrarm_ctrl_step.so"
-FLAGS = ("-O3", "-fPIC", "-shared")
+# The robot functions the step calls (a spatial arm's, rrarm.model.symbolic) are linked into its
+# library (-Bsymbolic: its calls stay there), as in the closed loops' (rrarm.sim.closed_loop).
+FLAGS = ("-O3", "-fPIC", "-shared", "-Wl,-Bsymbolic")
 
 
 def compiled_step(loop) -> ca.Function:
     """loop.controller_step as compiled code, built once per structure (CompilerError without a compiler)."""
+    from rrarm.model import compiled as robot_code
+    from rrarm.model import symbolic
     f = loop.controller_step
     digest = loop.structure.digest
     cg = ca.CodeGenerator("rrarm_ctrl_step.c")
     cg.add(f)
     source = cg.dump()
+    calls = symbolic.calls_in([f])
+    objects = [o for folder, names in calls.items() for o in robot_code.objects(folder, names)]
     if digest is None:
         digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
-    key = hashlib.sha256(("controller step", digest).__repr__().encode()).hexdigest()
+    linked = tuple(sorted(name for names in calls.values() for name in names))
+    key = hashlib.sha256(("controller step", digest, FLAGS, linked).__repr__().encode()).hexdigest()
     lib = ccompile.find_library("controller_step", key[:24], LIBRARY, key)
     if lib is None:
         lib = ccompile.cached_library("controller_step", key[:24], LIBRARY, key,
-                                      written={"rrarm_ctrl_step.c": source}, flags=FLAGS)
+                                      written={"rrarm_ctrl_step.c": source}, flags=FLAGS, objects=objects)
     return ca.external(f.name(), str(lib))
 
 
