@@ -48,12 +48,17 @@ def pd_yaml(paths):
     return paths.scenarios / "pd.yaml"
 
 
-@pytest.fixture
-def no_run(monkeypatch):
-    """Refusals happen before any work: the simulation must not start."""
+def no_run_at_all(monkeypatch):
+    """From here on the simulation must not start (refusals happen before any work)."""
     def fail(*a, **k):
         raise AssertionError("the simulation ran")
     monkeypatch.setattr("rrarm.scenario.runner.run_scenario", fail)
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    """Refusals happen before any work: the simulation must not start."""
+    no_run_at_all(monkeypatch)
 
 
 # -- 1. data loss: the marker, and what an existing folder may hold ------------------------------
@@ -270,7 +275,7 @@ def test_exceptions_remove_the_temporary_folder(tmp_path, capsys, pd_yaml, monke
 
 
 # -- 3. concurrent runs onto the same folder --------------------------------------------------------
-def test_a_folder_in_use_is_refused_at_once(tmp_path, capsys, pd_yaml, no_run):
+def test_a_folder_in_use_is_refused_at_once(tmp_path, capsys, pd_yaml, monkeypatch):
     """Another command holds the folder (as rrarm-sweep holds its folder for the whole sweep): the
     run is refused before it starts, in one line, and nothing of the holder's is touched -- it used
     to run to the end and then wait for the holder, and replace its folder after it."""
@@ -278,6 +283,7 @@ def test_a_folder_in_use_is_refused_at_once(tmp_path, capsys, pd_yaml, no_run):
     code, io = run(capsys, pd_yaml, "--out", out)
     assert code == 0, io.err
     before = snapshot(out)
+    no_run_at_all(monkeypatch)                             # refused before the simulation starts
     lock = outdir.FolderLock(out, str(out), "rrarm-sweep")
     try:
         code, io = run(capsys, pd_yaml, "--out", out)
