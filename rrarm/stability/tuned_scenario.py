@@ -77,7 +77,7 @@ def tuned_scenario(source: Path, target: Path, gains: dict, header: str, suffix:
     if isinstance(robot, str) and not Path(robot).is_absolute() and (source.parent / robot).exists():
         data["robot"] = os.path.relpath(source.parent / robot, target.parent.resolve())
     try:
-        parse_scenario(data, str(target))
+        parse_scenario(data, str(target), folder=target.parent)   # OUT need not exist yet
     except ScenarioError as exc:
         raise TunedScenarioError("write", str(exc)) from None
     text = "".join(f"# {line}\n" for line in header.splitlines())

@@ -113,10 +113,15 @@ def test_every_pid_controller_of_a_compare_scenario_gets_the_gains(tmp_path, cap
     assert kp["pid"] == kp["hybrid"] < 0 and kp["mrac"] is None
 
 
-def test_a_relative_robot_folder_is_rewritten_for_the_new_place(tmp_path, capsys, paths):
+def test_a_relative_robot_folder_is_rewritten_for_the_new_place(tmp_path, capsys, paths, monkeypatch):
     src_dir, out_dir = tmp_path / "src", tmp_path / "elsewhere" / "deeper"
     src_dir.mkdir()
     out_dir.mkdir(parents=True)
+    # Run from a folder deeper than OUT's: the copy is checked against OUT's folder, not the current
+    # one (the check once took the current folder, which held only where '..' clamps at the root).
+    work = tmp_path / "a" / "b" / "c" / "d" / "e" / "f"
+    work.mkdir(parents=True)
+    monkeypatch.chdir(work)
     robot = os.path.relpath(paths.root / "generated" / "planar3", src_dir)
     pulses = {f"r{i}": {"low": 0.0, "high": 1.0, "period": 10.0, "width": 5.0, "delay": 0.0} for i in (1, 2, 3)}
     block = {"Kp": -1.0, "Ki": 0.0, "Kd": 0.0, "N": 100.0}
