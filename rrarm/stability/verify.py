@@ -241,11 +241,34 @@ def _from_certificate(entry: CertificateEntry, setting: Setting, extra=()) -> Ce
             conds += _evaluate_condition(r, setting, source="holds_when")
     conds += list(extra)
     conds += _joint_term_rows(rec, setting)
+    conds += _loop_rows(setting)
     notes = list(setting.notes)
     if not rec["accepted"]:
         notes.append("refused symbolically: " + "; ".join(rec["refused_by"]))
     return CertificateCheck(setting.label, setting.type, name, rec["title"], V=rec["V"], Vdot=rec["Vdot"], holds=rec["holds"],
                             residual=rec["residual"], conditions=tuple(conds), notes=tuple(notes))
+
+
+def _loop_rows(setting: Setting) -> list[ConditionCheck]:
+    """The proofs are about the continuous closed loop of the law and the robot's model (docs/design.md
+    §3): a sampled-data run (simulation.control: a zero-order hold at a rate, delay, noise,
+    quantisation, saturation; docs/sampled.md) and a MuJoCo plant (another model of the arm, with its
+    own integrator, armature, friction loss, limits and contacts; docs/mujoco.md) are outside them.
+    Not certified rather than certified on the wrong premise; the run itself shows what happens."""
+    out = []
+    control = getattr(setting.scenario.simulation, "control", None)
+    if control is not None:
+        extras = [f"delay {control.delay_samples} sample(s)" if control.delay_samples else "",
+                  "noise" if control.noise is not None else "", "quantisation" if control.quantization else "",
+                  "saturation" if control.saturation else ""]
+        value = ", ".join(x for x in (f"sampled at {_fmt(control.rate)} Hz", *extras) if x)
+        out.append(ConditionCheck("the loop", "continuous in time, exact measurements",
+                                  "the Lyapunov argument is for the continuous closed loop", value, False))
+    if getattr(setting.plant, "engine", None) == "mujoco":
+        out.append(ConditionCheck("the plant", "the robot's model (H, C, G, D of its generated folder)",
+                                  "the proof is about the model's dynamics", f"MuJoCo's model {setting.plant.model}",
+                                  False))
+    return out
 
 
 def _joint_term_rows(rec: dict, setting: Setting) -> list[ConditionCheck]:

@@ -170,10 +170,12 @@ def test_a_urdf_plant_converges_to_rrarm_at_first_order(tmp_path):
     assert 1.8 <= diffs[0] / diffs[1] <= 2.2, diffs
 
 
-def test_an_unstable_run_is_a_divergence():
+def test_an_unstable_run_is_a_divergence(tmp_path, monkeypatch):
     """MuJoCo resets an unstable state to qpos0 and goes on: rrarm reports the divergence instead
-    (computed torque with K_D = 1e5 at 1 kHz: K_D T far beyond the sampled loop's limit)."""
+    (computed torque with K_D = 1e5 at 1 kHz: K_D T far beyond the sampled loop's limit).  MuJoCo
+    logs its warning to MUJOCO_LOG.TXT in the current folder: here a temporary one."""
     from rrarm.sim.simulate import SimulationDiverged
+    monkeypatch.chdir(tmp_path)
     s = rrarm.load_scenario(ROOT / "scenarios" / "mujoco_limits.yaml").with_overrides(
         {"controller.K_D": 1.0e5}).with_horizon(1.0)
     with pytest.raises(SimulationDiverged, match="unstable|NaN|bound"):

@@ -29,7 +29,13 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_"))
 
 # What each scenario of scenarios/ must give: (exit code, a failure every run must report).
+# A sampled-data loop and a MuJoCo plant are outside the continuous-time proofs about the model.
+SAMPLED = "the loop continuous in time, exact measurements: not met"
+OTHER_PLANT = "the plant the robot's model (H, C, G, D of its generated folder): not met"
 EXPECTED = {
+    "sampled_adaptive": (EXIT_NOT_CERTIFIED, SAMPLED),
+    **{f"mujoco_{k}": (EXIT_NOT_CERTIFIED, OTHER_PLANT)
+       for k in ("rr", "armature", "friction", "limits", "payload", "puma560")},
     "adaptive": (EXIT_OK, None),
     "computed_torque": (EXIT_OK, None),
     "mrac": (EXIT_OK, None),
