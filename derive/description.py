@@ -35,7 +35,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .joints import DEFAULT_EPS, JointEntry, JointTerms
+from .joints import DEFAULT_EPS, JointEntry, JointTerms, checked_terms, joint_list
 from .inputs import (DescriptionError, check_joint_count, number, read_yaml, robot_name,  # noqa: F401 -- re-exported
                      validation_error)
 
@@ -79,20 +79,15 @@ class RobotDescription(_Spec):
     @field_validator("joints", mode="before")
     @classmethod
     def _joint_list(cls, v):
-        if v is not None and not isinstance(v, list):
-            raise ValueError(f"must be a list with one entry per link, got {type(v).__name__}")
-        return v
+        return joint_list(v, "link")
 
     @model_validator(mode="after")
     def _joint_terms(self):
-        if self.joints is not None and len(self.joints) != len(self.links):
-            raise ValueError(f"joints: {len(self.joints)} entries for {len(self.links)} links (one per link)")
-        terms = self.terms
+        terms = checked_terms(self.joints, len(self.links), self.coulomb_eps, "coulomb_eps" in self.model_fields_set,
+                              "links")
         if terms.declared and self.theta == "paper":
             raise ValueError(f"joints: {terms.declared[0]} needs theta: standard (eq. 22's products have no "
                              f"joint terms)")
-        if "coulomb_eps" in self.model_fields_set and terms.coulomb is None:
-            raise ValueError("coulomb_eps: no joint declares coulomb friction")
         return self
 
     @property

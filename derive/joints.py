@@ -41,6 +41,24 @@ class JointEntry(BaseModel):
     offset: Number | None = Field(None, description="tau_0 constant offset torque [N m or N]")
 
 
+def joint_list(v, per: str):
+    """The `joints:` value before validation: a list (one entry per `per`) or None."""
+    if v is not None and not isinstance(v, list):
+        raise ValueError(f"must be a list with one entry per {per}, got {type(v).__name__}")
+    return v
+
+
+def checked_terms(joints, n: int, eps: float, eps_given: bool, what: str) -> "JointTerms":
+    """The JointTerms of a description's `joints:` for its n `what` (links, DH rows); ValueError for
+    a count other than n, or a `coulomb_eps` given with no Coulomb term to use it."""
+    if joints is not None and len(joints) != n:
+        raise ValueError(f"joints: {len(joints)} entries for {n} {what} (one per {what.rstrip('s')})")
+    terms = JointTerms.of(joints, n, eps)
+    if eps_given and terms.coulomb is None:
+        raise ValueError("coulomb_eps: no joint declares coulomb friction")
+    return terms
+
+
 @dataclass(frozen=True)
 class JointTerms:
     """Per joint values of the declared kinds (None: the kind is not declared) and eps."""

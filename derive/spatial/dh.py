@@ -33,7 +33,7 @@ import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..inputs import number, robot_name, shown, validation_error
-from ..joints import DEFAULT_EPS, JointEntry, JointTerms
+from ..joints import DEFAULT_EPS, JointEntry, JointTerms, checked_terms, joint_list
 from .model import Body, Joint, SpatialRobot, inertia_problem, rot, snap, trans
 
 _PI = re.compile(r"^\s*(-)?\s*(?:(\d{1,6}(?:\.\d{1,15})?)\s*\*\s*)?pi\s*(?:/\s*(\d{1,6}))?\s*$")
@@ -108,16 +108,11 @@ class SpatialDescription(_Spec):
     @field_validator("joints", mode="before")
     @classmethod
     def _joint_list(cls, v):
-        if v is not None and not isinstance(v, list):
-            raise ValueError(f"must be a list with one entry per DH row, got {type(v).__name__}")
-        return v
+        return joint_list(v, "DH row")
 
     @model_validator(mode="after")
     def _joint_terms(self):
-        if self.joints is not None and len(self.joints) != len(self.dh):
-            raise ValueError(f"joints: {len(self.joints)} entries for {len(self.dh)} DH rows (one per row)")
-        if "coulomb_eps" in self.model_fields_set and self.terms.coulomb is None:
-            raise ValueError("coulomb_eps: no joint declares coulomb friction")
+        checked_terms(self.joints, len(self.dh), self.coulomb_eps, "coulomb_eps" in self.model_fields_set, "DH rows")
         return self
 
     @property
