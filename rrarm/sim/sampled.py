@@ -81,11 +81,11 @@ class SampledLoop:
 
     @property
     def nx(self) -> int:
-        return self.plant.n_states + self.controller.n_states
+        return self.continuous.nx          # the same plant and controller states
 
     @property
     def n_p(self) -> int:
-        return len(self.plant.parameter_vector())
+        return self.continuous.n_p
 
     @property
     def n_y(self) -> int:
