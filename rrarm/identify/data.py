@@ -56,6 +56,8 @@ def read_table(path: Path) -> tuple[list[str], dict[str, np.ndarray]]:
     is not a number becomes NaN and is reported by check_finite with its row."""
     import pandas as pd
     suffix = path.suffix.lower()
+    if path.exists() and not path.is_file():      # a FIFO would block the read, /dev/zero never end
+        raise DataError(f"{path}: not a regular file (a table is a CSV or Parquet file)")
     try:
         if suffix in (".parquet", ".pq"):
             frame = pd.read_parquet(path)

@@ -4,6 +4,8 @@ parameters + 2 frictions); its torques come from the robot itself (what is teste
 handling, not the numbers)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -157,3 +159,18 @@ def test_out_folder_of_the_user_is_refused(tmp_path, capsys, bad):
     assert main([str(path), "--robot", ROBOT, "--out", str(out)]) == 2
     assert "holds files rrarm did not write (notes.txt)" in capsys.readouterr().err
     assert (out / "notes.txt").read_text() == "mine" and sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_a_fifo_or_a_device_is_refused_without_reading(tmp_path, capsys, kind):
+    """A FIFO with no writer would block the read forever, /dev/zero would never end."""
+    import os
+    if kind == "fifo":
+        data = tmp_path / "data.csv"
+        os.mkfifo(data)
+    else:
+        data = Path("/dev/zero")
+    out = tmp_path / "out"
+    assert main([str(data), "--robot", ROBOT, "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.endswith(f"{data}: not a regular file (a table is a CSV or Parquet file)") and not out.exists()
