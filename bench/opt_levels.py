@@ -7,7 +7,7 @@
   compiled with the same -On as its own translation unit (the same bodies), the three loops run
   alternately.
 - The closed loop of scenarios/puma560_adaptive.yaml's Slotine-Li law: its generated C (what
-  rrarm compiles, calls of the robot's functions) compiled with -On, linked with the -O3 objects
+  rrarm compiles, calls of the robot's functions) compiled with -On, linked with the objects
   of the functions it calls; per RK4 step: its compiled chunk through buffers (medians of 15
   chunks), the three libraries alternated.
 """
@@ -59,7 +59,7 @@ def functions_section(name: str, repeats: int, quick: bool):
         for _ in range(1 if quick else min(repeats, 3)):
             for level in LEVELS:
                 for f in FUNCTIONS:
-                    flags = [level, *compiled.FLAGS[1:]]
+                    flags = [level, *compiled.FLAGS]
                     cpu.setdefault((level, f), []).append(_cpu_of([cc, *flags, "-c", f"{f}.c", "-o", f"{f}{level}.o"], tmp))
         (tmp / "c_loop.c").write_text(C_LOOP)
         (tmp / "params.h").write_text(f"static const double P[] = {_array(robot.p)};\n")
@@ -133,7 +133,7 @@ def loop_section(repeats: int):
     return Section("puma560_adaptive's closed loop (Slotine-Li) at -O1, -O2, -O3",
                    markdown_table(["level", "compile CPU s", "ns per RK4 step"], rows),
                    [f"The loop's C ({source.stat().st_size / 1024:,.0f} kB: the law and RK4, calls of the robot's "
-                    "functions) compiled at each level and linked with the functions' -O3 objects; per step: median of "
+                    "functions) compiled at each level and linked with the functions' objects as rrarm compiles them (rrarm.model.compiled.unit_flags); per step: median of "
                     f"{max(5, repeats * 3)} chunks of {M} samples x {k} steps, the three alternated.",
                     f"The states after one chunk are bit-identical at the three levels: {'yes' if same else 'NO'}.",
                     f"1-min load average {os.getloadavg()[0]:.2f}."])

@@ -35,7 +35,7 @@ NOT_RUN = {
                 "folder; its command, rrarm-sim scenarios/mrac.yaml, is what the other commands exercise",
     "make test": "runs this test suite, of which this test is a part",
     "pip install -e '.[derive]'": "installs into the venv the tests run in; the derive extra's packages "
-                               "(SymPy, yourdfpy) are in `dev`, checked by test_the_derive_extra_is_installed",
+                               "(SymPy) is in `dev`, checked by test_the_derive_extra_is_installed",
     "--scheduler tcp://": "needs a Dask scheduler at that address",
     "make sweep-report": "runs both sweeps in full (minutes of CPU) and rewrites docs/; "
                          "tests/sweep/test_docs_numbers.py checks the blocks it writes against the committed tables",

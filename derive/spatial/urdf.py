@@ -239,7 +239,7 @@ class _Assembly:
         if text is None:
             return 0.0
         try:
-            value = float(text)          # yourdfpy keeps the attribute's text
+            value = float(text)          # the reader keeps the attribute's text
         except (TypeError, ValueError):
             fail(self.source, field, f"must be a number, got {shown(text)}")
         self._check(field, [value])

@@ -29,9 +29,22 @@ from rrarm.model import ccompile
 from rrarm.model.csplit import UnitError, split_units
 from rrarm.model.generated import manifest, robot_folder
 
-# -O3 without -ffast-math (bit-comparable with CasADi's own evaluation); the unused-* warnings are
-# the shared preamble's sparsity patterns and helpers that a unit's function does not use.
-FLAGS = ("-O3", "-fPIC", "-Wall", "-Werror", "-Wno-unused-function", "-Wno-unused-const-variable")
+# No -ffast-math (bit-comparable with CasADi's own evaluation; the numbers are the same at every
+# -O level); the unused-* warnings are the shared preamble's sparsity patterns and helpers that a
+# unit's function does not use.
+FLAGS = ("-fPIC", "-Wall", "-Werror", "-Wno-unused-function", "-Wno-unused-const-variable")
+# A unit of this size and more (a 6- or 7-joint arm's forward dynamics, regressor, C) is compiled
+# at -O1, a smaller one at -O3.  Measured by bench/opt_levels.py on the PUMA 560 and the panda
+# (bench/RESULTS.md, "opt_levels"): -O1 compiles these units in 0.4-0.6 of -O3's time (panda's Y
+# 1.1 s against 3.0 s, its forward dynamics 1.3 s against 2.1 s) and they run within -7 %..+10 %
+# of -O3 per call (straight-line code of a few thousand operations: -O3's extra passes find little
+# to do); the small units compile in a fraction of a second at any level and -O1 gains nothing.
+O1_FROM_BYTES = 64 * 1024
+
+
+def unit_flags(text: str) -> tuple[str, ...]:
+    """gcc's flags for one function unit of C ``text``."""
+    return ("-O1" if len(text) >= O1_FROM_BYTES else "-O3", *FLAGS)
 LINK_FLAGS = ("-shared",)
 WHOLE = "*"                       # the unit of every function when the file does not split
 
@@ -80,7 +93,7 @@ def unit_key(robot, unit: str) -> str:
 @lru_cache(maxsize=None)
 def _unit_key(folder: Path, unit: str) -> str:
     text = _units(folder)[0][unit]
-    return hashlib.sha256(repr(("rrarm function unit", FLAGS, LINK_FLAGS, text)).encode()).hexdigest()[:24]
+    return hashlib.sha256(repr(("rrarm function unit", unit_flags(text), LINK_FLAGS, text)).encode()).hexdigest()[:24]
 
 
 def _file_stem(folder: Path, unit: str) -> str:
@@ -90,7 +103,7 @@ def _file_stem(folder: Path, unit: str) -> str:
 def _object(folder: Path, unit: str) -> Path:
     key, stem = _unit_key(folder, unit), _file_stem(folder, unit)
     return ccompile.cached_object("function", key, f"{stem}.o", key, written={f"{stem}.c": _units(folder)[0][unit]},
-                                  flags=FLAGS)
+                                  flags=unit_flags(_units(folder)[0][unit]))
 
 
 def _library(folder: Path, unit: str) -> Path:

@@ -33,7 +33,9 @@ from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.  The
 # robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there).
-LOOP_FLAGS = ("-O3", "-fPIC", "-shared", "-Wl,-Bsymbolic")
+# -O2: the PUMA 560's Slotine-Li loop compiles in 1.06 s against -O3's 1.77 s and steps in
+# 13.3 against 13.5 us, bit-identical states (bench/opt_levels.py, bench/RESULTS.md).
+LOOP_FLAGS = ("-O2", "-fPIC", "-shared", "-Wl,-Bsymbolic")
 # An ODE of at most this many SX operations is inlined into each RK4 stage (the planar robots'
 # loops: the stages share the reference at t + h/2 and cost no calls); a larger one is called.
 STAGES_INLINE_MAX = 1000

@@ -24,7 +24,7 @@ from rrarm.model import ccompile
 LIBRARY = "rrarm_ctrl_step.so"
 # The robot functions the step calls (a spatial arm's, rrarm.model.symbolic) are linked into its
 # library (-Bsymbolic: its calls stay there), as in the closed loops' (rrarm.sim.closed_loop).
-FLAGS = ("-O3", "-fPIC", "-shared", "-Wl,-Bsymbolic")
+FLAGS = ("-O2", "-fPIC", "-shared", "-Wl,-Bsymbolic")      # as the closed loops' LOOP_FLAGS
 
 
 def compiled_step(loop) -> ca.Function:

@@ -169,7 +169,7 @@ def _evaluate_condition_rows(rec: dict, setting: Setting, source="certificate") 
             bound = evaluate(rec["bound"], params or setting.phases[0][1])
         met, value = requirement_met(req, M, bound)
         if subject == "A_e" and met:
-            from rrarm.stability.linear import lyapunov_P
+            from rrarm.control.lyapunov import lyapunov_P
             try:
                 lam = np.linalg.eigvalsh(lyapunov_P(M))
                 if not np.all(np.isfinite(lam)):
@@ -209,7 +209,7 @@ def _fmt_bound(b) -> str:
 
 
 def _linear_condition(rec, setting, source) -> ConditionCheck:
-    from rrarm.stability.linear import lyapunov_P
+    from rrarm.control.lyapunov import lyapunov_P
     c = setting.controller
     subject, req, why = rec.get("matrix", rec.get("gain")), rec["requirement"], rec["why"]
     if subject == "b":

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 from typing import ClassVar
 
 import casadi as ca
@@ -29,6 +30,8 @@ from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
 
 ROBOTS = {"rr": 2, "planar3": 3}
 T = 0.3          # short horizons: the claims are about structure, not about long runs
+
+MRAC = Path(__file__).resolve().parents[2] / "scenarios" / "mrac.yaml"   # whatever the working folder
 
 
 def scenario(robot, ctype, spec, plant, t_final=T):
@@ -64,7 +67,7 @@ def run(plant, c, ref, **kw):
 # -- the MRAC of scenarios/mrac.yaml, as rrarm-sim builds it ---------------------------------------
 @pytest.fixture(scope="module")
 def mrac():
-    s = rrarm.load_scenario("scenarios/mrac.yaml")
+    s = rrarm.load_scenario(MRAC)
     return parts(s)
 
 
@@ -354,7 +357,7 @@ def test_batch_of_baked_controllers_runs_them_one_at_a_time():
 def test_scenarios_that_differ_in_numbers_share_the_loop():
     """rrarm.simulate(scenario), as rrarm-sim and rrarm-sweep call it: no API change, no rebuild."""
     import yaml
-    data = yaml.safe_load(open("scenarios/mrac.yaml"))
+    data = yaml.safe_load(MRAC.read_text())
     data["simulation"]["t_final"], data["expect"] = T, {}
     first = rrarm.simulate(parse_scenario(data, "mrac.yaml"))
     loops = loop_cache.build_count()

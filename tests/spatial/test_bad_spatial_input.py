@@ -83,8 +83,29 @@ URDF_CASES = {
                       "tool0", "link link2.inertial.mass: a moving link needs a positive mass"),
     "tip on the base": (URDF, "base_link", "--tip: no revolute, continuous or prismatic joint"),
     "not xml": ("<robot name='x'><link name='a'>", "a", "urdf: not well-formed XML"),
+    # the reader's own rules (urdfdom's): no default fills in what a file leaves out of a body
+    "no mass": (urdf_edit('<mass value="4.0"/>', ''), "tool0", "link link1.inertial.mass: is missing"),
+    "no mass value": (urdf_edit('<mass value="4.0"/>', '<mass/>'), "tool0", "link link1.inertial.mass.value: is missing"),
+    "no inertia": (urdf_edit('<inertia ixx="0.06" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.06"/>', ''),
+                   "tool0", "link link1.inertial.inertia: is missing"),
+    "no ixx": (urdf_edit('<inertia ixx="0.06" ixy="0"', '<inertia ixy="0"'), "tool0",
+               "link link1.inertial.inertia.ixx: is missing"),
+    "inertia text": (urdf_edit('iyy="0.01"', 'iyy="heavy"'), "tool0",
+                     "link link1.inertial.inertia.iyy: must be numbers, got 'heavy'"),
+    "two numbers": (urdf_edit('<origin xyz="0 0 0.4" rpy="1.5707963267948966 0 0"/>', '<origin xyz="0 0.4"/>'),
+                    "tool0", "joint shoulder.origin.xyz: must have 3 numbers, got '0 0.4'"),
+    "rpy text": (urdf_edit('<origin xyz="0 0 0.4" rpy="1.5707963267948966 0 0"/>', '<origin rpy="a b c"/>'),
+                 "tool0", "joint shoulder.origin.rpy: must be numbers, got 'a b c'"),
+    "axis count": (urdf_edit('<axis xyz="0 0 1"/>', '<axis xyz="0 1"/>'), "tool0",
+                   "joint waist.axis.xyz: must have 3 numbers, got '0 1'"),
+    "no parent": (urdf_edit('<parent link="link1"/>', ''), "tool0", "joint shoulder.parent: is missing"),
+    "no child link": (urdf_edit('<child link="link2"/>', '<child/>'), "tool0", "joint shoulder.child: is missing"),
+    "no joint type": (urdf_edit('<joint name="shoulder" type="revolute">', '<joint name="shoulder">'), "tool0",
+                      "joint shoulder.type: None is not a URDF joint type"),
+    "unnamed link": (urdf_edit('<link name="link1">', '<link>'), "tool0", "link: a <link> without a name"),
+    "root": (URDF.replace("<robot", "<robots", 1).replace("</robot>", "</robots>"), "tool0",
+             "urdf: the root element is <robots>, not <robot>"),
 }
-
 
 @pytest.mark.parametrize("case", sorted(URDF_CASES))
 def test_bad_urdf(case, capsys, tmp_path):
@@ -95,6 +116,25 @@ def test_bad_urdf(case, capsys, tmp_path):
     assert code == 2, err
     assert err.startswith(f"error: {path}: {message}") and "\n" not in err, err
     assert not out.exists()
+
+
+# urdfdom (Pinocchio's URDF parser) reports each of these bodies as an error; the Pinocchio build here
+# then goes on with what it could read (the link without its inertial, or with its mass and no
+# inertia): a silently lighter robot, which rrarm refuses instead.
+URDFDOM_ERRORS = {"no mass": "Inertial element must have a mass element",
+                  "no mass value": "mass element must have value attribute",
+                  "no inertia": "Inertial element must have inertia element",
+                  "no ixx": "inertia element missing ixx attribute"}
+
+
+@pytest.mark.parametrize("case", sorted(URDFDOM_ERRORS))
+def test_urdfdom_calls_the_same_incomplete_bodies_errors(case, capfd):
+    pin = pytest.importorskip("pinocchio")
+    pin.buildModelFromXML(URDF)
+    assert "Error" not in capfd.readouterr().err          # the file as shipped reads cleanly
+    pin.buildModelFromXML(URDF_CASES[case][0])
+    err = capfd.readouterr().err
+    assert URDFDOM_ERRORS[case] in err and "link1" in err, err
 
 
 def test_urdf_needs_a_tip_and_yaml_refuses_one(capsys, tmp_path):
