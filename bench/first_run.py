@@ -288,5 +288,8 @@ def run(args):
                                       "max abs diff of the end state"], prow),
                       [f"FIRST's first controller; median of 15 chunk calls in a process, median over {repeats} "
                        "process(es) per version, the versions alternated; the same states and numbers in both "
-                       "(the last column: the state after one chunk, before vs after).",
+                       "(the last column: the state after one chunk, before vs after).  The panda is derived from "
+                       "its URDF by each version's own rrarm-derive: before merging locked subtrees, the "
+                       "fingers' 0.03 kg was left out of link 7 (m7 1.4655 against 1.4955 kg), so its end "
+                       "states differ by that model, not by the loop.",
                        f"1-min load average {_load()} after."])

@@ -228,7 +228,9 @@ def test_shared_loop_equals_baked_numbers(robot, ctype, spec, plant):
     shared = outcome(p, other, ref)
     if ClosedLoop(p, c, ref).resolved().structure.parametric:
         assert loop_cache.build_count() == loops, "new numbers built a new loop"
-    baked = outcome(p, other, ref, parametric=False)
+    # the baked graph evaluated by CasADi's VM: the same expressions as a compiled baked loop, without
+    # a compile per case (compiled and VM evaluations agree: tests/numeric/test_compiled_units.py)
+    baked = outcome(p, other, ref, parametric=False, compiled=False)
     if isinstance(baked, SimulationDiverged):        # (an example far from its task-space path)
         assert isinstance(shared, SimulationDiverged) and shared.time == baked.time
     else:

@@ -33,8 +33,16 @@ def _run(*argv) -> tuple[int, str]:
     return code, err.getvalue()
 
 
+# Every scenario's drawing, at 20 frames instead of MAX_FRAMES: each frame is drawn by the same
+# render(); the full frame count is tests/numeric/test_animation.py's and tests/scenarios/test_cli_animate.py's.
+FRAMES = 20
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
-def test_animate_every_shipped_scenario(path, tmp_path):
+def test_animate_every_shipped_scenario(path, tmp_path, monkeypatch):
+    from rrarm.analysis import animation
+    robot, _, fps = animation.write_animation.__defaults__
+    monkeypatch.setattr(animation.write_animation, "__defaults__", (robot, FRAMES, fps))
     data = yaml.safe_load(path.read_text())
     plant = (data.get("plant") or {}).get("type", "rr_arm")
     labels = list(data["compare"]) if data.get("compare") else ["controller"]
@@ -50,7 +58,7 @@ def test_animate_every_shipped_scenario(path, tmp_path):
         n_samples = len(__import__("pandas").read_csv(tmp_path / "out" / "timeseries.csv", usecols=["t"]))
         for name in gifs:
             with Image.open(tmp_path / "out" / name) as im:
-                assert im.n_frames == min(n_samples, 200)
+                assert im.n_frames == min(n_samples, FRAMES)
     else:
         assert gifs == []
         warned = [ln for ln in err.splitlines() if "has no arm to draw" in ln]
