@@ -116,7 +116,7 @@ def loop_section(repeats: int):
     with tempfile.TemporaryDirectory(prefix="rrarm-bench-opt-loop-") as tmp:
         for level in LEVELS:
             lib = Path(tmp) / f"loop{level}.so"
-            cpu[level] = _cpu_of([cc, level, *LOOP_FLAGS[1:], str(source), *objects, "-o", str(lib), "-lm"])
+            cpu[level] = _cpu_of([cc, level, *LOOP_FLAGS, str(source), *objects, "-o", str(lib), "-lm"])
             chunks[level] = buffered(ca.external("rrarm_cl_chunk", str(lib)))
         z, w = np.ascontiguousarray(loop.initial()), np.ascontiguousarray(loop.w)
         M, k = loop.samples_per_chunk, loop.steps_per_sample

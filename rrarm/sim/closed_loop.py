@@ -33,9 +33,19 @@ from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.  The
 # robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there).
-# -O2: the PUMA 560's Slotine-Li loop compiles in 1.06 s against -O3's 1.77 s and steps in
-# 13.3 against 13.5 us, bit-identical states (bench/opt_levels.py, bench/RESULTS.md).
-LOOP_FLAGS = ("-O2", "-fPIC", "-shared", "-Wl,-Bsymbolic")
+LOOP_FLAGS = ("-fPIC", "-shared", "-Wl,-Bsymbolic")
+# The level by the size of the loop's C (bench/opt_levels.py, bench/RESULTS.md): a loop of this
+# size and more (a spatial arm's, 140-170 kB: the law and RK4 around calls of the robot's
+# functions) at -O2, which compiles the PUMA 560's Slotine-Li loop in 1.06 s against -O3's 1.77 s
+# and steps as fast (13.3 against 13.5 us); a smaller one (a planar arm's, the dynamics inlined,
+# 60-130 kB) at -O3, which steps 1-4 % faster there and compiles in under a second anyway.  The
+# states are bit-identical at every level (no -ffast-math).
+O2_FROM_BYTES = 128 * 1024
+
+
+def loop_flags(source: str) -> tuple[str, ...]:
+    """gcc's flags for a closed loop's (or a controller step's) C ``source``."""
+    return ("-O2" if len(source) >= O2_FROM_BYTES else "-O3", *LOOP_FLAGS)
 # An ODE of at most this many SX operations is inlined into each RK4 stage (the planar robots'
 # loops: the stages share the reference at t + h/2 and cost no calls); a larger one is called.
 STAGES_INLINE_MAX = 1000
@@ -120,7 +130,7 @@ class ClosedLoop:
         plant, mods = twin.plant_key(self.plant)
         modules |= mods
         code = (twin.code_digest(), *((m, twin.module_digest(m)) for m in twin.outside_layers(modules)))
-        what = ("rrarm closed loop", version, ca.__version__, LOOP_FLAGS, code, plant, *parts,
+        what = ("rrarm closed loop", version, ca.__version__, LOOP_FLAGS, O2_FROM_BYTES, code, plant, *parts,
                 self.nx, self.n_p)
         grid = (float(self.dt).hex(), int(self.steps_per_sample), int(self.samples_per_chunk))
         return Structure(hashlib.sha256(repr((what, grid)).encode()).hexdigest(),

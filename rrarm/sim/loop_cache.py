@@ -176,13 +176,14 @@ def _source(loop) -> tuple:
 
 
 def _compile(loop, digest: str, source: str, objects) -> Path:
-    from rrarm.sim.closed_loop import LOOP_FLAGS
+    from rrarm.sim.closed_loop import loop_flags
     count("compilations")
     what = describe(loop)
     ccompile.announce(what, ccompile.reason("closed_loop", digest[:24], "first use of this structure"), len(source))
     with ccompile.compiling(what):
         return ccompile.cached_library("closed_loop", digest[:24], LIBRARY, digest,
-                                       written={"rrarm_closed_loop.c": source}, flags=LOOP_FLAGS, objects=objects)
+                                       written={"rrarm_closed_loop.c": source}, flags=loop_flags(source),
+                                       objects=objects)
 
 
 def prepare(loops) -> None:

@@ -23,14 +23,15 @@ from rrarm.model import ccompile
 
 LIBRARY = "rrarm_ctrl_step.so"
 # The robot functions the step calls (a spatial arm's, rrarm.model.symbolic) are linked into its
-# library (-Bsymbolic: its calls stay there), as in the closed loops' (rrarm.sim.closed_loop).
-FLAGS = ("-O2", "-fPIC", "-shared", "-Wl,-Bsymbolic")      # as the closed loops' LOOP_FLAGS
+# library (-Bsymbolic: its calls stay there), as in the closed loops' and with their flags
+# (rrarm.sim.closed_loop.loop_flags).
 
 
 def compiled_step(loop) -> ca.Function:
     """loop.controller_step as compiled code, built once per structure (CompilerError without a compiler)."""
     from rrarm.model import compiled as robot_code
     from rrarm.model import symbolic
+    from rrarm.sim.closed_loop import loop_flags
     f = loop.controller_step
     digest = loop.structure.digest
     cg = ca.CodeGenerator("rrarm_ctrl_step.c")
@@ -41,11 +42,12 @@ def compiled_step(loop) -> ca.Function:
     if digest is None:
         digest = "uncached-" + hashlib.sha256(source.encode()).hexdigest()
     linked = tuple(sorted(name for names in calls.values() for name in names))
-    key = hashlib.sha256(("controller step", digest, FLAGS, linked).__repr__().encode()).hexdigest()
+    flags = loop_flags(source)
+    key = hashlib.sha256(("controller step", digest, flags, linked).__repr__().encode()).hexdigest()
     lib = ccompile.find_library("controller_step", key[:24], LIBRARY, key)
     if lib is None:
         lib = ccompile.cached_library("controller_step", key[:24], LIBRARY, key,
-                                      written={"rrarm_ctrl_step.c": source}, flags=FLAGS, objects=objects)
+                                      written={"rrarm_ctrl_step.c": source}, flags=flags, objects=objects)
     return ca.external(f.name(), str(lib))
 
 
