@@ -80,12 +80,28 @@ def det_scale_of(task: dict, parameters: dict) -> float:
 
 
 NUMERIC_SAMPLES = 4000      # path samples followed by inverse kinematics (robots without the annulus)
+# Verdicts of the inverse-kinematics walk (0.1-0.3 s on a 6-joint arm) by everything they depend on:
+# a scenario loaded again (a sweep's runs, a comparison's controllers, a notebook) is not walked again.
+_VERDICTS: dict = {}
+VERDICTS_KEPT = 64
 
 
 def check_task_path_of(robot, task: dict, t, x, q0, min_distance: float, w0: float, R_d=None) -> str | None:
     """None if the desired task path x (N, m) is fine for the robot (module docstring), else one line.
     For the tip pose (6-joint spatial robots) x holds the position path first and R_d is the desired
     orientation held: inverse kinematics then solves for both."""
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, x, q0, np.asarray(robot.p, float))]
+    key = (str(getattr(robot, "folder", robot.name)), getattr(robot, "manifest", {}).get("input_hash"), repr(task),
+           float(min_distance), float(w0),
+           None if R_d is None else np.asarray(R_d, float).tobytes(), *((a.shape, a.tobytes()) for a in arrays))
+    if key not in _VERDICTS:
+        if len(_VERDICTS) >= VERDICTS_KEPT:
+            _VERDICTS.pop(next(iter(_VERDICTS)))          # the oldest
+        _VERDICTS[key] = _check_task_path(robot, task, t, x, q0, min_distance, w0, R_d)
+    return _VERDICTS[key]
+
+
+def _check_task_path(robot, task: dict, t, x, q0, min_distance: float, w0: float, R_d=None) -> str | None:
     ws = task.get("workspace")
     par = robot.parameters
     if ws:

@@ -156,6 +156,35 @@ def test_rp_path_is_followed_by_inverse_kinematics():
     assert "comes near a singular configuration at t = 0 s" in text and "0.1 < singularity.w0 = 0.2" in text
 
 
+def test_a_path_walked_once_is_not_walked_again_unless_something_it_depends_on_changed(monkeypatch):
+    """The inverse-kinematics walk's verdict is kept per robot, path, start and bounds: the same
+    scenario parsed twice walks once; another start, another path or another robot walks again,
+    and a refused path stays refused."""
+    from rrarm.model import workspace
+    walks = []
+    real = workspace._check_task_path
+    monkeypatch.setattr(workspace, "_VERDICTS", {})
+    monkeypatch.setattr(workspace, "_check_task_path", lambda *a, **k: walks.append(1) or real(*a, **k))
+    rp = {"name": "t", "robot": "rp", "plant": {"type": "arm", "q0": [0.2111, -0.0682]},
+          "reference": {"type": "circle", "center": [1.2, 0.3], "radius": 0.2, "period": 4.0},
+          "controller": {"type": "opspace"}, "simulation": {"t_final": 5.0}}
+    parse_scenario(rp)
+    parse_scenario(copy.deepcopy(rp))
+    assert len(walks) == 1
+    moved = copy.deepcopy(rp)
+    moved["plant"]["q0"] = [0.2, -0.07]
+    parse_scenario(moved)
+    assert len(walks) == 2
+    near = copy.deepcopy(rp)
+    near["reference"].update(center=[0.0, 0.0], radius=0.1)
+    first, second = _refused(near), _refused(copy.deepcopy(near))
+    assert first == second and "comes near a singular configuration" in first and len(walks) == 3
+    heavier = copy.deepcopy(rp)
+    heavier["plant"]["params"] = {"m2": 3.0}
+    parse_scenario(heavier)
+    assert len(walks) == 4
+
+
 @pytest.mark.parametrize("edit, words", [
     (lambda d: d["controller"].pop("phi_d"), "controller.phi_d: required on robot planar3"),
     (lambda d: d.update(robot="rp", plant={"type": "arm"}), "controller.phi_d: robot rp's task coordinates are x, y"),
