@@ -307,7 +307,18 @@ class Scenario(Spec):
         """The same scenario on another horizon (events after it are dropped); a longer one must
         still be within the limits (ScenarioError)."""
         sim = self.simulation.model_copy(update={"t_final": t_final})
-        out = self.model_copy(update={"simulation": sim, "events": [e for e in self.events if e.time < t_final]})
+        kept = [e.time < t_final for e in self.events]
+        out = self.model_copy(update={"simulation": sim, "events": [e for e, k in zip(self.events, kept) if k]})
+        if self._data is not None:
+            # the data with_overrides starts from says the same: the new horizon, the kept events
+            data = copy.deepcopy(self._data)
+            data["simulation"] = {**(data.get("simulation") or {}), "t_final": t_final}
+            events = data.get("events") or []
+            if len(events) == len(kept):
+                data["events"] = [e for e, k in zip(events, kept) if k]
+                out._data = data
+            else:                       # not one entry per event: with_overrides dumps the model instead
+                out._data = None
         if t_final > self.simulation.t_final:
             try:
                 limits.check_scenario(out)

@@ -105,3 +105,15 @@ def test_assignment_is_refused_and_model_copy_is_not_the_way(adaptive):
     assert unchecked.controller.K_D == [1.0, 2.0, 3.0]
     with pytest.raises(rrarm.ScenarioError):
         adaptive.with_overrides({"controller.K_D": [1.0, 2.0, 3.0]})
+
+
+@pytest.mark.parametrize("horizon", [10.0, 250.0])
+def test_overrides_after_a_new_horizon_keep_the_horizon_and_its_events(horizon):
+    """scenario.with_horizon(T).with_overrides(...) runs on T with the events before T -- the same
+    scenario as the file edited to t_final: T and the override (it ran the file's 400 s before)."""
+    payload = rrarm.load_scenario(SCENARIOS / "payload.yaml")         # a grasp at 200 s
+    changed = payload.with_horizon(horizon).with_overrides({"simulation.dt": 0.002})
+    assert changed.simulation.t_final == horizon and changed.simulation.dt == 0.002
+    assert [e.time for e in changed.events] == [e.time for e in payload.events if e.time < horizon]
+    again = changed.with_overrides({"simulation.dt": 0.001})
+    assert again.simulation.t_final == horizon and len(again.events) == len(changed.events)
