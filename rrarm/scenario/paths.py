@@ -88,3 +88,20 @@ def apply_overrides(data: dict, overrides: dict) -> dict:
             raise OverrideError(key, "no such field (only mapping keys are added, never list items)")
         assign(data, parts, copy.deepcopy(value))
     return data
+
+
+def horizon_data(data: dict, t_final: float, kept: list) -> dict | None:
+    """The plain data of a scenario (what it was parsed from, which Scenario.with_overrides starts
+    from) on the horizon t_final: its events where ``kept`` (one flag per event) and an
+    expect.horizon beyond t_final dropped.  None when the data has not one entry per event (the
+    caller then dumps the model instead)."""
+    data = copy.deepcopy(data)
+    events = data.get("events") or []
+    if len(events) != len(kept):
+        return None
+    data["simulation"] = {**(data.get("simulation") or {}), "t_final": t_final}
+    data["events"] = [e for e, k in zip(events, kept) if k]
+    expect = data.get("expect")
+    if isinstance(expect, dict) and isinstance(expect.get("horizon"), (int, float)) and expect["horizon"] > t_final:
+        data["expect"] = {k: v for k, v in expect.items() if k != "horizon"}
+    return data

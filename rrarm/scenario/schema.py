@@ -22,6 +22,7 @@ from pydantic import (Field, PrivateAttr, ValidationError, ValidationInfo, creat
 
 from rrarm.control.registry import controllers, refuse_on
 from rrarm.model.spec_types import Number, Pair, Spec, Vector, one_line
+from rrarm.scenario.error_tags import tags
 from rrarm.scenario.robots import DEFAULT, load_robot, robot_of
 from rrfiles.yaml12 import YAMLRefused, load_mapping
 from rrarm.sim import grid, limits
@@ -304,21 +305,16 @@ class Scenario(Spec):
         return parse_scenario(changed, self._source, self._max_memory_mb, folder=self._folder)
 
     def with_horizon(self, t_final: float) -> "Scenario":
-        """The same scenario on another horizon (events after it are dropped); a longer one must
-        still be within the limits (ScenarioError)."""
-        sim = self.simulation.model_copy(update={"t_final": t_final})
+        """The same scenario on another horizon (events after it are dropped, an expect.horizon
+        beyond it too); a longer one must still be within the limits (ScenarioError)."""
+        from rrarm.scenario.paths import horizon_data
         kept = [e.time < t_final for e in self.events]
-        out = self.model_copy(update={"simulation": sim, "events": [e for e, k in zip(self.events, kept) if k]})
-        if self._data is not None:
-            # the data with_overrides starts from says the same: the new horizon, the kept events
-            data = copy.deepcopy(self._data)
-            data["simulation"] = {**(data.get("simulation") or {}), "t_final": t_final}
-            events = data.get("events") or []
-            if len(events) == len(kept):
-                data["events"] = [e for e, k in zip(events, kept) if k]
-                out._data = data
-            else:                       # not one entry per event: with_overrides dumps the model instead
-                out._data = None
+        update = {"simulation": self.simulation.model_copy(update={"t_final": t_final}),
+                  "events": [e for e, k in zip(self.events, kept) if k]}
+        if self.expect.horizon is not None and self.expect.horizon > t_final:
+            update["expect"] = self.expect.model_copy(update={"horizon": None})
+        out = self.model_copy(update=update)
+        out._data = None if self._data is None else horizon_data(self._data, t_final, kept)
         if t_final > self.simulation.t_final:
             try:
                 limits.check_scenario(out)
@@ -329,19 +325,6 @@ class Scenario(Spec):
 
 
 _BUILT_AT = _versions()          # the registries' state the Scenario class was built with
-
-
-def tags() -> set:
-    """The `type:` tags pydantic puts into an error's location (dropped from the field path):
-    every registered controller, plant and reference, the nested ones, and the payload event."""
-    out = {"payload"}
-    out.update(controllers())
-    for e in plants().values():
-        out.update(e.types)
-    for e in references().values():
-        out.add(e.name)
-        out.update(e.tags)
-    return out
 
 
 _built = {}

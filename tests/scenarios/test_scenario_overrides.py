@@ -117,3 +117,15 @@ def test_overrides_after_a_new_horizon_keep_the_horizon_and_its_events(horizon):
     assert [e.time for e in changed.events] == [e.time for e in payload.events if e.time < horizon]
     again = changed.with_overrides({"simulation.dt": 0.001})
     assert again.simulation.t_final == horizon and len(again.events) == len(changed.events)
+
+
+def test_a_new_horizon_shorter_than_the_expect_horizon_drops_it():
+    """mujoco_rr.yaml checks its bounds on 10 s; on 2 s that horizon is dropped (model and data alike),
+    so an override of the 2 s scenario is still a valid scenario of 2 s."""
+    s = rrarm.load_scenario(SCENARIOS / "mujoco_rr.yaml")
+    assert s.expect.horizon == 10.0
+    short = s.with_horizon(2.0)
+    assert short.expect.horizon is None
+    other = short.with_overrides({"plant": {"type": "rr_arm"}})
+    assert other.simulation.t_final == 2.0 and other.expect.horizon is None and other.plant.type == "rr_arm"
+    assert s.with_horizon(20.0).expect.horizon == 10.0
