@@ -1,4 +1,5 @@
-"""Kinematics and dynamics of a spatial chain (derive/spatial/model.py) as CasADi SX graphs.
+"""Dynamics of a spatial chain (derive/spatial/model.py) as CasADi SX graphs, on the kinematics of
+derive/spatial/kinematics.py.
 
 SX is a DAG: every intermediate of the recursions is a node shared by all that use it, which is
 what keeps a 6-DOF arm's code small and its derivation quick (SymPyBotics does the same with a new
@@ -14,14 +15,21 @@ a_0 = [0; -g] so that gravity enters as a base acceleration):
     f_i = I_i a_i + v_i x_f I_i v_i,        I_i [w; v] = [I_O w + h x v;  m v - h x w]
     tau_i = S_i^T f_i,   f_{i-1} += X_i^T f_i    (n += R n_i + p x R f_i,  f += R f_i)
 
-(R, p) = T(L_{i-1} -> L_i) = A M(q_i) B; S_i = (s_w, s_v) the joint's motion in L_i (constant):
-revolute s_w = R_B^T u, s_v = R_B^T (u x p_B); prismatic s_w = 0, s_v = R_B^T u.
+(R, p) = T(L_{i-1} -> L_i) = A M(q_i) B; S_i = (s_w, s_v) the joint's motion in L_i (constant).
 
-H: its columns are RNEA(q, 0, e_j) without gravity (rows i >= j, mirrored: H == H^T exactly);
-G = RNEA(q, 0, 0); C from the Christoffel symbols of H,
+H by the composite-rigid-body algorithm (derive/spatial/articulated.py; equal to the columns
+RNEA(q, 0, e_j) without gravity, in fewer operations: the PUMA 560's H 927 -> 628, the panda's
+1594 -> 772), its lower triangle mirrored (H == H^T exactly); G = RNEA(q, 0, 0); C from the
+Christoffel symbols of H,
     C = 1/2 (Hdot + d(H qd)/dq - (d(H qd)/dq)^T),   Hdot = sum_k dH/dq_k qd_k
-so Hdot - 2C = (d(H qd)/dq)^T - d(H qd)/dq is skew; Y = d/dtheta [H qrdd + C qrd + G], with
-C qrd by directional derivatives of H v = RNEA(q, 0, v) (below; equal to the matrix form above).
+so Hdot - 2C = (d(H qd)/dq)^T - d(H qd)/dq is skew (differentiated from the CRBA graph: the
+PUMA's C 3247 -> 1910 operations); Y = d/dtheta [H qrdd + C qrd + G], with C qrd by directional
+derivatives of H v = RNEA(q, 0, v) (below; equal to the matrix form above).
+
+Forward dynamics (``forward_dynamics``): qdd with H qdd + C qd + G = tau_net by the
+articulated-body algorithm, or by an LDL^T solve of the CRBA H with the bias C qd + G = RNEA(q, qd, 0),
+whichever has fewer operations (the same function): the solve on the shipped arms and the 6- and
+7-joint arms measured (docs/spatial.md), the ABA on a 12-joint chain (tests/spatial/test_crba_aba.py).
 
 A declared armature (derive/joints.py) appends Ia_1..Ia_n to theta and diag(Ia) to H (constant:
 C is unchanged), so tau and Y gain Ia_i qdd_i and the columns qrdd_i e_i.
@@ -31,74 +39,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
+from .articulated import aba, crba, inertia_times
+from .kinematics import Kinematics, cross, dm, force_to_parent, kinematics, motion_to_child
 from .model import SpatialRobot
-
-
-def _dm(M) -> ca.SX:
-    return ca.SX(ca.DM(np.asarray(M, float)))
-
-
-def _rodrigues(u: np.ndarray, q) -> ca.SX:
-    """Rotation by q about the unit axis u: R = E + sin q [u]x + (1 - cos q) [u]x^2."""
-    K = _dm([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-    K2 = _dm(np.outer(u, u) - np.eye(3))
-    return ca.SX.eye(3) + ca.sin(q) * K + (1 - ca.cos(q)) * K2
-
-
-def _motion(kind: str, u: np.ndarray, q) -> ca.SX:
-    """M(q) as a 4x4 SX: about/along u."""
-    T = ca.SX.eye(4)
-    if kind == "revolute":
-        if np.allclose(np.abs(u), [0, 0, 1]) and u[2] != 0:       # the DH case, sparse
-            s = ca.sin(q) * float(np.sign(u[2]))
-            T[0, 0], T[0, 1], T[1, 0], T[1, 1] = ca.cos(q), -s, s, ca.cos(q)
-        else:
-            T[:3, :3] = _rodrigues(u, q)
-    else:
-        T[:3, 3] = _dm(u) * q
-    return T
-
-
-def _cross(a, b):
-    return ca.vertcat(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@dataclass
-class Kinematics:
-    R: list        # R_i: L_i axes in L_{i-1}
-    p: list        # p_i: origin of L_i in L_{i-1}
-    S: list        # (s_w, s_v) per joint, numeric (3,), (3,) in L_i
-    T0: list       # 4x4 base -> L_i
-    axes: list     # joint axis in the base frame (3,) and a point on it, per joint
-
-
-def kinematics(robot: SpatialRobot, q) -> Kinematics:
-    R, p, S, T0, axes = [], [], [], [], []
-    T = ca.SX.eye(4)
-    for i, j in enumerate(robot.joints):
-        Tj = ca.mtimes(T, _dm(j.A))                    # the joint frame in the base frame
-        axes.append((ca.mtimes(Tj[:3, :3], _dm(j.axis)), Tj[:3, 3]))
-        Ti = ca.mtimes([_dm(j.A), _motion(j.kind, j.axis, q[i]), _dm(j.B)])
-        R.append(Ti[:3, :3])
-        p.append(Ti[:3, 3])
-        RB, pB = j.B[:3, :3], j.B[:3, 3]
-        if j.kind == "revolute":
-            S.append((RB.T @ j.axis, RB.T @ np.cross(j.axis, pB)))
-        else:
-            S.append((np.zeros(3), RB.T @ j.axis))
-        T = ca.mtimes(T, Ti)
-        T0.append(T)
-    return Kinematics(R, p, S, T0, axes)
-
-
-def _inertia_times(th, w, v):
-    """I [w; v] = [I_O w + h x v; m v - h x w] for one link's theta (10,)."""
-    m, h = th[0], th[1:4]
-    IO = ca.vertcat(ca.horzcat(th[4], th[5], th[6]), ca.horzcat(th[5], th[7], th[8]),
-                    ca.horzcat(th[6], th[8], th[9]))
-    return ca.mtimes(IO, w) + _cross(h, v), m * v - _cross(h, w)
 
 
 def rnea(robot: SpatialRobot, kin: Kinematics, theta, qd, qdd, gravity: bool) -> ca.SX:
@@ -106,29 +50,28 @@ def rnea(robot: SpatialRobot, kin: Kinematics, theta, qd, qdd, gravity: bool) ->
     n = robot.n
     zero = ca.SX.zeros(3)
     w, v = zero, zero
-    aw, av = zero, (_dm(-robot.gravity) if gravity else zero)
+    aw, av = zero, (dm(-robot.gravity) if gravity else zero)
     forces = []
     for i in range(n):
-        Rt, pi = kin.R[i].T, kin.p[i]
-        sw, sv = _dm(kin.S[i][0]), _dm(kin.S[i][1])
-        w_new = ca.mtimes(Rt, w) + sw * qd[i]
-        v_new = ca.mtimes(Rt, v + _cross(w, pi)) + sv * qd[i]
-        aw_new = ca.mtimes(Rt, aw) + sw * qdd[i] + _cross(w_new, sw * qd[i])
-        av_new = (ca.mtimes(Rt, av + _cross(aw, pi)) + sv * qdd[i]
-                  + _cross(w_new, sv * qd[i]) + _cross(v_new, sw * qd[i]))
+        sw, sv = dm(kin.S[i][0]), dm(kin.S[i][1])
+        w_new, v_new = motion_to_child(w, v, kin.R[i], kin.p[i])
+        w_new, v_new = w_new + sw * qd[i], v_new + sv * qd[i]
+        aw_new, av_new = motion_to_child(aw, av, kin.R[i], kin.p[i])
+        aw_new = aw_new + sw * qdd[i] + cross(w_new, sw * qd[i])
+        av_new = av_new + sv * qdd[i] + cross(w_new, sv * qd[i]) + cross(v_new, sw * qd[i])
         w, v, aw, av = w_new, v_new, aw_new, av_new
         th = theta[10 * i:10 * i + 10]
-        Ia_n, Ia_f = _inertia_times(th, aw, av)
-        Iv_n, Iv_f = _inertia_times(th, w, v)
-        forces.append([Ia_n + _cross(w, Iv_n) + _cross(v, Iv_f), Ia_f + _cross(w, Iv_f)])
+        Ia_n, Ia_f = inertia_times(th, aw, av)
+        Iv_n, Iv_f = inertia_times(th, w, v)
+        forces.append([Ia_n + cross(w, Iv_n) + cross(v, Iv_f), Ia_f + cross(w, Iv_f)])
     tau = [None] * n
     for i in reversed(range(n)):
         nf, ff = forces[i]
-        tau[i] = ca.dot(_dm(kin.S[i][0]), nf) + ca.dot(_dm(kin.S[i][1]), ff)
+        tau[i] = ca.dot(dm(kin.S[i][0]), nf) + ca.dot(dm(kin.S[i][1]), ff)
         if i > 0:
-            Rf = ca.mtimes(kin.R[i], ff)
-            forces[i - 1][0] += ca.mtimes(kin.R[i], nf) + _cross(kin.p[i], Rf)
-            forces[i - 1][1] += Rf
+            pn, pf = force_to_parent(nf, ff, kin.R[i], kin.p[i])
+            forces[i - 1][0] += pn
+            forces[i - 1][1] += pf
     return ca.vertcat(*tau)
 
 
@@ -166,6 +109,24 @@ class SpatialDynamics:
     pose: ca.SX         # 4x4 base -> tip (L_n)
     J: ca.SX            # 6 x n, [linear; angular] in the base frame
     Jdot: ca.SX
+    tau_net: ca.SX      # symbol: the joint forces net of friction, tau - D qd - F(qd)
+    qdd_forward: ca.SX  # qdd(q, qd, tau_net, theta): H qdd + C qd + G = tau_net
+    forward_method: str         # "aba" or "crba_ldl", the shorter of the two
+    forward_operations: dict    # SX operations of each method
+
+
+def forward_dynamics(robot: SpatialRobot, kin: Kinematics, theta, H, q, qd, tau_net, Ia) -> tuple[ca.SX, str, dict]:
+    """(qdd, method, operations): qdd with H qdd + C qd + G = tau_net by the articulated-body
+    algorithm ("aba") or by an LDL^T solve of H with tau_net - RNEA(q, qd, 0) ("crba_ldl"), whichever
+    graph has fewer operations (after ca.cse, over q, qd, tau_net, theta; a tie keeps the ABA).
+    Both are exact: they differ by rounding only."""
+    forms = {"aba": aba(kin, theta, qd, tau_net, Ia, robot.gravity)}
+    Dl, LT, perm = ca.ldl(H)
+    bias = rnea(robot, kin, theta, qd, ca.DM.zeros(robot.n), gravity=True)
+    forms["crba_ldl"] = ca.ldl_solve(tau_net - bias, Dl, LT, perm)
+    ops = {k: ca.Function("qdd", [q, qd, tau_net, theta], [ca.cse(e)]).n_instructions() for k, e in forms.items()}
+    method = min(ops, key=ops.get)
+    return forms[method], method, ops
 
 
 def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
@@ -177,13 +138,7 @@ def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
     Ia = theta[10 * n:] if armature else ca.SX.zeros(n)
     kin = kinematics(robot, q)
     zero = ca.DM.zeros(n)
-    H = ca.SX.zeros(n, n)
-    for j in range(n):
-        col = rnea(robot, kin, theta, zero, ca.DM(np.eye(n)[:, j]), gravity=False)
-        for i in range(j, n):
-            H[i, j] = col[i]
-            H[j, i] = col[i]
-    H = H + ca.diag(Ia)
+    H = crba(kin, theta, n) + ca.diag(Ia)
     G = rnea(robot, kin, theta, zero, zero, gravity=True)
     tau = rnea(robot, kin, theta, qd, qdd, gravity=True) + Ia * qdd
     Hqd = ca.mtimes(H, qd)
@@ -204,7 +159,10 @@ def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
     cols = []
     for i, j in enumerate(robot.joints):
         z, o = kin.axes[i]
-        cols.append(ca.vertcat(_cross(z, tip - o), z) if j.kind == "revolute" else ca.vertcat(z, ca.SX.zeros(3)))
+        cols.append(ca.vertcat(cross(z, tip - o), z) if j.kind == "revolute" else ca.vertcat(z, ca.SX.zeros(3)))
     J = ca.horzcat(*cols)
     Jdot = ca.horzcat(*[ca.mtimes(ca.jacobian(J[:, i], q), qd) for i in range(n)])
-    return SpatialDynamics(q, qd, qdd, qrd, qrdd, theta, H, C, G, tau, Y, pose, J, Jdot)
+    tau_net = ca.SX.sym("tau_net", n)
+    qdd_forward, method, ops = forward_dynamics(robot, kin, theta, H, q, qd, tau_net, Ia)
+    return SpatialDynamics(q, qd, qdd, qrd, qrdd, theta, H, C, G, tau, Y, pose, J, Jdot, tau_net, qdd_forward,
+                           method, ops)

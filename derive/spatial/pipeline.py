@@ -7,7 +7,8 @@ joint terms Im, gear, Fc, offset, eps of derive/joints.py; with Coulomb friction
     H(q, p), C(q, qd, p), G(q, p), D(p), Y / Y_friction / Y_b(q, qd, qrd, qrdd, p),
     theta / theta_friction / theta_b(p), fk(q, p) -> x (3,) tip position, pose(q, p) -> T (4x4),
     J(q, p) -> (6, n) [linear; angular] in the base frame, Jdot(q, qd, p), inverse_dynamics(q, qd, qdd, p)
-    (RNEA + D qd), forward_dynamics(q, qd, tau, p) (LDL^T solve, derive/functions.py);
+    (RNEA + D qd), forward_dynamics(q, qd, tau, p) (qdd at tau_net = tau - D qd - F(qd): the ABA or
+    the LDL^T solve, derive/spatial/dynamics.py);
     with square task coordinates (derive/spatial/task.py) task_x(q, p), task_J(q, p), task_Jdot(q, qd, p).
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..shared import forward_dynamics, robot_prefix
+from ..shared import robot_prefix
 from .base import BaseParameters, base_parameters
 from .dynamics import THETA_TEXT, SpatialDynamics, derive_spatial, theta_of_parameters
 from .model import SpatialRobot, parameter_names, theta_names
@@ -78,6 +79,14 @@ class SpatialDerivation:
     def base(self) -> BaseParameters:
         return base_parameters(self.Y_state, self.n)
 
+    def forward_dynamics(self) -> ca.Function:
+        """forward_dynamics(q, qd, tau, p) -> qdd: the dynamics' qdd(tau_net) at tau_net = tau - D qd - F(qd)."""
+        d = self.dyn
+        tau = ca.SX.sym("tau", self.n)
+        qdd = ca.substitute(d.qdd_forward, ca.vertcat(d.theta, d.tau_net),
+                            ca.vertcat(self.theta_p, tau - ca.mtimes(ca.diag(self.d), d.qd) - self.F))
+        return self._fn("forward_dynamics", {"q": d.q, "qd": d.qd, "tau": tau, "p": self.p}, {"qdd": qdd})
+
     def functions(self) -> list[ca.Function]:
         d, n, p = self.dyn, self.n, self.p
         q, qd, qdd, qrd, qrdd = d.q, d.qd, d.qdd, d.qrd, d.qrdd
@@ -109,10 +118,9 @@ class SpatialDerivation:
             self._fn("inverse_dynamics", {"q": q, "qd": qd, "qdd": qdd, "p": p},
                      {"tau": self._of_p(d.tau) + ca.mtimes(D, qd) + self.F}),
         ]
-        F = self._fn("F", {"qd": qd, "p": p}, {"F": self.F}) if extra else None
-        funcs.append(forward_dynamics(H, C, G, Df, self.prefix, F))
-        if F is not None:
-            funcs.append(F)
+        funcs.append(self.forward_dynamics())
+        if extra:
+            funcs.append(self._fn("F", {"qd": qd, "p": p}, {"F": self.F}))
         rows = task_rows(self.robot)
         if rows is not None:
             funcs += [self._fn("task_x", {"q": q, "p": p}, {"x": d.pose[:3, 3]}),
@@ -186,6 +194,10 @@ class SpatialDerivation:
                         "link": n, "mass": f"m{n}", "com": [f"cx{n}", f"cy{n}", f"cz{n}"],
                         "inertia": [f"I{k}{n}" for k in ("xx", "xy", "xz", "yy", "yz", "zz")]},
             "spatial": {"source": r.source, "gravity": [float(g) for g in r.gravity],
+                        # forward_dynamics' method, the shorter (derive/spatial/dynamics.py), and the
+                        # SX operations of both (over q, qd, tau_net, theta)
+                        "forward_dynamics": {"method": self.dyn.forward_method,
+                                             "operations": self.dyn.forward_operations},
                         "joints": [{"type": j.kind, "A": np.asarray(j.A).tolist(), "axis": np.asarray(j.axis).tolist(),
                                     "B": np.asarray(j.B).tolist()} for j in r.joints],
                         "tip": "origin of the last link's frame L_n",
