@@ -12,12 +12,18 @@ Transforms between L_{i-1} and L_i, (R, p) = T(L_{i-1} -> L_i):
 A rigid body's I = [[I_O, [h]x], [[h]x^T, m E]] (h = m c): carried to the parent as the 10 numbers
 theta (rigid_to_parent); an articulated-body inertia is a general symmetric 6x6 (to_parent).
 Symmetric blocks are built from their upper triangles, so only those entries are computed.
+
+The products by R are written with the carried quantity first (M R^T, then (M R^T)^T R^T; n^T R^T):
+CasADi lays out the generated C depth-first along the first operands, so a joint's cos q and
+sin q are then computed with no other joint angle read between them, and gcc -O2/-O3 pairs them
+into one sincos call: in H, 6 of the panda's 6 pairs and 4 of the PUMA's 5 (1 and 1 with R
+first).  The operation counts fall too (panda H 772 -> 757, C 2683 -> 2479).
 """
 from __future__ import annotations
 
 import casadi as ca
 
-from .kinematics import Kinematics, cross, dm, force_to_parent, motion_to_child
+from .kinematics import Kinematics, cross, dm, motion_to_child
 
 
 def _symmetric(M) -> ca.SX:
@@ -31,8 +37,19 @@ def _skew(a) -> ca.SX:
 
 
 def _rotated(R, M) -> ca.SX:
-    """R M R^T for a symmetric M."""
-    return _symmetric(ca.mtimes([R, M, R.T]))
+    """R M R^T = (M R^T)^T R^T for a symmetric M (M's entries first: the module's docstring)."""
+    return _symmetric(ca.mtimes(ca.mtimes(M, R.T).T, R.T))
+
+
+def _rotate(R, x) -> ca.SX:
+    """R x = (x^T R^T)^T (x's entries first)."""
+    return ca.mtimes(x.T, R.T).T
+
+
+def force_to_parent(n, f, R, p):
+    """X^T [n; f] = [R n + p x R f; R f] (derive/spatial/kinematics.py's, the products x first)."""
+    Rf = _rotate(R, f)
+    return _rotate(R, n) + cross(p, Rf), Rf
 
 
 def inertia_times(th, w, v):
@@ -50,7 +67,7 @@ def rigid_to_parent(th, R, p) -> ca.SX:
     I_O' = R I_O R^T - [h_r]x [p]x - [p]x [h_r]x - m [p]x^2 (h_r = R h; the parallel-axis theorem),
     written with k = h_r + m p / 2 as I_O' = R I_O R^T - (p k^T + k p^T) + 2 (p . k) E."""
     m = th[0]
-    h = ca.mtimes(R, th[1:4])
+    h = _rotate(R, th[1:4])
     k = h + 0.5 * m * p
     I = _rotated(R, _theta_inertia(th)) - ca.mtimes(p, k.T) - ca.mtimes(k, p.T) + 2 * ca.dot(p, k) * ca.SX.eye(3)
     return ca.vertcat(m, h + m * p, I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2])

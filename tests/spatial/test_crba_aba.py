@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from derive.description import load_description
-from derive.spatial import articulated, kinematics as kinematics_module
+from derive.spatial import articulated
 from derive.spatial.dh import load_dh
 from derive.spatial.dynamics import forward_dynamics, rnea, theta_of_parameters
 from derive.spatial.kinematics import kinematics
@@ -181,11 +181,11 @@ def test_emitted_forward_dynamics_with_friction(robots, references, name):
         assert rel(np.array(fd(q, qd, tau, p)).ravel(), qdd_ref) < TOL
 
 
-_motion_product = articulated.motion_product
+_motion_product, _force_to_parent = articulated.motion_product, articulated.force_to_parent
 
 
 def _wrong_lever(n, f, R, p):
-    return kinematics_module.force_to_parent(n, f, R, -p)
+    return _force_to_parent(n, f, R, -p)
 
 
 def _wrong_velocity_product(w, v, mw, mv):
