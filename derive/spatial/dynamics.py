@@ -18,12 +18,12 @@ a_0 = [0; -g] so that gravity enters as a base acceleration):
 (R, p) = T(L_{i-1} -> L_i) = A M(q_i) B; S_i = (s_w, s_v) the joint's motion in L_i (constant).
 
 H by the composite-rigid-body algorithm (derive/spatial/articulated.py; equal to the columns
-RNEA(q, 0, e_j) without gravity, in fewer operations: the PUMA 560's H 927 -> 628, the panda's
-1594 -> 772), its lower triangle mirrored (H == H^T exactly); G = RNEA(q, 0, 0); C from the
+RNEA(q, 0, e_j) without gravity, in fewer operations: the PUMA 560's H 927 -> 619, the panda's
+1594 -> 757), its lower triangle mirrored (H == H^T exactly); G = RNEA(q, 0, 0); C from the
 Christoffel symbols of H,
     C = 1/2 (Hdot + d(H qd)/dq - (d(H qd)/dq)^T),   Hdot = sum_k dH/dq_k qd_k
 so Hdot - 2C = (d(H qd)/dq)^T - d(H qd)/dq is skew (differentiated from the CRBA graph: the
-PUMA's C 3247 -> 1910 operations); Y = d/dtheta [H qrdd + C qrd + G], with C qrd by directional
+PUMA's C 3247 -> 1758 operations); Y = d/dtheta [H qrdd + C qrd + G], with C qrd by directional
 derivatives of H v = RNEA(q, 0, v) (below; equal to the matrix form above).
 
 Forward dynamics (``forward_dynamics``): qdd with H qdd + C qd + G = tau_net by the
