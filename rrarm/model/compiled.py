@@ -33,12 +33,13 @@ from rrarm.model.generated import manifest, robot_folder
 # -O level); the unused-* warnings are the shared preamble's sparsity patterns and helpers that a
 # unit's function does not use.
 FLAGS = ("-fPIC", "-Wall", "-Werror", "-Wno-unused-function", "-Wno-unused-const-variable")
-# A unit of this size and more (a 6- or 7-joint arm's forward dynamics, regressor, C) is compiled
-# at -O1, a smaller one at -O3.  Measured by bench/opt_levels.py on the PUMA 560 and the panda
-# (bench/RESULTS.md, "opt_levels"): -O1 compiles these units in 0.4-0.6 of -O3's time (panda's Y
-# 1.1 s against 3.0 s, its forward dynamics 1.3 s against 2.1 s) and they run within -7 %..+10 %
-# of -O3 per call (straight-line code of a few thousand operations: -O3's extra passes find little
-# to do); the small units compile in a fraction of a second at any level and -O1 gains nothing.
+# A unit of this size and more (a 6- or 7-joint arm's regressors) is compiled at -O1, a smaller
+# one at -O3.  Measured by bench/opt_levels.py on the PUMA 560 and the panda (bench/RESULTS.md,
+# "opt_levels"): -O1 compiled the large units in 0.4-0.6 of -O3's time (the panda's Y 1.1 s
+# against 3.0 s) and they ran within -7 %..+10 % of -O3 per call (straight-line code of a few
+# thousand operations: -O3's extra passes find little to do); the small units compile in a
+# fraction of a second at any level and -O1 gains nothing.  (The forward dynamics of those runs,
+# 97-175 kB, are 40-46 kB since the CRBA: now below the threshold.)
 O1_FROM_BYTES = 64 * 1024
 
 
