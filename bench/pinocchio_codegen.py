@@ -162,15 +162,20 @@ def load_robot(name: str):
     return Robot.load(folder), f"{name}: {urdf.relative_to(root)} up to {tip}"
 
 
-def build_c_loop(robot, folder: Path) -> Path | None:
-    n, prefix, gen = robot.n, robot.manifest["prefix"], robot.folder
+def _c_loop(robot, folder: Path, source: Path, header: str, name: str) -> Path | None:
+    """bench/spatial.py's C loop over the functions of ``source`` (declared in ``header``), gcc -O3."""
     (folder / "c_loop.c").write_text(C_LOOP)
     (folder / "params.h").write_text(f"static const double P[] = {_array(robot.p)};\n")
-    exe = folder / "c_loop"
-    cmd = [os.environ.get("CC") or "gcc", "-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", f"-DNDOF={n}",
-           f"-DPREFIX={prefix}", f'-DHEADER="{prefix}dynamics.h"', f"-I{folder}", f"-I{BENCH_DIR / 'c'}", f"-I{gen}",
-           str(folder / "c_loop.c"), str(gen / f"{prefix}dynamics.c"), "-o", str(exe), "-lm"]
+    exe = folder / name
+    cmd = [os.environ.get("CC") or "gcc", "-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", f"-DNDOF={robot.n}",
+           f"-DPREFIX={robot.manifest['prefix']}", f'-DHEADER="{header}"', f"-I{folder}", f"-I{BENCH_DIR / 'c'}",
+           f"-I{source.parent}", str(folder / "c_loop.c"), str(source), "-o", str(exe), "-lm"]
     return exe if subprocess.run(cmd, capture_output=True).returncode == 0 else None
+
+
+def build_c_loop(robot, folder: Path) -> Path | None:
+    prefix = robot.manifest["prefix"]
+    return _c_loop(robot, folder, robot.folder / f"{prefix}dynamics.c", f"{prefix}dynamics.h", "c_loop")
 
 
 def build_constant_p_loop(robot, folder: Path) -> tuple[Path | None, int, int]:
@@ -179,7 +184,6 @@ def build_constant_p_loop(robot, folder: Path) -> tuple[Path | None, int, int]:
     counts of the four functions before and after."""
     import casadi as ca
     from rrarm.model.generated import load_function
-    prefix, n = robot.manifest["prefix"], robot.n
     cg = ca.CodeGenerator("constant_p.c", {"with_header": True})
     before = after = 0
     for name in QUANTITIES:
@@ -190,14 +194,7 @@ def build_constant_p_loop(robot, folder: Path) -> tuple[Path | None, int, int]:
         before, after = before + f.n_instructions(), after + g.n_instructions()
         cg.add(g)
     cg.generate(str(folder) + "/")
-    (folder / "c_loop.c").write_text(C_LOOP)
-    (folder / "params.h").write_text(f"static const double P[] = {_array(robot.p)};\n")
-    exe = folder / "c_loop_constant_p"
-    cmd = [os.environ.get("CC") or "gcc", "-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", f"-DNDOF={n}",
-           f"-DPREFIX={prefix}", '-DHEADER="constant_p.h"', f"-I{folder}", f"-I{BENCH_DIR / 'c'}",
-           str(folder / "c_loop.c"), str(folder / "constant_p.c"), "-o", str(exe), "-lm"]
-    ok = subprocess.run(cmd, capture_output=True).returncode == 0
-    return (exe if ok else None), before, after
+    return _c_loop(robot, folder, folder / "constant_p.c", "constant_p.h", "c_loop_constant_p"), before, after
 
 
 def build_codegen(robot, model) -> tuple[Path | None, str]:
