@@ -305,8 +305,12 @@ def test_a_signal_during_derivation_leaves_nothing(tmp_path, sig, code):
         while not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]:
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no stage folder appeared"
-            time.sleep(0.02)
+            time.sleep(0.002)
+        # Frozen as soon as the stage folder is seen, the signal queued and delivered on SIGCONT:
+        # it lands while the stage exists, however loaded the machine is.
+        proc.send_signal(signal.SIGSTOP)
         proc.send_signal(sig)
+        proc.send_signal(signal.SIGCONT)
         _, err = proc.communicate(timeout=120)
     finally:
         proc.kill()

@@ -198,12 +198,12 @@ def start(args, cwd) -> subprocess.Popen:
                             text=True, preexec_fn=_default_signals)
 
 
-def wait_for(condition, proc, timeout=600.0):
+def wait_for(condition, proc, timeout=600.0, poll=0.02):
     deadline = time.monotonic() + timeout
     while not condition():
         assert proc.poll() is None, f"rrarm-sim ended early ({proc.returncode}): {proc.communicate()}"
         assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.02)
+        time.sleep(poll)
 
 
 def stages(parent: Path, name: str) -> list[Path]:
@@ -217,12 +217,15 @@ def test_signal_removes_the_temporary_folder_and_keeps_the_previous_run(tmp_path
                            capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
     assert first.returncode == 0, first.stderr
     before = snapshot(out)
-    # mrac over 4000 s runs ~15 s here; it is stopped a moment after its temporary folder appears.
+    # mrac over 4000 s runs for seconds; it is frozen (SIGSTOP) as soon as its temporary folder is
+    # seen, the signal is queued while it is frozen and delivered when it continues: the signal
+    # lands while the folder exists however loaded the machine is, without a sleep to guess.
     proc = start([paths.scenarios / "mrac.yaml", "--out", out, "--t-final", "4000"], tmp_path)
     try:
-        wait_for(lambda: stages(tmp_path, "r"), proc)
-        time.sleep(0.3)                                   # into the simulation
+        wait_for(lambda: stages(tmp_path, "r"), proc, poll=0.002)
+        proc.send_signal(signal.SIGSTOP)
         proc.send_signal(sig)
+        proc.send_signal(signal.SIGCONT)
         _, err = proc.communicate(timeout=600)
     finally:
         proc.kill()
