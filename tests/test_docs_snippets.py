@@ -41,7 +41,8 @@ NOT_RUN = {
                          "tests/sweep/test_docs_numbers.py checks the blocks it writes against the committed tables",
 }
 # blocks after one of these markers are run by a test of their own, in the folder their flow needs
-OWN_TEST = {"<!-- flow: ": "tests/identify/test_docs_flow.py", "<!-- file: ": "tests/identify/test_docs_flow.py",
+# (test_docs_flow.py; the panda's flow and its measure.py in test_docs_flow_panda.py)
+OWN_TEST = {"<!-- flow: ": "tests/identify/test_docs_flow*.py", "<!-- file: ": "tests/identify/test_docs_flow*.py",
             "<!-- python: ": "tests/identify/test_docs_flow.py"}
 # a substring of the command -> why it fails today (the test expects the failure, and fails once it passes)
 KNOWN_FAILING: dict = {}
@@ -226,7 +227,8 @@ def test_blocks_with_a_test_of_their_own_are_run_by_it():
     for b in BLOCKS:
         if b.own_test:
             name = b.marker.removeprefix("<!-- ").removesuffix(" -->")
-            assert f'"{name}"' in (ROOT / b.own_test).read_text(), f"{b.where}: {b.own_test} does not run {name!r}"
+            sources = " ".join(p.read_text() for p in ROOT.glob(b.own_test))
+            assert f'"{name}"' in sources, f"{b.where}: {b.own_test} does not run {name!r}"
 
 
 def as_run(command: str) -> str:

@@ -97,6 +97,19 @@ class Fourier:
             qdd = qdd + w * l * (b * c - a * s)
         return {"q_d": q, "qd_d": qd, "qdd_d": qdd}
 
+    def sample(self, t) -> dict:
+        """q_d, qd_d, qdd_d at the times t (numbers), as arrays of shape (len(t), n): the series
+        above in NumPy, all times at once (signals() builds CasADi expressions, one time per call).
+        For a measurement script or a plot; the closed loop uses signals()."""
+        t = np.asarray(t, float).reshape(-1, 1, 1)
+        w = 2 * np.pi / float(self.period)
+        wl = w * np.arange(1, self.harmonics + 1)                        # (L,)
+        a, b = np.asarray(self.a, float), np.asarray(self.b, float)     # (n, L)
+        s, c = np.sin(wl * t), np.cos(wl * t)                            # (T, 1, L)
+        return {"q_d": np.asarray(self.q0, float) + ((a * s - b * c) / wl).sum(axis=2),
+                "qd_d": (a * c + b * s).sum(axis=2),
+                "qdd_d": (wl * (b * c - a * s)).sum(axis=2)}
+
     def time_scales(self) -> list:
         return [("period", self.period / self.harmonics, "period of the highest harmonic (period / L)")]
 

@@ -1,6 +1,8 @@
-"""The commands of docs/identification.md (and the README's identification block), run as written: the planar3 flow (design, rrarm-sim,
-identify, rrarm-derive, the adaptive scenario) and the panda measured by MuJoCo, each block of
-lines in an empty folder with the environment's commands first on the PATH."""
+"""The commands of docs/identification.md (and the README's identification block), run as
+written: the planar3 flow (design, rrarm-sim, identify, rrarm-derive, the adaptive scenario) here,
+the panda measured by MuJoCo in test_docs_flow_panda.py (a module of its own, so that the two long
+flows can run side by side), each block of lines in an empty folder with the environment's
+commands first on the PATH."""
 from __future__ import annotations
 
 import os
@@ -47,18 +49,6 @@ def test_planar3_flow(tmp_path):
 def test_readme_flow_is_the_docs_flow():
     """The README shows the same commands, so test_planar3_flow runs them."""
     assert blocks("flow: readme identification", "sh", ROOT / "README.md") == blocks("flow: planar3", "sh")
-
-
-def test_panda_flow_measured_by_mujoco(tmp_path):
-    from tests.identify.mujoco_models import panda_urdf
-    panda_urdf(tmp_path / "panda.urdf")
-    (script,) = blocks("file: measure.py", "python")
-    (tmp_path / "measure.py").write_text(script)
-    (flow,) = blocks("flow: panda", "sh")
-    run_lines(flow, tmp_path)
-    import json
-    doc = json.loads((tmp_path / "runs" / "panda" / "parameters.json").read_text())
-    assert all(link["physical"]["consistent"] for link in doc["links"])
 
 
 if __name__ == "__main__":

@@ -41,6 +41,25 @@ def test_derivatives_and_period():
         np.testing.assert_allclose(signals(ref, t + PERIOD)["q_d"], s["q_d"], rtol=0, atol=1e-13)
 
 
+def test_sample_is_the_series_at_every_time():
+    """sample(t), all times at once in NumPy: the formula's q_d, its central-difference derivatives,
+    and the same numbers as signals() at each time."""
+    ref, h = Fourier(Q0, A, B, PERIOD), 1e-4
+    t = np.array([0.0, 0.37, 1.9, 3.3, 7.9])
+    got = ref.sample(t)
+    assert all(v.shape == (len(t), 2) for v in got.values())
+    np.testing.assert_allclose(got["q_d"], [q_numpy(x) for x in t], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(got["qd_d"], (ref.sample(t + h)["q_d"] - ref.sample(t - h)["q_d"]) / (2 * h),
+                               rtol=0, atol=1e-8)
+    np.testing.assert_allclose(got["qdd_d"], (ref.sample(t + h)["qd_d"] - ref.sample(t - h)["qd_d"]) / (2 * h),
+                               rtol=0, atol=1e-7)
+    for i, x in enumerate(t):
+        for k, v in signals(ref, x).items():
+            np.testing.assert_allclose(got[k][i], v, rtol=0, atol=1e-13)
+    swapped = Fourier(Q0, A, (B[1], B[0]), PERIOD).sample(t)        # broken variant: caught
+    assert np.abs(swapped["q_d"] - got["q_d"]).max() > 1e-3
+
+
 def test_broken_series_is_caught():
     """Broken variant: the coefficients of joint 2 swapped with those of joint 1 changes q_d."""
     ref = Fourier(Q0, (A[1], A[0]), B, PERIOD)
