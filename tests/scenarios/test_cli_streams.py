@@ -23,8 +23,10 @@ def test_schema_into_a_closed_pipe_is_quiet(tmp_path):
 def test_verify_into_a_closed_pipe_keeps_its_verdict(tmp_path, paths):
     """rich exits 1 when the reader goes away, which would read as "not certified": the status is
     the verdict (0 for every certificate, 1 for the hybrid scenario), however early head stops."""
-    for argv, expected in (("", 0), (f"'{paths.scenarios / 'hybrid.yaml'}'", 1)):
-        for _ in range(4):                   # the pipe breaks at a different moment each time
+    # The pipe breaks at a different moment each time; the hybrid scenario's check imports
+    # python-control and takes seconds, so it is run twice, the catalogue four times.
+    for argv, expected, times in (("", 0, 4), (f"'{paths.scenarios / 'hybrid.yaml'}'", 1, 2)):
+        for _ in range(times):
             proc = subprocess.run(f"'{sys.executable}' -m rrarm.cli.verify {argv} | head -n 2 >/dev/null; "
                                   "exit ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=tmp_path,
                                   capture_output=True, text=True)
