@@ -188,3 +188,17 @@ def sympy_reference(rr):
         return np.linalg.solve(Hq, rhs[..., None])
     refs["forward_dynamics"] = forward_dynamics
     return refs
+
+
+# -- order: the long modules first ---------------------------------------------------------------
+# `make test` runs `pytest -n auto --dist loadscope`: each module goes whole to one worker, in
+# collection order, so a long module collected last (the top-level tests/test_*.py come after
+# every folder) keeps one worker busy after the other has finished.  A module that marks itself
+# `pytestmark = pytest.mark.long` (about 30 s of CPU or more in a clean-cache run) is scheduled
+# before the rest; the order within each group is pytest's.
+def pytest_configure(config):
+    config.addinivalue_line("markers", "long: a module of 30 s of CPU or more, scheduled first under xdist")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    items.sort(key=lambda item: item.get_closest_marker("long") is None)

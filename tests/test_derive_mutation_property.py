@@ -32,6 +32,8 @@ from derive.cli import main  # noqa: E402
 from tests.mutations import paths_of  # noqa: E402 -- every path to a value
 from tests.test_derive_hostile import arm  # noqa: E402
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 PLANAR = {"name": "pair", "links": [{"joint": "revolute", "length": 0.6, "mass": 3.0, "com": 0.3, "friction": 0.1},
                                     {"joint": "prismatic", "length": 0.4, "mass": 1.0, "angle": 0.5}]}

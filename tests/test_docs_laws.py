@@ -23,6 +23,8 @@ from rrarm.scenario.runner import run_scenario
 from rrarm.scenario.schema import parse_scenario
 from rrarm.sim.registry import plants, references
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = {"rr": 2, "planar3": 3}
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_"))

@@ -20,6 +20,8 @@ import rrarm.model.generated as gf
 import rrarm.model.locate as locate
 from rrarm import GeneratedCodeError
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
 DERIVE = ROOT / "derive"

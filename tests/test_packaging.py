@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 NEW_ROBOT = "zz_new_robot"          # a robot folder pyproject.toml has never heard of
 # What setuptools says when a data folder looks like a package it was not told about (once per

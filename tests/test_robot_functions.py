@@ -16,6 +16,8 @@ import rrarm
 from rrarm.model.generated import load_function
 from rrarm.model.robot import MissingFunctionError, Robot
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted(p.parent.name for p in (ROOT / "generated").glob("*/manifest.json"))
 

@@ -29,6 +29,8 @@ from rrarm.scenario.schema import parse_scenario
 from tests.export import harness
 from tests.scenarios.test_reference_stepper import NpPulses, NpSinusoid, scaled_error
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-12
 T_FINAL, COUNTS = 0.3, 65536

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "identification.md"
 

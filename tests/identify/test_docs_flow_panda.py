@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tests.identify.mujoco_models import panda_urdf
 from tests.identify.test_docs_flow import blocks, run_lines
+
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
 
 
 def test_panda_flow_measured_by_mujoco(tmp_path):

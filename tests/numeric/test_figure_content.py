@@ -22,6 +22,8 @@ from rrarm.analysis.run_robot import det_J_unit
 from rrarm.analysis.units import theta_units, unit_text
 from rrarm.scenario.runner import run_scenario
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_"))
 HORIZON = 8.0                   # s: short, and >= 500 samples (the loops compiled for the scenario tests)

@@ -28,6 +28,8 @@ from rrarm.sim.references import Pulse, PulseTrains, Sinusoid
 from rrarm.sim.registry import plants, references
 from rrarm.sim.simulate import ParameterEvent, SimulationDiverged, simulate
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 ROBOTS = {"rr": 2, "planar3": 3}
 T = 0.3          # short horizons: the claims are about structure, not about long runs
 

@@ -9,6 +9,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from rrarm.sim import loop_cache
 from rrarm.sim.closed_loop import ClosedLoop, buffered
@@ -18,6 +19,8 @@ from rrarm.sim.simulate import simulate
 from rrarm.sim.stepper import ControllerStepper
 from tests.sampled.np_sampled import normal
 from tests.scenarios.test_reference_stepper import scaled_error, cases
+
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
 
 BASE = Sampling(500.0, delay_samples=1, noise_q=1e-4, noise_qd=1e-3, resolution=2 * math.pi / 4096,
                 saturation=(300.0, 60.0), seed=1)

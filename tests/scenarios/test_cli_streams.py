@@ -6,7 +6,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 import yaml
+
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
 
 
 def _sim(argv, cwd, env=None, stdout=subprocess.PIPE, shell=None):

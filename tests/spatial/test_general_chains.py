@@ -15,6 +15,8 @@ from derive.cli import main
 from tests.spatial import pin_models
 from tests.spatial.test_vs_pinocchio import TOL, rel
 
+pytestmark = pytest.mark.long          # scheduled first (tests/conftest.py)
+
 DH = {
     "name": "scara_like", "kind": "spatial", "convention": "standard", "gravity": [0.0, -3.0, -9.0],
     "dh": [
