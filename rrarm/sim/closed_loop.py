@@ -28,12 +28,15 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from rrarm.sim import arguments, loop_cache, twin
+from rrarm.sim import arguments, chunk_driver, loop_cache, twin
 from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters, re-exported)
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.  The
-# robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there).
-LOOP_FLAGS = ("-fPIC", "-shared", "-Wl,-Bsymbolic")
+# robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there),
+# and gcc is told so (-fno-semantic-interposition): it may inline the library's own global
+# functions -- CasADi's casadi_sq, five calls per RK4 step of a planar loop otherwise, and the step
+# functions into the chunk's loop (rrarm.sim.chunk_driver).
+LOOP_FLAGS = ("-fPIC", "-fno-semantic-interposition", "-shared", "-Wl,-Bsymbolic")
 # The level by the size of the loop's C (bench/opt_levels.py, bench/RESULTS.md): a loop of this
 # size and more (a spatial arm's, 140-170 kB: the law and RK4 around calls of the robot's
 # functions) at -O2, which compiles the PUMA 560's Slotine-Li loop in 1.06 s against -O3's 1.77 s
@@ -267,7 +270,13 @@ class ClosedLoop:
         k4 = f(x + h * k3, t + h, p, w)
         x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         name, outs = ("rrarm_cl_step0", ["z_next", "s"]) if first else ("rrarm_cl_step", ["z_next"])
-        return ca.Function(name, [z, w], [ca.vertcat(x_next, n + 1, p), *logged], ["z", "w"], outs)
+        results = [ca.vertcat(x_next, n + 1, p), *logged]
+        if sym is ca.SX:
+            # Equal subexpressions of the four inlined stages computed once (the reference at
+            # t + h/2 of stages 2 and 3, sin(w t) of q_d and qdd_d, ...): half the libm calls of
+            # the step, each merged node the same operation on the same operands (the same bits).
+            results = ca.cse(results)
+        return ca.Function(name, [z, w], results, ["z", "w"], outs)
 
     @cached_property
     def step(self) -> ca.Function:
@@ -275,11 +284,16 @@ class ClosedLoop:
         return self._rk4(first=False)
 
     @cached_property
+    def step0(self) -> ca.Function:
+        """(z, w) -> (z after one RK4 step, the signals at z): the first step of a sample."""
+        return self._rk4(first=True)
+
+    @cached_property
     def sample(self) -> ca.Function:
         """(z, w) -> (z one output sample later, the signals at z): a chain of k step calls that all
         read the same w, the first of which logs."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        out, s = self._rk4(first=True)(z, w)
+        out, s = self.step0(z, w)
         for _ in range(self.steps_per_sample - 1):
             out = self.step(out, w)
         return ca.Function("rrarm_cl_sample", [z, w], [out, s], ["z", "w"], ["z_next", "s"])
@@ -295,6 +309,13 @@ class ClosedLoop:
         M = self.samples_per_chunk
         Z, S = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
         return ca.Function("rrarm_cl_chunk", [z, w], [Z, S], ["z", "w"], ["Z", "S"])
+
+    def c_parts(self) -> tuple:
+        """(the functions CasADi generates C for, C appended to theirs): the compiled chunk is
+        rrarm.sim.chunk_driver's loop over step0 and step (the same calls as `chunk`, without its
+        copies); sample, signal_vector, the layout and extra are CasADi's."""
+        return ((self.step0, self.step, self.sample, self.signal_vector, self.layout_function, self.extra),
+                chunk_driver.chunk_source(self.step0, self.step, self.samples_per_chunk, self.steps_per_sample))
 
     @property
     def signal_layout(self) -> tuple:

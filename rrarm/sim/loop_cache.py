@@ -162,10 +162,13 @@ def _source(loop) -> tuple:
     if loop.structure.parametric:
         check_against_baked(loop)          # once, when the structure's graph is built
     fns = LoopFunctions(loop.chunk, loop.sample, loop.signal_vector, loop.layout_function, loop.extra)
+    # A continuous loop's chunk is a C loop over its step functions (rrarm.sim.chunk_driver); a
+    # sampled-data loop's is CasADi's.
+    generated, appended = loop.c_parts() if hasattr(loop, "c_parts") else (tuple(fns), "")
     cg = ca.CodeGenerator("rrarm_closed_loop.c")
-    for f in fns:
+    for f in generated:
         cg.add(f)
-    source = cg.dump()
+    source = cg.dump() + appended
     # The robot functions the loop calls are linked in: its library needs nothing else.
     objects = [o for folder, names in symbolic.calls_in(fns).items() for o in robot_code.objects(folder, names)]
     digest = loop.structure.digest
