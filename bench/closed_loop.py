@@ -41,7 +41,7 @@ SCENARIOS = ("adaptive", "mrac")
 NUMPY_STEPS = 10_000            # NumPy loop horizon (steps) per repetition; 2 000 with --quick
 QUICK_T_FINAL = 40.0            # --quick: every horizon cut to 40 s (40 000 steps)
 TARGET_NUMPY = 300.0            # compiled path >= 300x faster than the NumPy loop
-TARGET_HAND = 1.2               # compiled path <= 1.2x the hand-written C per step
+TARGET_HAND = 1.05              # compiled path <= 1.05x the hand-written C per step
 ROUNDS = 3                      # rounds of the fast candidates (warm simulate, bare chunk, C loops) per repetition
 HAND_FLAGS = ("-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-Wall", "-Werror")
 _pc = time.perf_counter
@@ -153,9 +153,26 @@ def build_hand(folder: Path) -> tuple[Path | None, str]:
     return (None, err) if err else (exe, " ".join(cmd[:1 + len(HAND_FLAGS)]))
 
 
+def libm_calls(f) -> int:
+    """sin, cos and fmod calls in CasADi's C of the Function f (the loop's RK4 step: each is a
+    libm call per step; the hand-written loop makes 28 (sinusoid) and 22 (pulses) per step)."""
+    import re
+
+    import casadi as ca
+    cg = ca.CodeGenerator("libm_count.c")
+    cg.add(f)
+    return len(re.findall(r"\b(?:sin|cos|fmod)\(", cg.dump()))
+
+
+def step_flags(source: str) -> tuple[str, ...]:
+    """rrarm's flags for a closed loop's C (rrarm.sim.closed_loop.loop_flags), less the linking ones."""
+    from rrarm.sim.closed_loop import loop_flags
+    return tuple(f for f in loop_flags(source) if f != "-shared" and not f.startswith("-Wl,"))
+
+
 def build_driver(case, folder: Path) -> tuple[Path | None, str]:
     """closed_loop_driver.c linked with CasADi's generated C of case.loop.step, the latter built as
-    its own translation unit with -O3 as rrarm builds the closed loop."""
+    its own translation unit with the compiler flags rrarm builds the closed loop with."""
     import casadi as ca
 
     src = folder / f"{case.name}_step.c"
@@ -165,7 +182,7 @@ def build_driver(case, folder: Path) -> tuple[Path | None, str]:
     cg.add(ca.Function("rrarm_cl_step", [z], [case.loop.step(z, ca.DM(case.loop.w))], ["z"], ["z_next"]))
     src.write_text(cg.dump())
     exe, obj = folder / f"{case.name}_driver", folder / f"{case.name}_step.o"
-    err = (_build([_cc(), "-O3", "-fPIC", "-c", str(src), "-o", str(obj)])
+    err = (_build([_cc(), *step_flags(src.read_text()), "-c", str(src), "-o", str(obj)])
            or _build([_cc(), "-O3", "-D_POSIX_C_SOURCE=199309L", "-Wall", "-Werror",
                       str(BENCH_DIR / "c" / "closed_loop_driver.c"), str(obj), "-o", str(exe), "-lm"]))
     return (None, err) if err else (exe, "")
@@ -444,13 +461,18 @@ def run(args):
         "wrapped around those parts (table below) add four Python calls per run.  Bare chunk: the same compiled "
         "chunk called as simulate() calls it (`rrarm.sim.closed_loop.buffered`, into one (N + 1, nz) array), nothing "
         "else.  C loops: their own clock around the loop (process start excluded), one sample stored every 10 "
-        f"steps as the compiled path does; hand C `{hand_info}`, CasADi's step `gcc -O3 -fPIC` as rrarm builds it."
+        f"steps as the compiled path does; hand C `{hand_info}`, CasADi's step "
+        f"`gcc {' '.join(step_flags(''))}` as rrarm builds a loop of its size."
         + (f"  --quick: every horizon cut to {QUICK_T_FINAL:g} s." if quick else "")
         + f"  1-min load average {load0:.2f} at the start, {load1:.2f} after these candidates ({os.cpu_count()} cores).",
         "First call: a fresh XDG_CACHE_HOME, so rrarm builds the closed loop's library (SX graph, codegen, gcc -O3 "
-        "of chunk, sample and the two signal functions, load): of which graph + compiled() " + ", ".join(
+        "of the step functions with the chunk's C loop around them, sample and the two signal functions, load): "
+        "of which graph + compiled() " + ", ".join(
             f"{name} {fmt_s(_median(cold_compiled[name]))} s" for name in cases if cold_compiled[name]) + ".",
         "Final state, max abs difference over (q, qd, xc) after the whole horizon: " + "; ".join(agree) + ".",
+        "sin/cos/fmod calls in CasADi's C of the loop's RK4 step (rrarm_cl_step, w an input): " + ", ".join(
+            f"{name} {libm_calls(c.loop.step)}" for name, c in cases.items())
+        + " (the hand-written loop: 28 and 22 per step).",
         *notes_build,
         *(f"{name}: hand C not run: {why}." for name, (cfg, why) in configs.items() if cfg is None),
     ]

@@ -15,8 +15,9 @@ differ only in numbers share one compiled loop (rrarm.sim.loop_cache, keyed by t
 
 The loop's C stays small whatever the robot (docs/design.md §5, "Compiled code"): a large robot
 function is a call of its compiled code (rrarm.model.symbolic), the four RK4 stages of a large
-ODE are four calls of one ODE function, the M samples of a chunk a loop over the sample function,
-and the signals one function.
+ODE are four calls of one ODE function, the compiled chunk a C loop over the step functions that
+writes each sample in place (rrarm.sim.chunk_driver; uncompiled, CasADi's mapaccum over the
+sample function, the same calls), and the signals one function.
 """
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ LOOP_FLAGS = ("-fPIC", "-fno-semantic-interposition", "-shared", "-Wl,-Bsymbolic
 # size and more (a spatial arm's, 140-170 kB: the law and RK4 around calls of the robot's
 # functions) at -O2, which compiles the PUMA 560's Slotine-Li loop in 1.06 s against -O3's 1.77 s
 # and steps as fast (13.3 against 13.5 us); a smaller one (a planar arm's, the dynamics inlined,
-# 60-130 kB) at -O3, which steps 1-4 % faster there and compiles in under a second anyway.  The
+# 0.06-0.11 MB since the chunk is a C loop: bench/first_run.py prints the sizes) at -O3, which
+# steps 1-4 % faster there and compiles in under a second anyway.  The
 # states are bit-identical at every level (no -ffast-math).
 O2_FROM_BYTES = 128 * 1024
 
@@ -301,10 +303,11 @@ class ClosedLoop:
     @cached_property
     def chunk(self) -> ca.Function:
         """(z, w) -> (Z, S): M samples and the signals of the M states they start from (z and the
-        first M - 1 of Z), kept.  CasADi's mapaccum over the sample function, a tower of loops of at
-        most ten calls each, so that the C does not grow with M (an explicit chain of M calls took
-        gcc 1-1.7 s of a loop's compile time).  mapaccum maps its other inputs column by column: w
-        is repeated into M columns once per chunk (nw M copies against M samples of k RK4 steps)."""
+        first M - 1 of Z), kept, as CasADi evaluates it (compiled, the chunk is
+        rrarm.sim.chunk_driver's C loop over step0 and step: c_parts).  CasADi's mapaccum over the
+        sample function, a tower of loops of at most ten calls each (an explicit chain of M calls
+        took gcc 1-1.7 s of a loop's compile time when it was compiled); mapaccum maps its other
+        inputs column by column, so w is repeated into M columns."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
         M = self.samples_per_chunk
         Z, S = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
