@@ -179,7 +179,7 @@ def build_driver(case, folder: Path) -> tuple[Path | None, str]:
     cg = ca.CodeGenerator(src.name)
     # The driver calls rrarm_cl_step(z): the loop's step(z, w) with this run's numbers w inlined.
     z = ca.SX.sym("z", case.loop.nz)
-    cg.add(ca.Function("rrarm_cl_step", [z], [case.loop.step(z, ca.DM(case.loop.w))], ["z"], ["z_next"]))
+    cg.add(ca.Function("rrarm_cl_step", [z], [case.loop.step(z, ca.DM(case.loop.w))[1]], ["z"], ["z_next"]))
     src.write_text(cg.dump())
     exe, obj = folder / f"{case.name}_driver", folder / f"{case.name}_step.o"
     err = (_build([_cc(), *step_flags(src.read_text()), "-c", str(src), "-o", str(obj)])

@@ -6,7 +6,8 @@
                                                Z[:, m] = z_{m+1}
 
 CasADi generates the two step functions (rrarm_cl_step0, which also logs the signals of the state
-it starts from, and rrarm_cl_step); this C around them replaces CasADi's mapaccum tower, which
+it starts from, and rrarm_cl_step; both also return w, which is not asked for:
+rrarm.sim.closed_loop.ClosedLoop._rk4 says why); this C around them replaces CasADi's mapaccum tower, which
 wrote each sample into work vectors and copied it out at every level (and repeated w into M
 columns).  Here the k steps of a sample alternate between two work vectors, the last writes its
 state straight into Z and step0 its signals straight into S: the same calls in the same order on
@@ -66,9 +67,10 @@ CASADI_SYMBOL_EXPORT int @NAME@(const casadi_real** arg, casadi_real** res, casa
       casadi_real *next = j == RRARM_K - 1 ? to : (j % 2 ? b : a);
       arg1[0] = cur;
       arg1[1] = wv;
-      res1[0] = next;
+      res1[0] = 0;                /* the step's copy of w (rrarm.sim.closed_loop, _rk4): not wanted */
+      res1[1] = next;
       if (j == 0) {
-        res1[1] = S ? S + m * RRARM_NS : sig;
+        res1[2] = S ? S + m * RRARM_NS : sig;
         if (@STEP0@(arg1, res1, iw, w1, 0)) return 1;
       } else {
         if (@STEP@(arg1, res1, iw, w1, 0)) return 1;
@@ -112,11 +114,13 @@ CASADI_SYMBOL_EXPORT const casadi_int* @NAME@_sparsity_out(casadi_int i) {
 
 def chunk_source(step0: ca.Function, step: ca.Function, samples: int, steps_per_sample: int) -> str:
     """The C of the chunk over ``samples`` samples of ``steps_per_sample`` steps, calling the
-    generated ``step0`` (z, w) -> (z_next, s) and ``step`` (z, w) -> z_next by their names; to be
-    appended to the C in which CasADi generated them (one translation unit)."""
-    nz, nw, ns = step0.numel_in(0), step0.numel_in(1), step0.numel_out(1)
-    if (step.numel_in(0), step.numel_in(1), step.numel_out(0), step0.numel_out(0)) != (nz, nw, nz, nz):
-        raise ValueError("chunk_source: step0 and step must both map (z, w) to z of one size")
+    generated ``step0`` (z, w) -> (w, z_next, s) and ``step`` (z, w) -> (w, z_next) by their
+    names (their copy of w not asked for); to be appended to the C in which CasADi generated them
+    (one translation unit)."""
+    nz, nw, ns = step0.numel_in(0), step0.numel_in(1), step0.numel_out(2)
+    shapes = (step0.n_out(), step.n_out(), step.numel_in(0), step.numel_in(1), step.numel_out(1), step0.numel_out(1))
+    if shapes != (3, 2, nz, nw, nz, nz):
+        raise ValueError("chunk_source: step0 and step must map (z, w) to (w, z_next[, s]), z of one size")
     fill = {"NAME": NAME, "STEP0": step0.name(), "STEP": step.name(), "NZ": nz, "NW": nw, "NS": ns,
             "M": int(samples), "K": int(steps_per_sample),
             "STEP_ARG": max(step0.sz_arg(), step.sz_arg()), "STEP_RES": max(step0.sz_res(), step.sz_res()),

@@ -260,7 +260,14 @@ class ClosedLoop:
         """One classical RK4 step on z (first: also the signals at z, from its first stage): an SX
         graph with the ODE inlined into each stage, or, for an ODE of more than STAGES_INLINE_MAX
         operations, an MX graph of four calls of it (the same operations in the same order: the
-        same numbers, in a quarter of the C)."""
+        same numbers, in a quarter of the C).
+
+        Its first output is w itself, which no caller asks for (the chunk's C loop and the sample
+        pass NULL for it): CasADi's C of an SX function reads each input where it is first used,
+        every read a branch on the input pointer being NULL, and with w the first output its
+        numbers are read at the top of the step instead of between the operations -- where
+        those branches split sin(x) from cos(x) and gcc no longer made them one sincos call (20
+        libm calls per step of scenarios/adaptive.yaml instead of 18)."""
         sym = ca.SX if self._inline_stages else ca.MX
         z, w = sym.sym("z", self.nz), sym.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
@@ -271,8 +278,8 @@ class ClosedLoop:
         k3 = f(x + h / 2 * k2, t + h / 2, p, w)
         k4 = f(x + h * k3, t + h, p, w)
         x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        name, outs = ("rrarm_cl_step0", ["z_next", "s"]) if first else ("rrarm_cl_step", ["z_next"])
-        results = [ca.vertcat(x_next, n + 1, p), *logged]
+        name, outs = ("rrarm_cl_step0", ["w_read", "z_next", "s"]) if first else ("rrarm_cl_step", ["w_read", "z_next"])
+        results = [w, ca.vertcat(x_next, n + 1, p), *logged]
         if sym is ca.SX:
             # Equal subexpressions of the four inlined stages computed once (the reference at
             # t + h/2 of stages 2 and 3, sin(w t) of q_d and qdd_d, ...): half the libm calls of
@@ -282,12 +289,12 @@ class ClosedLoop:
 
     @cached_property
     def step(self) -> ca.Function:
-        """(z, w) -> z after one RK4 step."""
+        """(z, w) -> (w, z after one RK4 step)."""
         return self._rk4(first=False)
 
     @cached_property
     def step0(self) -> ca.Function:
-        """(z, w) -> (z after one RK4 step, the signals at z): the first step of a sample."""
+        """(z, w) -> (w, z after one RK4 step, the signals at z): the first step of a sample."""
         return self._rk4(first=True)
 
     @cached_property
@@ -295,9 +302,9 @@ class ClosedLoop:
         """(z, w) -> (z one output sample later, the signals at z): a chain of k step calls that all
         read the same w, the first of which logs."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        out, s = self.step0(z, w)
+        _, out, s = self.step0(z, w)
         for _ in range(self.steps_per_sample - 1):
-            out = self.step(out, w)
+            out = self.step(out, w)[1]
         return ca.Function("rrarm_cl_sample", [z, w], [out, s], ["z", "w"], ["z_next", "s"])
 
     @cached_property
