@@ -503,8 +503,9 @@ def run(args):
               "already calls rrarm's fast per-call binding (~0.3 µs per `Y` / `forward_dynamics`), so its " + ", ".join(
                   f"{ns[name]['numpy'] / 1e3:.0f}" for name in cases if ns[name]["numpy"]) + " µs per "
               "step are mostly NumPy's small-array overhead; the ratio is capped by that, not by the generated code.  "
-              "The target would need restating, e.g. as the per-step bound against the hand C (the '<= 1.2x' rows).",
-              "'/ hand C' = per step, same horizon, same stored samples; '<= 1.2x' for the whole rrarm.sim.simulate "
+              f"The target would need restating, e.g. as the per-step bound against the hand C (the '<= {TARGET_HAND:g}x' "
+              "rows).",
+              f"'/ hand C' = per step, same horizon, same stored samples; '<= {TARGET_HAND:g}x' for the whole rrarm.sim.simulate "
               "includes its per-run fixed costs (graph, cache key, signals, SimResult), which a shorter horizon "
               "weighs more."]
     yield Section("Targets (issue)", markdown_table(["target", "measured", "status"], trows, "lrl"), tnotes)

@@ -260,14 +260,8 @@ class ClosedLoop:
         """One classical RK4 step on z (first: also the signals at z, from its first stage): an SX
         graph with the ODE inlined into each stage, or, for an ODE of more than STAGES_INLINE_MAX
         operations, an MX graph of four calls of it (the same operations in the same order: the
-        same numbers, in a quarter of the C).
-
-        Its first output is w itself, which no caller asks for (the chunk's C loop and the sample
-        pass NULL for it): CasADi's C of an SX function reads each input where it is first used,
-        every read a branch on the input pointer being NULL, and with w the first output its
-        numbers are read at the top of the step instead of between the operations -- where
-        those branches split sin(x) from cos(x) and gcc no longer made them one sincos call (20
-        libm calls per step of scenarios/adaptive.yaml instead of 18)."""
+        same numbers, in a quarter of the C).  Its first output, w itself, is never asked for:
+        it makes CasADi's C read w at the top of the step (docs/design.md §5, "The chunk in C")."""
         sym = ca.SX if self._inline_stages else ca.MX
         z, w = sym.sym("z", self.nz), sym.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
