@@ -15,8 +15,9 @@ differ only in numbers share one compiled loop (rrarm.sim.loop_cache, keyed by t
 
 The loop's C stays small whatever the robot (docs/design.md §5, "Compiled code"): a large robot
 function is a call of its compiled code (rrarm.model.symbolic), the four RK4 stages of a large
-ODE are four calls of one ODE function, the M samples of a chunk a loop over the sample function,
-and the signals one function.
+ODE are four calls of one ODE function, the compiled chunk a C loop over the step functions that
+writes each sample in place (rrarm.sim.chunk_driver; uncompiled, CasADi's mapaccum over the
+sample function, the same calls), and the signals one function.
 """
 from __future__ import annotations
 
@@ -28,17 +29,21 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from rrarm.sim import arguments, loop_cache, twin
+from rrarm.sim import arguments, chunk_driver, loop_cache, twin
 from rrarm.sim.loop_cache import build_count, stats  # noqa: F401  (the counters, re-exported)
 
 # No -Wall -Werror: CasADi's generated loops trigger harmless unused-variable warnings.  The
-# robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there).
-LOOP_FLAGS = ("-fPIC", "-shared", "-Wl,-Bsymbolic")
+# robot's functions the loop calls are linked into its library (-Bsymbolic: its calls stay there),
+# and gcc is told so (-fno-semantic-interposition): it may inline the library's own global
+# functions -- CasADi's casadi_sq, five calls per RK4 step of a planar loop otherwise, and the step
+# functions into the chunk's loop (rrarm.sim.chunk_driver).
+LOOP_FLAGS = ("-fPIC", "-fno-semantic-interposition", "-shared", "-Wl,-Bsymbolic")
 # The level by the size of the loop's C (bench/opt_levels.py, bench/RESULTS.md): a loop of this
 # size and more (a spatial arm's, 140-170 kB: the law and RK4 around calls of the robot's
 # functions) at -O2, which compiles the PUMA 560's Slotine-Li loop in 1.06 s against -O3's 1.77 s
 # and steps as fast (13.3 against 13.5 us); a smaller one (a planar arm's, the dynamics inlined,
-# 60-130 kB) at -O3, which steps 1-4 % faster there and compiles in under a second anyway.  The
+# 0.06-0.11 MB since the chunk is a C loop: bench/first_run.py prints the sizes) at -O3, which
+# steps 1-4 % faster there and compiles in under a second anyway.  The
 # states are bit-identical at every level (no -ffast-math).
 O2_FROM_BYTES = 128 * 1024
 
@@ -255,7 +260,8 @@ class ClosedLoop:
         """One classical RK4 step on z (first: also the signals at z, from its first stage): an SX
         graph with the ODE inlined into each stage, or, for an ODE of more than STAGES_INLINE_MAX
         operations, an MX graph of four calls of it (the same operations in the same order: the
-        same numbers, in a quarter of the C)."""
+        same numbers, in a quarter of the C).  Its first output, w itself, is never asked for:
+        it makes CasADi's C read w at the top of the step (docs/design.md §5, "The chunk in C")."""
         sym = ca.SX if self._inline_stages else ca.MX
         z, w = sym.sym("z", self.nz), sym.sym("w", self.nw)
         x, n, p = z[: self.nx], z[self.nx], z[self.nx + 1:]
@@ -266,35 +272,54 @@ class ClosedLoop:
         k3 = f(x + h / 2 * k2, t + h / 2, p, w)
         k4 = f(x + h * k3, t + h, p, w)
         x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        name, outs = ("rrarm_cl_step0", ["z_next", "s"]) if first else ("rrarm_cl_step", ["z_next"])
-        return ca.Function(name, [z, w], [ca.vertcat(x_next, n + 1, p), *logged], ["z", "w"], outs)
+        name, outs = ("rrarm_cl_step0", ["w_read", "z_next", "s"]) if first else ("rrarm_cl_step", ["w_read", "z_next"])
+        results = [w, ca.vertcat(x_next, n + 1, p), *logged]
+        if sym is ca.SX:
+            # Equal subexpressions of the four inlined stages computed once (the reference at
+            # t + h/2 of stages 2 and 3, sin(w t) of q_d and qdd_d, ...): half the libm calls of
+            # the step, each merged node the same operation on the same operands (the same bits).
+            results = ca.cse(results)
+        return ca.Function(name, [z, w], results, ["z", "w"], outs)
 
     @cached_property
     def step(self) -> ca.Function:
-        """(z, w) -> z after one RK4 step."""
+        """(z, w) -> (w, z after one RK4 step)."""
         return self._rk4(first=False)
+
+    @cached_property
+    def step0(self) -> ca.Function:
+        """(z, w) -> (w, z after one RK4 step, the signals at z): the first step of a sample."""
+        return self._rk4(first=True)
 
     @cached_property
     def sample(self) -> ca.Function:
         """(z, w) -> (z one output sample later, the signals at z): a chain of k step calls that all
         read the same w, the first of which logs."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
-        out, s = self._rk4(first=True)(z, w)
+        _, out, s = self.step0(z, w)
         for _ in range(self.steps_per_sample - 1):
-            out = self.step(out, w)
+            out = self.step(out, w)[1]
         return ca.Function("rrarm_cl_sample", [z, w], [out, s], ["z", "w"], ["z_next", "s"])
 
     @cached_property
     def chunk(self) -> ca.Function:
         """(z, w) -> (Z, S): M samples and the signals of the M states they start from (z and the
-        first M - 1 of Z), kept.  CasADi's mapaccum over the sample function, a tower of loops of at
-        most ten calls each, so that the C does not grow with M (an explicit chain of M calls took
-        gcc 1-1.7 s of a loop's compile time).  mapaccum maps its other inputs column by column: w
-        is repeated into M columns once per chunk (nw M copies against M samples of k RK4 steps)."""
+        first M - 1 of Z), kept, as CasADi evaluates it (compiled, the chunk is
+        rrarm.sim.chunk_driver's C loop over step0 and step: c_parts).  CasADi's mapaccum over the
+        sample function, a tower of loops of at most ten calls each (an explicit chain of M calls
+        took gcc 1-1.7 s of a loop's compile time when it was compiled); mapaccum maps its other
+        inputs column by column, so w is repeated into M columns."""
         z, w = ca.MX.sym("z", self.nz), ca.MX.sym("w", self.nw)
         M = self.samples_per_chunk
         Z, S = self.sample.mapaccum("rrarm_cl_samples", M, 1, {})(z, ca.repmat(w, 1, M))
         return ca.Function("rrarm_cl_chunk", [z, w], [Z, S], ["z", "w"], ["Z", "S"])
+
+    def c_parts(self) -> tuple:
+        """(the functions CasADi generates C for, C appended to theirs): the compiled chunk is
+        rrarm.sim.chunk_driver's loop over step0 and step (the same calls as `chunk`, without its
+        copies); sample, signal_vector, the layout and extra are CasADi's."""
+        return ((self.step0, self.step, self.sample, self.signal_vector, self.layout_function, self.extra),
+                chunk_driver.chunk_source(self.step0, self.step, self.samples_per_chunk, self.steps_per_sample))
 
     @property
     def signal_layout(self) -> tuple:
