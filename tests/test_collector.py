@@ -31,4 +31,6 @@ def test_only_the_console_entry_freezes(monkeypatch, capsys):
     capsys.readouterr()
     assert sim.command() == 0
     assert "properties" in json.loads(capsys.readouterr().out)        # it ran main() on sys.argv
-    assert frozen == [before] and gc.get_threshold() == before        # frozen after the thresholds came back
+    # Frozen under the command's thresholds, before the default ones come back (restored first,
+    # their first-generation threshold would collect everything the command made at once).
+    assert frozen == [collector.COMMAND_THRESHOLD] and gc.get_threshold() == before

@@ -92,7 +92,9 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
     """
     # The joints a plant has (not the mass-spring's padding axis: rrarm.analysis.run_robot.axes_of).
     shown = axes_of(result)
-    t, e, edot, tau = result.t, result.e[:, shown], result.edot[:, shown], result.tau[:, shown]
+    # result.e is computed on each access (q - q_d, N x n): once here, not once per step below.
+    e_all = result.e
+    t, e, edot, tau = result.t, e_all[:, shown], result.edot[:, shown], result.tau[:, shown]
     t0, t1 = float(t[0]), float(t[-1])
     if settle_window is None:
         settle_window = 0.1 * (t1 - t0)
@@ -119,7 +121,7 @@ def metrics(result, settle_window: float | None = None, switch_times: dict | Non
                 continue
             k = bisect.bisect_right(all_switches, ts + eps)
             t_next = all_switches[k] if k < len(all_switches) else math.inf
-            steps.append({"joint": j, **step_response(t, result.q[:, j], result.desired["q_d"][:, j], result.e[:, j],
+            steps.append({"joint": j, **step_response(t, result.q[:, j], result.desired["q_d"][:, j], e_all[:, j],
                                                       ts, t_next, tol=tol, min_step=min_step, eps=eps)})
     out["steps"] = sorted(steps, key=lambda s: (s["time"], s["joint"]))
 

@@ -9,7 +9,11 @@ few_collections(): a first-generation threshold of 100 000 new objects for the c
 duration (the earlier thresholds restored after), so a collection comes only with a real pile of
 garbage.  frozen_at_exit(): the surviving objects moved to the permanent generation before the
 interpreter exits (gc.freeze), so its final collection does not traverse them again; only for a
-process that is about to exit (the console entry points), never for a caller of main()."""
+process that is about to exit (the console entry points), never for a caller of main().  It is
+called inside few_collections(), before the default thresholds are restored: some 80 000 objects
+are in the first generation by then, far over its default threshold of 700, and the first
+allocation after the restore collected them all (0.03-0.09 s, measured in
+`rrarm-sim scenarios/mrac.yaml --no-figures`); gc.freeze empties the generations first."""
 from __future__ import annotations
 
 import gc

@@ -69,11 +69,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def command() -> int:
     """The console entry point (`rrarm-sim`): main() under few collections, the objects frozen at
-    exit (rrarm.cli.collector).  Tests and other callers use main()."""
+    exit (rrarm.cli.collector), before the default thresholds come back.  Tests and other
+    callers use main()."""
     from rrarm.cli.collector import few_collections, frozen_at_exit
     with few_collections():
-        code = main()
-    return frozen_at_exit(code)
+        return frozen_at_exit(main())
 
 
 def main(argv=None) -> int:
