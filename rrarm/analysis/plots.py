@@ -28,6 +28,9 @@ from rrarm.analysis.task_plots import (  # noqa: F401  (plots.task_path, ...)
     force_tracking, mass_estimate, singularity_margin, task_errors, task_figure_builders, task_figures_for, task_path)
 
 DPI = 120
+# zlib level 3 instead of Pillow's 6: the six PNGs of MRAC's run encode in 0.15-0.20 s instead of
+# 0.26-0.31 s (one process) and take 421 KiB instead of 360 KiB; the pixels are the same.
+PNG = {"dpi": DPI, "format": "png", "pil_kwargs": {"compress_level": 3}}
 
 
 def tracking_errors(result) -> Figure:
@@ -166,14 +169,12 @@ def figures_for(result) -> dict[str, Figure]:
 
 
 def write_built(job) -> None:
-    """Build one figure of a (path, builder) job, write its PNG and release it (the unit of work of
-    rrarm.analysis.parallel_save, in whichever process takes it)."""
+    """Build one figure of a (path, builder) job and write its PNG (the unit of work of
+    rrarm.analysis.parallel_save, in whichever process takes it).  The figure is only dropped, not
+    cleared: it is no pyplot figure, nothing else refers to it, and Figure.clear() re-initialises
+    every axes before it lets go of them (15 % of the CPU time of MRAC's six figures)."""
     path, build = job
-    fig = build()
-    try:
-        fig.savefig(path, dpi=DPI, format="png")
-    finally:
-        _close(fig)
+    build().savefig(path, **PNG)
 
 
 def save_figures(figs: dict, folder) -> list[Path]:
@@ -185,7 +186,7 @@ def save_figures(figs: dict, folder) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     jobs = [(png_path(folder, name), fig) for name, fig in figs.items()]
     try:
-        save_in_parallel(jobs, lambda job: job[1].savefig(job[0], dpi=DPI, format="png"))
+        save_in_parallel(jobs, lambda job: job[1].savefig(job[0], **PNG))
     finally:
         for _, fig in jobs:
             _close(fig)
