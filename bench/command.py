@@ -95,7 +95,8 @@ def timings(runs: int, tmp: Path, baseline: Path | None = None) -> dict[str, tup
 PHASES = ("imports (rrarm.cli.sim and what it loads first)", "load_scenario (YAML, pydantic)",
           "stability certificates (verify_warning)", "simulation (run_scenario)",
           "outputs (write_outputs: timeseries.csv, metrics.json, figures)", "  of which timeseries.csv (on its thread)",
-          "  of which metrics (build_report)", "summary table (rich)", "rest (arguments, output folder, marker, swap)")
+          "  of which metrics (build_report)", "  of which summary table (rich, while timeseries.csv is written)",
+          "rest (arguments, output folder, marker, swap)")
 
 
 def _phases_main(argv: list[str]) -> None:
@@ -134,8 +135,8 @@ def _phases_main(argv: list[str]) -> None:
         whole, whole_cpu = time.perf_counter() - t, time.thread_time() - c
     if code != 0:
         raise SystemExit(f"rrarm-sim exited {code}")
-    T[PHASES[8]] = whole - sum(T.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
-    C[PHASES[8]] = whole_cpu - sum(C.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
+    T[PHASES[8]] = whole - sum(T.get(k, 0.0) for k in PHASES[1:5])
+    C[PHASES[8]] = whole_cpu - sum(C.get(k, 0.0) for k in PHASES[1:5])
     print(json.dumps({"wall": T, "cpu": C}))
 
 
@@ -200,6 +201,8 @@ def run(args):
                    "(bench/command.py::_phases_main); the interpreter's start-up is not in them.  With figures the "
                    "outputs overlap: forked children build and write the figures while the parent writes "
                    "timeseries.csv (on a thread, formatted in C) and metrics.json, then joins in; the 'of which' rows "
-                   "are inside the outputs row.  CPU: the thread's own (time.thread_time), the timeseries.csv row its "
+                   "are inside the outputs row (the summary table is rendered there, once the metrics are known, "
+                   "while timeseries.csv is still being formatted).  CPU: the thread's own (time.thread_time), the "
+                   "timeseries.csv row its "
                    "writer thread's, which runs beside the main thread's outputs row (the C formatting runs on "
                    "rrarm.analysis.csv_text's own threads, in no row)."])

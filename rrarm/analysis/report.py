@@ -48,14 +48,16 @@ def build_report(scenario, results: dict) -> dict:
     return plain_json(report)
 
 
-def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -> dict:
+def write_outputs(scenario, results: dict, folder: Path, figures: bool = True, meanwhile=None) -> dict:
     """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
     the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations.
 
     All at once: the figures are built and written by forked children from the start
     (rrarm.analysis.parallel_save; forked before any thread exists), while the parent formats
     timeseries.csv on a thread (in C, without Python's lock) and computes the metrics, then joins
-    in on the figures that are left."""
+    in on the figures that are left.  ``meanwhile(report)``, when given, is called as soon as the
+    report is complete, while timeseries.csv is still being formatted (rrarm-sim renders its
+    summary table there: 0.03-0.06 s that would otherwise follow the CSV)."""
     from concurrent.futures import ThreadPoolExecutor
 
     from rrarm.analysis.parallel_save import in_parallel
@@ -65,6 +67,8 @@ def write_outputs(scenario, results: dict, folder: Path, figures: bool = True) -
             csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
             report = build_report(scenario, results)
             (folder / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
+            if meanwhile is not None:
+                meanwhile(report)
             work()
             csv.result()                     # raises what the writer raised (a full disk: OSError)
     return report
@@ -130,7 +134,9 @@ def summary(scenario, report: dict) -> str:
         table.add_row(Text(shown), *(_fmt(j.get("iae")) for j in joints),
                       _fmt(m.get("max_abs_e_settled")), _fmt(m.get("base_parameters", {}).get("relative_error")),
                       verdict)
-    console = Console(width=110, record=True, file=io.StringIO())
+    # Plain text: no markup, emoji codes or highlighting to parse in the cells (export_text drops
+    # styles anyway, and the scenario's own text is in Text objects).
+    console = Console(width=110, record=True, file=io.StringIO(), markup=False, emoji=False, highlight=False)
     console.print(table)
     lines = [console.export_text()]
     for label, checks in report["expect"].items():

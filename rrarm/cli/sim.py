@@ -175,12 +175,14 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             print(f"error: {args.scenario}: {exc}", file=sys.stderr)
             return EXIT_DIVERGED
         try:
-            report = write_outputs(scenario, results, stage.run, figures=not args.no_figures)
+            rendered = []                # the summary, rendered while timeseries.csv is written
+            report = write_outputs(scenario, results, stage.run, figures=not args.no_figures,
+                                   meanwhile=lambda report: rendered.append(_render(summary, scenario, report)))
             if args.animate:             # before the marker, which lists every file of the run
                 from rrarm.analysis.animation import write_animations
                 write_animations(results, stage.run, warn=False)    # warned by the preview
             write_marker(stage.run, scenario=scenario.name)
-            text, failure = _render(summary, scenario, report)
+            text, failure = rendered[0]
             failed = failed_expectations(report, args.scenario) if args.check else []
             stage.install(shown, held=True)             # the last step that changes any file
         except (OutDirError, OSError) as exc:

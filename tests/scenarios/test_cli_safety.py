@@ -123,9 +123,9 @@ def test_file_dropped_into_the_folder_during_the_run_is_kept(tmp_path, capsys, p
     import rrarm.analysis.report
     write = rrarm.analysis.report.write_outputs
 
-    def write_and_meddle(scenario, results, folder, figures=True):
+    def write_and_meddle(scenario, results, folder, **kwargs):
         (out / "late.txt").write_text("written while rrarm ran")
-        return write(scenario, results, folder, figures)
+        return write(scenario, results, folder, **kwargs)
     monkeypatch.setattr(rrarm.analysis.report, "write_outputs", write_and_meddle)
     before = snapshot(out)
     code, cap = run(capsys, pd_yaml, "--out", out)
