@@ -48,7 +48,8 @@ def build_report(scenario, results: dict) -> dict:
     return plain_json(report)
 
 
-def write_outputs(scenario, results: dict, folder: Path, figures: bool = True, meanwhile=None) -> dict:
+def write_outputs(scenario, results: dict, folder: Path, figures: bool = True, meanwhile=None,
+                  workers=None) -> dict:
     """timeseries.csv, metrics.json and the PNG figures (unless figures=False) into folder; returns
     the report of metrics.json.  The GIF of --animate: rrarm.analysis.animation.write_animations.
 
@@ -57,11 +58,17 @@ def write_outputs(scenario, results: dict, folder: Path, figures: bool = True, m
     timeseries.csv on a thread (in C, without Python's lock) and computes the metrics, then joins
     in on the figures that are left.  ``meanwhile(report)``, when given, is called as soon as the
     report is complete, while timeseries.csv is still being formatted (rrarm-sim renders its
-    summary table there: 0.03-0.06 s that would otherwise follow the CSV)."""
+    summary table there: 0.03-0.06 s that would otherwise follow the CSV).  ``workers``: a
+    rrarm.analysis.figure_workers.FigureWorkers forked before the run, which draw the figures
+    instead of children forked here (figures=True)."""
     from concurrent.futures import ThreadPoolExecutor
 
     from rrarm.analysis.parallel_save import in_parallel
-    jobs, write = _figure_jobs(results, folder) if figures else ([], None)
+    if figures and workers is not None:
+        workers.draw(results)
+        jobs, write = [], None
+    else:
+        jobs, write = _figure_jobs(results, folder) if figures else ([], None)
     with in_parallel(jobs, write) as work:
         with ThreadPoolExecutor(1) as pool:
             csv = pool.submit(write_timeseries, results, folder / "timeseries.csv")
@@ -70,6 +77,8 @@ def write_outputs(scenario, results: dict, folder: Path, figures: bool = True, m
             if meanwhile is not None:
                 meanwhile(report)
             work()
+            if figures and workers is not None:
+                workers.finish(results)
             csv.result()                     # raises what the writer raised (a full disk: OSError)
     return report
 

@@ -153,7 +153,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
     from rrarm.analysis.report import failed_expectations, summary, write_outputs
     from rrarm.scenario.runner import run_scenario
     from rrarm.sim.simulate import SimulationDiverged
-    stage = None
+    stage = workers = None
     try:
         # Created before the run, so an unusable --out fails at once; signals wait until the
         # stage is known to the `finally` below.
@@ -166,6 +166,9 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
         try:
             if args.animate:             # a drawing that cannot be made fails before the long run
                 _preview_animation(scenario, stage.path)
+            if not args.no_figures:      # forked now, they import matplotlib while the run goes on
+                from rrarm.analysis.figure_workers import FigureWorkers
+                workers = FigureWorkers.start(scenario, stage.run)
             from rrarm.model import progress
             # --no-progress: no live display anywhere (the run's bar, a compile's spinner); the
             # lines that say what happens (a first compile's) stay, terminal or not.
@@ -176,7 +179,7 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             return EXIT_DIVERGED
         try:
             rendered = []                # the summary, rendered while timeseries.csv is written
-            report = write_outputs(scenario, results, stage.run, figures=not args.no_figures,
+            report = write_outputs(scenario, results, stage.run, figures=not args.no_figures, workers=workers,
                                    meanwhile=lambda report: rendered.append(_render(summary, scenario, report)))
             if args.animate:             # before the marker, which lists every file of the run
                 from rrarm.analysis.animation import write_animations
@@ -189,6 +192,8 @@ def _run(args, scenario, target: Path, shown: str, state: dict) -> int:
             print(f"error: {args.scenario}: --out: {reason(exc, shown)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     finally:
+        if workers is not None:          # any that are left (the run diverged, a signal): killed
+            workers.stop()
         if stage is not None:
             stage.discard()
     _print(text, failure, shown)
