@@ -73,7 +73,10 @@ def commands(tmp: Path, baseline: Path | None = None) -> dict[str, tuple[list[st
     out.update({k: ([*_rrarm_sim(), SCENARIO, "--out", str(tmp / f"run{i}"), "--no-progress", *args], None)
                 for i, (k, args) in enumerate(SIM.items())})
     if baseline is not None:
-        out.update({f"baseline: {k}": ([sys.executable, "-m", "rrarm.cli.sim", SCENARIO, "--out", str(tmp / f"base{i}"),
+        # The console entry point (rrarm.cli.sim:command, what the rrarm-sim script runs), as the other checkout has it.
+        entry = ("import sys, rrarm.cli.sim as m; sys.argv[0] = 'rrarm-sim'; "
+                 "raise SystemExit(getattr(m, 'command', m.main)())")
+        out.update({f"baseline: {k}": ([sys.executable, "-c", entry, SCENARIO, "--out", str(tmp / f"base{i}"),
                                         "--no-progress", *args], baseline) for i, (k, args) in enumerate(SIM.items())})
     return out
 
@@ -182,7 +185,7 @@ def run(args):
                   markdown_table(["command", "wall s", "wall / import casadi", "CPU s", "CPU / import casadi"], rows),
                   [f"Median of {runs} runs each, fresh processes, the commands in turn after one unmeasured run of each; "
                    "the ratios are medians of the per-repetition ratios.  CPU = user + sys of the process and its forked "
-                   "children (the figures are made on all cores).  `--out <tmp> --no-progress`: timeseries.csv, "
+                   "children (the figures are made by one worker process per core).  `--out <tmp> --no-progress`: timeseries.csv, "
                    "metrics.json and, without --no-figures, the PNG figures.",
                    f"1-min load average {load0:.2f} before, {load1:.2f} after ({os.cpu_count()} cores).", *base_note])
     trows = [[f"rrarm-sim {SCENARIO} --no-figures <= {TARGET_NO_FIGURES:g}x python -c \"import casadi\" (wall)",
@@ -199,8 +202,9 @@ def run(args):
                   markdown_table(["phase", "figures, wall", "--no-figures, wall", "--no-figures, CPU"], prow),
                   [f"Median of {min(runs, 3)} fresh processes running rrarm.cli.sim.main with timers around its phases "
                    "(bench/command.py::_phases_main); the interpreter's start-up is not in them.  With figures the "
-                   "outputs overlap: forked children build and write the figures while the parent writes "
-                   "timeseries.csv (on a thread, formatted in C) and metrics.json, then joins in; the 'of which' rows "
+                   "outputs overlap: workers forked before the run (rrarm.analysis.figure_workers; they import "
+                   "matplotlib while the run goes on) build and write the figures while the parent writes "
+                   "timeseries.csv (on a thread, formatted in C) and metrics.json, then waits; the 'of which' rows "
                    "are inside the outputs row (the summary table is rendered there, once the metrics are known, "
                    "while timeseries.csv is still being formatted).  CPU: the thread's own (time.thread_time), the "
                    "timeseries.csv row its "

@@ -1,27 +1,28 @@
-"""A run's figures drawn by processes forked before the run starts.  Importing matplotlib and the
-figure code takes some 0.3 s of one core; forked before the simulation, the workers spend that
-time while the parent simulates (the simulation holds Python's lock and one core), and they start
+"""A run's figures drawn by a process forked before the run starts.  Importing matplotlib and the
+figure code takes some 0.3 s of one core; forked before the simulation, the worker spends that
+time while the parent simulates (the simulation holds Python's lock and one core), and it starts
 drawing as soon as the results arrive.  The parent never imports matplotlib then, unless a figure
 is left over.
 
 Protocol (one queue of job indices as in rrarm.analysis.parallel_save):
-- start(): a temporary file and a pipe per worker are made, then the workers are forked (before
-  any thread exists: a child is a copy of the forking thread only).  Each imports the figure code
-  and waits on its pipe.
-- draw(results): the parent writes the results, pickled, into the file and their size into every
-  pipe.  A worker unpickles them, builds the job list (rrarm.analysis.report's, the same order in
-  every process) and takes job indices from the queue, pre-filled with 0..MAX_JOBS - 1, until it
-  takes one past the last job; it reports each job it finished.  Exit code 0: it saw the end of
-  the jobs.
-- finish(results, folder): waits for the workers; a job nobody reported finished (a worker that
-  failed, a fork that did not happen) is done by the parent, in-process.  So the files are the
-  same either way.
-- stop(): on any other way out (the run diverged, a signal, an error) the workers are killed and
-  reaped, so that none writes into a folder that is being removed.
+- start(): a temporary file and a pipe are made, then the worker is forked (before any thread
+  exists: a child is a copy of the forking thread only), in a process group of its own.  It
+  imports the figure code and waits on the pipe.
+- draw(results): the parent writes the results, pickled, into the file and their size into the
+  pipe.  The worker unpickles them, builds the job list (rrarm.analysis.report's), forks one
+  helper per further core (matplotlib is imported once, the helpers share it), and every one of
+  them takes job indices from the queue, pre-filled with 0..MAX_JOBS - 1, until it takes one past
+  the last job, reporting each job it finished.  The worker's exit code is 0 when it and its
+  helpers saw the end of the jobs.
+- finish(results): waits for the worker; a job nobody reported finished (a process that failed,
+  a fork that did not happen) is done by the parent, in-process.  So the files are the same
+  either way.
+- stop(): on any other way out (the run diverged, a signal, an error) the worker's process group
+  is killed and the worker reaped, so that none writes into a folder that is being removed.
 
 The one part of a result that does not pickle is meta["plant_model"] (the plant, which refers to
-its compiled module): it is sent as None and each worker puts its own scenario.build_plant()
-there (the plots read only its wall_x)."""
+its compiled module): it is sent as None and the worker puts its own scenario.build_plant() there
+(the plots read only its wall_x)."""
 from __future__ import annotations
 
 import os
@@ -41,32 +42,33 @@ _SIZE = struct.Struct("<q")
 class FigureWorkers:
     def __init__(self, scenario, folder: Path, workers: int | None = None):
         self.scenario, self.folder = scenario, Path(folder)
-        self.pids: list[int] = []
-        self.go: list[int] = []
+        self.extra = max(1, workers or os.cpu_count() or 1) - 1
+        self.pid: int | None = None
+        self.go: int | None = None
         self.queue = _Queue(MAX_JOBS)
         self.data = tempfile.TemporaryFile()
-        self.sent = False
-        n = max(1, workers or os.cpu_count() or 1)
-        for _ in range(n):
-            r, w = os.pipe()
-            try:
-                pid = os.fork()
-            except OSError:                                  # no process to spare: fewer workers
-                os.close(r)
-                os.close(w)
-                break
-            if pid == 0:
-                code = 1
-                try:
-                    for fd in (w, *self.go):                 # only its own pipe's read end stays open
-                        os.close(fd)
-                    code = self._worker(r)
-                except BaseException:                        # noqa: BLE001 -- its unfinished job goes to the parent
-                    code = 1
-                os._exit(code)
+        r, w = os.pipe()
+        try:
+            pid = os.fork()
+        except OSError:                                      # no process to spare: drawn in-process
             os.close(r)
-            self.pids.append(pid)
-            self.go.append(w)
+            os.close(w)
+            return
+        if pid == 0:
+            code = 1
+            try:
+                os.setpgid(0, 0)                             # its own group: stop() kills it with its helpers
+                os.close(w)
+                code = self._worker(r)
+            except BaseException:                            # noqa: BLE001 -- its unfinished jobs go to the parent
+                code = 1
+            os._exit(code)
+        try:
+            os.setpgid(pid, pid)                             # (both sides: whichever runs first)
+        except OSError:
+            pass
+        os.close(r)
+        self.pid, self.go = pid, w
 
     @classmethod
     def start(cls, scenario, folder: Path, workers: int | None = None):
@@ -75,8 +77,9 @@ class FigureWorkers:
             return None
         return cls(scenario, folder, workers)
 
-    # -- in a worker ------------------------------------------------------------------------
+    # -- in the worker ----------------------------------------------------------------------
     def _worker(self, go: int) -> int:
+        """Exit code 0 when every job was taken and this process and its helpers finished theirs."""
         from rrarm.analysis.report import _figure_jobs      # matplotlib and the figure code, meanwhile
         head = _read(go, _SIZE.size)
         if len(head) < _SIZE.size:                           # the parent stopped before the results
@@ -88,6 +91,29 @@ class FigureWorkers:
             if "plant_model" in result.meta:
                 result.meta["plant_model"] = plant
         jobs, write = _figure_jobs(results, self.folder)
+        # The helpers (one more per core) are forked from here, with matplotlib imported once.
+        helpers = []
+        for _ in range(self.extra):
+            try:
+                pid = os.fork()
+            except OSError:
+                break
+            if pid == 0:
+                code = 1
+                try:
+                    code = self._jobs(jobs, write)
+                except BaseException:                        # noqa: BLE001 -- as the worker's own
+                    code = 1
+                os._exit(code)
+            helpers.append(pid)
+        try:
+            code = self._jobs(jobs, write)
+        except BaseException:                                # noqa: BLE001 -- after the helpers are done
+            code = 1
+        codes = [os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) for pid in helpers]
+        return 0 if code == 0 and all(c == 0 for c in codes) else 1
+
+    def _jobs(self, jobs: list, write) -> int:
         while (k := self.queue.take()) is not None and k < len(jobs):
             write(jobs[k])
             self.queue.finished(k)
@@ -95,31 +121,36 @@ class FigureWorkers:
 
     # -- in the parent ----------------------------------------------------------------------
     def draw(self, results: dict) -> None:
-        """Send the run's results to the workers, which draw its figures from now on."""
+        """Send the run's results to the worker, which draws its figures from now on."""
+        if self.go is None:
+            return
         sent = {label: replace(r, meta={**r.meta, "plant_model": None}) if "plant_model" in r.meta else r
                 for label, r in results.items()}
         data = pickle.dumps(sent, protocol=pickle.HIGHEST_PROTOCOL)
         self.data.write(data)
         self.data.flush()
-        for w in self.go:
-            try:
-                os.write(w, _SIZE.pack(len(data)))
-            except OSError:                                  # a worker that is gone: its jobs are left over
-                pass
-        self._close_pipes()
-        self.sent = True
+        try:
+            os.write(self.go, _SIZE.pack(len(data)))
+        except OSError:                                      # a worker that is gone: its jobs are left over
+            pass
+        self._close_pipe()
 
     def finish(self, results: dict) -> None:
-        """Wait for the workers; draw in-process whatever none of them finished."""
-        codes = []
-        while self.pids:                                     # one at a time: stop() reaps the rest
-            codes.append(os.waitstatus_to_exitcode(os.waitpid(self.pids[0], 0)[1]))
-            self.pids.pop(0)
+        """Wait for the worker; draw in-process whatever it and its helpers did not finish."""
+        code, pid = None, self.pid
+        if pid is not None:
+            code = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+            self.pid = None
         finished = self.queue.done()
         self.queue = None
         self.data.close()
-        if codes and all(c == 0 for c in codes):
+        if code == 0:
             return
+        if code is not None:                                 # a helper the failed worker left behind
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
         from rrarm.analysis.report import _figure_jobs
         jobs, write = _figure_jobs(results, self.folder)
         for k, job in enumerate(jobs):
@@ -127,24 +158,27 @@ class FigureWorkers:
                 write(job)
 
     def stop(self) -> None:
-        """Kill and reap whatever workers are left (any way out but finish); idempotent."""
-        self._close_pipes()
-        for pid in self.pids:
+        """Kill and reap the worker and its helpers (any way out but finish); idempotent."""
+        self._close_pipe()
+        if self.pid is not None:
             try:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-            except (ProcessLookupError, ChildProcessError):
+                os.killpg(self.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
                 pass
-        self.pids = []
+            try:
+                os.waitpid(self.pid, 0)
+            except ChildProcessError:
+                pass
+            self.pid = None
         if self.queue is not None:
             self.queue.done()
             self.queue = None
         self.data.close()
 
-    def _close_pipes(self) -> None:
-        for w in self.go:
-            os.close(w)
-        self.go = []
+    def _close_pipe(self) -> None:
+        if self.go is not None:
+            os.close(self.go)
+            self.go = None
 
 
 def _read(fd: int, n: int) -> bytes:

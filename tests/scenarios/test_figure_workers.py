@@ -1,8 +1,9 @@
-"""rrarm-sim's figures drawn by workers forked before the run (rrarm.analysis.figure_workers): the
-PNGs are pixel for pixel the ones drawn in-process from the same results (the results cross a
-pickle and the plant is rebuilt in the worker: force_wall's wall line depends on it), every
-figure is drawn by a worker when they all work, a worker that fails leaves its figure to the
-parent, and a run that does not get to its figures (diverged) leaves no worker and no file."""
+"""rrarm-sim's figures drawn by a worker forked before the run and its helpers
+(rrarm.analysis.figure_workers): the PNGs are pixel for pixel the ones drawn in-process from the
+same results (the results cross a pickle and the plant is rebuilt in the worker: force_wall's wall
+line depends on it), every figure is drawn by the worker and its helpers when they all work, one
+that fails leaves its figure to the parent, and a run that does not get to its figures (diverged)
+leaves no worker and no file."""
 from __future__ import annotations
 
 import os
@@ -101,7 +102,7 @@ def test_a_diverged_run_leaves_no_worker_and_no_file(tmp_path, monkeypatch, caps
 
     def start(*a, **k):
         workers = real_start(*a, **k)
-        started.append(list(workers.pids))
+        started.append(workers.pid)
         return workers
 
     def diverge(*a, **k):
@@ -111,17 +112,18 @@ def test_a_diverged_run_leaves_no_worker_and_no_file(tmp_path, monkeypatch, caps
     out = tmp_path / "run"
     assert main([str(ROOT / "scenarios" / "pd.yaml"), "--t-final", T_FINAL, "--out", str(out), "--no-progress"]) == 3
     capsys.readouterr()
-    assert len(started) == 1 and len(started[0]) >= 1
-    assert all(gone(pid) for pid in started[0])                  # killed and reaped by stop()
+    assert len(started) == 1 and started[0] is not None
+    assert gone(started[0])                                      # killed and reaped by stop()
     assert list(tmp_path.iterdir()) == []
 
 
-def test_stop_kills_the_workers_before_they_draw(tmp_path):
+def test_stop_kills_the_worker_before_it_draws(tmp_path):
     scenario = load_scenario(ROOT / "scenarios" / "pd.yaml")
     workers = FigureWorkers(scenario, tmp_path, workers=2)
-    pids = list(workers.pids)
-    assert len(pids) == 2 and not any(gone(p) for p in pids)     # waiting for results
+    pid = workers.pid
+    assert pid is not None and not gone(pid)                     # waiting for results
+    assert os.getpgid(pid) == pid                                # its own group, killed as one
     workers.stop()
-    assert all(gone(p) for p in pids) and workers.pids == []
+    assert gone(pid) and workers.pid is None
     workers.stop()                                               # a second stop is harmless
     assert list(tmp_path.iterdir()) == []
