@@ -1,7 +1,8 @@
 """A run's figures drawn by a process forked before the run starts.  Importing matplotlib and the
-figure code takes some 0.3 s of one core; forked before the simulation, the worker spends that
-time while the parent simulates (the simulation holds Python's lock and one core), and it starts
-drawing as soon as the results arrive.  The parent never imports matplotlib then, unless a figure
+figure code is a sizeable part of the figures' time (0.6-0.7 s of CPU on the loaded 2-core machine
+of bench/RESULTS.md); forked before the simulation, the worker spends it while the parent
+simulates (the simulation holds Python's lock and one core), and it starts drawing as soon as the
+results arrive.  The parent never imports matplotlib then, unless a figure
 is left over.
 
 Protocol (one queue of job indices as in rrarm.analysis.parallel_save):

@@ -30,3 +30,24 @@ def test_no_figures_run_leaves_the_heavy_stacks_unimported(name, tmp_path):
     assert proc.returncode == 0, proc.stderr
     got = json.loads(proc.stdout.strip().splitlines()[-1])
     assert got == {"code": 0, "heavy": []}, proc.stderr
+
+
+FIGURES_PROBE = r"""
+import json, sys
+from pathlib import Path
+from rrarm.cli.sim import main
+code = main([sys.argv[1], "--no-progress", "--t-final", "0.5", "--out", sys.argv[2]])
+print(json.dumps({"code": code, "matplotlib": "matplotlib" in sys.modules,
+                  "pngs": sorted(p.name for p in Path(sys.argv[2]).glob("*.png"))}))
+"""
+
+
+def test_with_figures_the_command_itself_leaves_matplotlib_to_its_figure_worker(tmp_path):
+    """The figures are drawn by a worker forked before the run (rrarm.analysis.figure_workers),
+    which imports matplotlib while the run goes on: the command's own process never does."""
+    proc = subprocess.run([sys.executable, "-c", FIGURES_PROBE, str(ROOT / "scenarios" / "pd.yaml"), str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert got["code"] == 0 and got["matplotlib"] is False, proc.stderr
+    assert {"joint_angles.png", "torques.png"} <= set(got["pngs"])
