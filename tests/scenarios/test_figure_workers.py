@@ -127,3 +127,45 @@ def test_stop_kills_the_worker_before_it_draws(tmp_path):
     assert gone(pid) and workers.pid is None
     workers.stop()                                               # a second stop is harmless
     assert list(tmp_path.iterdir()) == []
+
+
+def processes_naming(text: str) -> list[int]:
+    """The pids whose command line contains text (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
+def test_a_signal_while_the_figures_are_drawn_leaves_no_worker_and_no_file(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "r"
+    rrarm_sim = Path(sys.executable).with_name("rrarm-sim")
+    proc = subprocess.Popen([str(rrarm_sim), str(ROOT / "scenarios" / "mrac.yaml"), "--out", str(out), "--no-progress"],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGTERM, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 600
+        while not list(tmp_path.glob(".r.*/run/*.png")):           # a figure written: the worker is drawing
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    deadline = time.monotonic() + 10                               # SIGKILL is delivered, not awaited
+    while processes_naming(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert processes_naming(str(out)) == []                        # the worker and its helper are gone
+    assert list(tmp_path.iterdir()) == []
