@@ -2,26 +2,80 @@
 (rrarm.analysis.figure_workers): the PNGs are pixel for pixel the ones drawn in-process from the
 same results (the results cross a pickle and the plant is rebuilt in the worker: force_wall's wall
 line depends on it), every figure is drawn by the worker and its helpers when they all work, one
-that fails leaves its figure to the parent, and a run that does not get to its figures (diverged)
-leaves no worker and no file."""
+that fails leaves its figure to the parent, and a run that does not get to its figures (diverged,
+a signal) leaves no worker and no file."""
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-import rrarm.analysis.plots as plots
 from rrarm.analysis.figure_workers import FigureWorkers
 from rrarm.analysis.report import _figure_jobs
-from rrarm.cli.sim import main
 from rrarm.scenario.runner import run_scenario
 from rrarm.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 T_FINAL = "0.5"
+
+# rrarm-sim's main() in a fresh process (the worker is only forked from a process without threads,
+# which a pytest process need not be), with plots.write_built appending the pid of the process
+# that draws each figure to LOG; a worker (not the command's process) raises on the figure FAIL.
+# DIVERGE: the run diverges at once, and the worker's pid goes to LOG.
+PROBE = r"""
+import os, sys
+import rrarm.analysis.plots as plots
+from rrarm.analysis.figure_workers import FigureWorkers
+from rrarm.cli.sim import main
+scenario, out, log, fail, diverge, t_final = sys.argv[1:7]
+original, parent = plots.write_built, os.getpid()
+
+def write(job):
+    if job[0].name == fail and os.getpid() != parent:
+        raise RuntimeError("a worker that fails")
+    original(job)
+    with open(log, "a") as fh:
+        fh.write(f"{job[0].name} {os.getpid()}\n")
+plots.write_built = write
+if diverge == "yes":
+    import rrarm.scenario.runner
+    from rrarm.sim.simulate import SimulationDiverged
+    real_start = FigureWorkers.start
+
+    def start(*a, **k):
+        workers = real_start(*a, **k)
+        with open(log, "a") as fh:
+            fh.write(f"worker {workers.pid}\n")
+        return workers
+
+    def diverged(*a, **k):
+        raise SimulationDiverged(0.05, "state is NaN/Inf")
+    FigureWorkers.start = start
+    rrarm.scenario.runner.run_scenario = diverged
+print("parent", parent)
+sys.exit(main([scenario, "--t-final", t_final, "--out", out, "--no-progress"]))
+"""
+
+
+def run_probe(tmp_path: Path, name: str, fail: str = "-", diverge: bool = False):
+    """(exit code, {figure or 'worker': pid}, the command's pid, stderr) of rrarm-sim run by PROBE."""
+    log = tmp_path / "writers.txt"
+    log.touch()
+    proc = subprocess.run([sys.executable, "-c", PROBE, str(ROOT / "scenarios" / f"{name}.yaml"), str(tmp_path / "run"),
+                           str(log), fail, "yes" if diverge else "no", T_FINAL],
+                          capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    assert proc.stdout.startswith("parent "), proc.stderr
+    parent = int(proc.stdout.split()[1])
+    drawn = {k: int(v) for k, v in (line.split() for line in log.read_text().splitlines())}
+    log.unlink()
+    return proc.returncode, drawn, parent, proc.stderr
 
 
 def pixels(path: Path) -> np.ndarray:
@@ -39,52 +93,17 @@ def in_process(name: str, folder: Path) -> dict[str, np.ndarray]:
     return {p.name: pixels(p) for p in sorted(folder.glob("*.png"))}
 
 
-def recording_writers(monkeypatch, log: Path, fail: str | None = None):
-    """plots.write_built, with the pid of the process that draws each figure appended to log; a
-    worker (not this process) raises on the figure named `fail`."""
-    original, parent = plots.write_built, os.getpid()
-
-    def write(job):
-        path = job[0]
-        if path.name == fail and os.getpid() != parent:
-            raise RuntimeError("a worker that fails")
-        original(job)
-        with open(log, "a") as fh:
-            fh.write(f"{path.name} {os.getpid()}\n")
-    monkeypatch.setattr(plots, "write_built", write)
-
-
-def writers(log: Path) -> dict[str, int]:
-    return {name: int(pid) for name, pid in (line.split() for line in log.read_text().splitlines())}
-
-
-@pytest.mark.parametrize("name", ["pd", "force_wall"])
-def test_workers_draw_what_the_process_itself_draws(name, tmp_path, monkeypatch, capsys):
-    log = tmp_path / "writers.txt"
-    recording_writers(monkeypatch, log)
-    out = tmp_path / "run"
-    assert main([str(ROOT / "scenarios" / f"{name}.yaml"), "--t-final", T_FINAL, "--out", str(out), "--no-progress"]) == 0
-    capsys.readouterr()
-    drawn = writers(log)
-    assert drawn and os.getpid() not in drawn.values()          # all by workers
-    monkeypatch.undo()
-    expected = in_process(name, tmp_path / "here")
-    got = {p.name: pixels(p) for p in sorted(out.glob("*.png"))}
-    assert sorted(got) == sorted(expected) == sorted(drawn)
-    for png, image in expected.items():
-        assert got[png].shape == image.shape and np.array_equal(got[png], image), png
-
-
-def test_a_failing_worker_leaves_its_figure_to_the_parent(tmp_path, monkeypatch, capsys):
-    log = tmp_path / "writers.txt"
-    recording_writers(monkeypatch, log, fail="torques.png")
-    out = tmp_path / "run"
-    assert main([str(ROOT / "scenarios" / "pd.yaml"), "--t-final", T_FINAL, "--out", str(out), "--no-progress"]) == 0
-    capsys.readouterr()
-    drawn = writers(log)
-    assert drawn["torques.png"] == os.getpid()
-    assert {p.name for p in out.glob("*.png")} == set(drawn) and len(drawn) >= 3
-    assert {pid for name, pid in drawn.items() if name != "torques.png"} - {os.getpid()}   # the others by workers
+def processes_naming(text: str) -> list[int]:
+    """The pids whose command line contains text (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
 
 
 def gone(pid: int) -> bool:
@@ -95,25 +114,32 @@ def gone(pid: int) -> bool:
     return False
 
 
-def test_a_diverged_run_leaves_no_worker_and_no_file(tmp_path, monkeypatch, capsys):
-    from rrarm.sim.simulate import SimulationDiverged
-    started = []
-    real_start = FigureWorkers.start
+@pytest.mark.parametrize("name", ["pd", "force_wall"])
+def test_workers_draw_what_the_process_itself_draws(name, tmp_path):
+    code, drawn, parent, err = run_probe(tmp_path, name)
+    assert code == 0, err
+    assert drawn and parent not in drawn.values()                # all by the worker and its helper
+    expected = in_process(name, tmp_path / "here")
+    got = {p.name: pixels(p) for p in sorted((tmp_path / "run").glob("*.png"))}
+    assert sorted(got) == sorted(expected) == sorted(drawn)
+    for png, image in expected.items():
+        assert got[png].shape == image.shape and np.array_equal(got[png], image), png
 
-    def start(*a, **k):
-        workers = real_start(*a, **k)
-        started.append(workers.pid)
-        return workers
 
-    def diverge(*a, **k):
-        raise SimulationDiverged(0.05, "state is NaN/Inf")
-    monkeypatch.setattr(FigureWorkers, "start", start)
-    monkeypatch.setattr("rrarm.scenario.runner.run_scenario", diverge)
-    out = tmp_path / "run"
-    assert main([str(ROOT / "scenarios" / "pd.yaml"), "--t-final", T_FINAL, "--out", str(out), "--no-progress"]) == 3
-    capsys.readouterr()
-    assert len(started) == 1 and started[0] is not None
-    assert gone(started[0])                                      # killed and reaped by stop()
+def test_a_failing_worker_leaves_its_figure_to_the_parent(tmp_path):
+    code, drawn, parent, err = run_probe(tmp_path, "pd", fail="torques.png")
+    assert code == 0, err
+    assert drawn["torques.png"] == parent
+    assert {p.name for p in (tmp_path / "run").glob("*.png")} == set(drawn) and len(drawn) >= 3
+    assert {pid for name, pid in drawn.items() if name != "torques.png"} - {parent}   # the others by workers
+
+
+@pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
+def test_a_diverged_run_leaves_no_worker_and_no_file(tmp_path):
+    code, drawn, parent, err = run_probe(tmp_path, "pd", diverge=True)
+    assert code == 3, err
+    assert set(drawn) == {"worker"} and drawn["worker"] != parent  # forked, and no figure drawn
+    assert processes_naming(str(tmp_path / "run")) == []         # killed and reaped before the exit
     assert list(tmp_path.iterdir()) == []
 
 
@@ -129,25 +155,8 @@ def test_stop_kills_the_worker_before_it_draws(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def processes_naming(text: str) -> list[int]:
-    """The pids whose command line contains text (Linux /proc)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if text in (entry / "cmdline").read_bytes().decode(errors="replace"):
-                    found.append(int(entry.name))
-            except OSError:
-                continue
-    return found
-
-
 @pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
 def test_a_signal_while_the_figures_are_drawn_leaves_no_worker_and_no_file(tmp_path):
-    import signal
-    import subprocess
-    import sys
-    import time
     out = tmp_path / "r"
     rrarm_sim = Path(sys.executable).with_name("rrarm-sim")
     proc = subprocess.Popen([str(rrarm_sim), str(ROOT / "scenarios" / "mrac.yaml"), "--out", str(out), "--no-progress"],
