@@ -73,7 +73,10 @@ def commands(tmp: Path, baseline: Path | None = None) -> dict[str, tuple[list[st
     out.update({k: ([*_rrarm_sim(), SCENARIO, "--out", str(tmp / f"run{i}"), "--no-progress", *args], None)
                 for i, (k, args) in enumerate(SIM.items())})
     if baseline is not None:
-        out.update({f"baseline: {k}": ([sys.executable, "-m", "rrarm.cli.sim", SCENARIO, "--out", str(tmp / f"base{i}"),
+        # The console entry point (rrarm.cli.sim:command, what the rrarm-sim script runs), as the other checkout has it.
+        entry = ("import sys, rrarm.cli.sim as m; sys.argv[0] = 'rrarm-sim'; "
+                 "raise SystemExit(getattr(m, 'command', m.main)())")
+        out.update({f"baseline: {k}": ([sys.executable, "-c", entry, SCENARIO, "--out", str(tmp / f"base{i}"),
                                         "--no-progress", *args], baseline) for i, (k, args) in enumerate(SIM.items())})
     return out
 
@@ -95,7 +98,8 @@ def timings(runs: int, tmp: Path, baseline: Path | None = None) -> dict[str, tup
 PHASES = ("imports (rrarm.cli.sim and what it loads first)", "load_scenario (YAML, pydantic)",
           "stability certificates (verify_warning)", "simulation (run_scenario)",
           "outputs (write_outputs: timeseries.csv, metrics.json, figures)", "  of which timeseries.csv (on its thread)",
-          "  of which metrics (build_report)", "summary table (rich)", "rest (arguments, output folder, marker, swap)")
+          "  of which metrics (build_report)", "  of which summary table (rich, while timeseries.csv is written)",
+          "rest (arguments, output folder, marker, swap)")
 
 
 def _phases_main(argv: list[str]) -> None:
@@ -134,8 +138,8 @@ def _phases_main(argv: list[str]) -> None:
         whole, whole_cpu = time.perf_counter() - t, time.thread_time() - c
     if code != 0:
         raise SystemExit(f"rrarm-sim exited {code}")
-    T[PHASES[8]] = whole - sum(T.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
-    C[PHASES[8]] = whole_cpu - sum(C.get(k, 0.0) for k in (*PHASES[1:5], PHASES[7]))
+    T[PHASES[8]] = whole - sum(T.get(k, 0.0) for k in PHASES[1:5])
+    C[PHASES[8]] = whole_cpu - sum(C.get(k, 0.0) for k in PHASES[1:5])
     print(json.dumps({"wall": T, "cpu": C}))
 
 
@@ -181,7 +185,7 @@ def run(args):
                   markdown_table(["command", "wall s", "wall / import casadi", "CPU s", "CPU / import casadi"], rows),
                   [f"Median of {runs} runs each, fresh processes, the commands in turn after one unmeasured run of each; "
                    "the ratios are medians of the per-repetition ratios.  CPU = user + sys of the process and its forked "
-                   "children (the figures are made on all cores).  `--out <tmp> --no-progress`: timeseries.csv, "
+                   "children (the figures are made by one worker process per core).  `--out <tmp> --no-progress`: timeseries.csv, "
                    "metrics.json and, without --no-figures, the PNG figures.",
                    f"1-min load average {load0:.2f} before, {load1:.2f} after ({os.cpu_count()} cores).", *base_note])
     trows = [[f"rrarm-sim {SCENARIO} --no-figures <= {TARGET_NO_FIGURES:g}x python -c \"import casadi\" (wall)",
@@ -198,8 +202,11 @@ def run(args):
                   markdown_table(["phase", "figures, wall", "--no-figures, wall", "--no-figures, CPU"], prow),
                   [f"Median of {min(runs, 3)} fresh processes running rrarm.cli.sim.main with timers around its phases "
                    "(bench/command.py::_phases_main); the interpreter's start-up is not in them.  With figures the "
-                   "outputs overlap: forked children build and write the figures while the parent writes "
-                   "timeseries.csv (on a thread, formatted in C) and metrics.json, then joins in; the 'of which' rows "
-                   "are inside the outputs row.  CPU: the thread's own (time.thread_time), the timeseries.csv row its "
+                   "outputs overlap: workers forked before the run (rrarm.analysis.figure_workers; they import "
+                   "matplotlib while the run goes on) build and write the figures while the parent writes "
+                   "timeseries.csv (on a thread, formatted in C) and metrics.json, then waits; the 'of which' rows "
+                   "are inside the outputs row (the summary table is rendered there, once the metrics are known, "
+                   "while timeseries.csv is still being formatted).  CPU: the thread's own (time.thread_time), the "
+                   "timeseries.csv row its "
                    "writer thread's, which runs beside the main thread's outputs row (the C formatting runs on "
                    "rrarm.analysis.csv_text's own threads, in no row)."])
