@@ -21,8 +21,8 @@ from pathlib import Path
 
 DERIVE = Path(__file__).resolve().parent
 
-COMMON = ("emit.py", "write.py", "description.py", "inputs.py", "joints.py", "shared.py", "sources.py",
-          "templates/rrarm_module.c")
+COMMON = ("emit.py", "c_reads.py", "write.py", "description.py", "inputs.py", "joints.py", "shared.py",
+          "sources.py", "templates/rrarm_module.c")
 PIPELINES = {"planar": ("pipeline.py",), "spatial": ("spatial/pipeline.py",)}
 READERS = {"planar": (), "dh": ("spatial/dh.py",), "urdf": ("spatial/urdf.py", "spatial/urdf_options.py")}
 CERTIFICATES = ("certificates/emit.py",)

@@ -174,9 +174,9 @@ def test_hand_edited_generated_never_poisons_the_cache(tmp_path):
     shutil.copytree(ROOT / "generated", folder, ignore=shutil.ignore_patterns("__pycache__"))
     source = folder / "rr" / "rrarm_rr_dynamics.c"
     original = source.read_text()
-    marker = "a0=arg[0]? arg[0][9] : 0;"      # D11 = p[9] = d1 in rrarm_rr_D
+    marker = "a0=rrarm_in0[9];"      # D11 = p[9] = d1 in rrarm_rr_D
     assert original.count(marker) == 1, "the generated rrarm_rr_D changed shape: update this test's edit"
-    source.write_text(original.replace(marker, "a0=2.*(arg[0]? arg[0][9] : 0);"))
+    source.write_text(original.replace(marker, "a0=2.*rrarm_in0[9];"))
     cache = tmp_path / "cache"
 
     edited = run_probe(tmp_path, POISON_PROBE.replace("sys.argv[1]", repr(str(folder))), XDG_CACHE_HOME=cache)
