@@ -11,7 +11,8 @@ states of bench/c/states.h and the robot's parameters:
   with -O3 and with -Ofast (Pinocchio's CodeGenBase default, which allows fast math), called
   through GenericModel::ForwardZero;
 - rrarm C, p constant: the same loop over rrarm's functions rebuilt with the robot's parameters p
-  as numbers instead of an input (CasADi folds them: 0 * x, 1 * x and constant products vanish), as
+  as numbers instead of an input (CasADi folds them: 0 * x, 1 * x and constant products vanish;
+  its C given the plain input reads of the generated folder's, derive/c_reads.py), as
   Pinocchio's generated code has its model's numbers built in -- the like-for-like comparison;
   rrarm's own functions keep p an input (an adaptive law, a payload, an identification change it
   without a recompile);
@@ -194,6 +195,11 @@ def build_constant_p_loop(robot, folder: Path) -> tuple[Path | None, int, int]:
         before, after = before + f.n_instructions(), after + g.n_instructions()
         cg.add(g)
     cg.generate(str(folder) + "/")
+    # the plain input reads of the robot's own generated C (derive/c_reads.py), so that the two
+    # columns differ by the folded p only
+    from derive.c_reads import plain_input_reads
+    source = folder / "constant_p.c"
+    source.write_text(plain_input_reads(source.read_text()))
     return _c_loop(robot, folder, folder / "constant_p.c", "constant_p.h", "c_loop_constant_p"), before, after
 
 

@@ -32,13 +32,26 @@ def _rodrigues(u: np.ndarray, q) -> ca.SX:
     return ca.SX.eye(3) + ca.sin(q) * K + (1 - ca.cos(q)) * K2
 
 
+def _coordinate_axis(u: np.ndarray) -> int | None:
+    """k when u = +-e_k (a coordinate axis), else None."""
+    for k in range(3):
+        if np.array_equal(np.abs(u), np.eye(3)[k]):
+            return k
+    return None
+
+
 def _motion(kind: str, u: np.ndarray, q) -> ca.SX:
-    """M(q) as a 4x4 SX: about/along u."""
+    """M(q) as a 4x4 SX: about/along u.  About a coordinate axis +-e_k (the DH case e_z, and a URDF's
+    x or y joints) the rotation is written with cos q and +-sin q directly, as Rodrigues' formula
+    gives it there: its entries 1 - (1 - cos q) would cost two operations each, and be other nodes
+    than cos q for the products that follow."""
     T = ca.SX.eye(4)
     if kind == "revolute":
-        if np.allclose(np.abs(u), [0, 0, 1]) and u[2] != 0:       # the DH case, sparse
-            s = ca.sin(q) * float(np.sign(u[2]))
-            T[0, 0], T[0, 1], T[1, 0], T[1, 1] = ca.cos(q), -s, s, ca.cos(q)
+        k = _coordinate_axis(u)
+        if k is not None:
+            a, b = (k + 1) % 3, (k + 2) % 3                       # e_a x e_b = e_k
+            s = ca.sin(q) * float(u[k])
+            T[a, a], T[a, b], T[b, a], T[b, b] = ca.cos(q), -s, s, ca.cos(q)
         else:
             T[:3, :3] = _rodrigues(u, q)
     else:
