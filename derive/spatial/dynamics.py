@@ -23,8 +23,10 @@ RNEA(q, 0, e_j) without gravity, in fewer operations: the PUMA 560's H 927 -> 61
 Christoffel symbols of H,
     C = 1/2 (Hdot + d(H qd)/dq - (d(H qd)/dq)^T),   Hdot = sum_k dH/dq_k qd_k
 so Hdot - 2C = (d(H qd)/dq)^T - d(H qd)/dq is skew (differentiated from the CRBA graph: the
-PUMA's C 3247 -> 1758 operations); Y = d/dtheta [H qrdd + C qrd + G], with C qrd by directional
-derivatives of H v = RNEA(q, 0, v) (below; equal to the matrix form above).
+PUMA's C 3247 -> 1758 operations); Y = d/dtheta [H qrdd + C qrd + G], with H qrdd + C qrd + G by
+a Newton-Euler recursion with the two velocities qd and qrd (reference_rnea; equal to the matrix
+form above: the PUMA's Y 5499 operations by directional derivatives of RNEA graphs -> 3555, the
+panda's 8563 -> 5385).
 
 Forward dynamics (``forward_dynamics``): qdd with H qdd + C qd + G = tau_net by the
 articulated-body algorithm, or by an LDL^T solve of the CRBA H with the bias C qd + G = RNEA(q, qd, 0),
@@ -64,6 +66,47 @@ def rnea(robot: SpatialRobot, kin: Kinematics, theta, qd, qdd, gravity: bool) ->
         Ia_n, Ia_f = inertia_times(th, aw, av)
         Iv_n, Iv_f = inertia_times(th, w, v)
         forces.append([Ia_n + cross(w, Iv_n) + cross(v, Iv_f), Ia_f + cross(w, Iv_f)])
+    return _joint_torques(kin, forces)
+
+
+def reference_rnea(robot: SpatialRobot, kin: Kinematics, theta, qd, qrd, qrdd) -> ca.SX:
+    """tau_r = H qrdd + C qrd + G with C the Christoffel C of H (the module's docstring), by one
+    Newton-Euler recursion with two velocities: v_i of qd, v_r,i of qrd (Echeandia and Wensing,
+    "Numerical methods to compute the Coriolis matrix and Christoffel symbols for rigid-body
+    systems", J. Comput. Nonlinear Dynam. 2021: C = sum_i J_i^T (I_i Jdot_i + B(I_i, v_i) J_i)),
+
+        v_r,i = X_i v_r,i-1 + S_i qrd_i,   a_r,i = X_i a_r,i-1 + S_i qrdd_i + v_i x_m S_i qrd_i
+        f_i = I_i a_r,i + B(I_i, v_i) v_r,i,
+        B(I, v) v_r = 1/2 [v x_f I v_r + v_r x_f I v - I (v x_m v_r)]
+
+    (at qrd = qd it is the RNEA's I a + v x_f I v), tau_i = S_i^T f_i with f_{i-1} += X_i^T f_i."""
+    n = robot.n
+    zero = ca.SX.zeros(3)
+    w = v = wr = vr = zero
+    aw, av = zero, dm(-robot.gravity)
+    forces = []
+    for i in range(n):
+        sw, sv = dm(kin.S[i][0]), dm(kin.S[i][1])
+        R, p = kin.R[i], kin.p[i]
+        w, v = motion_to_child(w, v, R, p)
+        w, v = w + sw * qd[i], v + sv * qd[i]
+        wr, vr = motion_to_child(wr, vr, R, p)
+        wr, vr = wr + sw * qrd[i], vr + sv * qrd[i]
+        aw, av = motion_to_child(aw, av, R, p)
+        aw, av = aw + sw * qrdd[i] + cross(w, sw * qrd[i]), av + sv * qrdd[i] + cross(w, sv * qrd[i]) + cross(v, sw * qrd[i])
+        th = theta[10 * i:10 * i + 10]
+        # I (a_r - 1/2 v x_m v_r) + 1/2 (v x_f I v_r + v_r x_f I v),  [w; v] x_f [n; f] = [w x n + v x f; w x f]
+        An, Af = inertia_times(th, aw - 0.5 * cross(w, wr), av - 0.5 * (cross(w, vr) + cross(v, wr)))
+        Iv_n, Iv_f = inertia_times(th, w, v)
+        Ir_n, Ir_f = inertia_times(th, wr, vr)
+        forces.append([An + 0.5 * (cross(w, Ir_n) + cross(v, Ir_f) + cross(wr, Iv_n) + cross(vr, Iv_f)),
+                       Af + 0.5 * (cross(w, Ir_f) + cross(wr, Iv_f))])
+    return _joint_torques(kin, forces)
+
+
+def _joint_torques(kin: Kinematics, forces: list) -> ca.SX:
+    """tau_i = S_i^T f_i, the forces [n; f] of the links carried to the base (f_{i-1} += X_i^T f_i)."""
+    n = len(forces)
     tau = [None] * n
     for i in reversed(range(n)):
         nf, ff = forces[i]
@@ -145,14 +188,8 @@ def derive_spatial(robot: SpatialRobot) -> SpatialDynamics:
     dHqd = ca.jacobian(Hqd, q)                                    # (d(H qd)/dq)_ik = dH_ij/dq_k qd_j
     Hdot = ca.reshape(ca.mtimes(ca.jacobian(ca.vec(H), q), qd), n, n)
     C = 0.5 * (Hdot + dHqd - dHqd.T)
-    # The same H qrdd + C qrd + G without forming H or dH/dq: H v = RNEA(q, 0, v) without gravity,
-    # and C qrd = 1/2 [D_q(H qrd)[qd] + D_q(H qd)[qrd] - grad_q(qrd^T H qd)] (the three terms of
-    # the Christoffel sum), each a directional derivative of an O(n) graph: Y is 2.3x shorter.
-    def Hv(v):
-        return rnea(robot, kin, theta, zero, v, gravity=False)
-    Hqrd, Hqd_r = Hv(qrd), Hv(qd)
-    Cqrd = 0.5 * (ca.jtimes(Hqrd, q, qd) + ca.jtimes(Hqd_r, q, qrd) - ca.gradient(ca.dot(qrd, Hqd_r), q))
-    tau_r = Hv(qrdd) + Ia * qrdd + Cqrd + G
+    # The same H qrdd + C qrd + G without forming H or dH/dq: the two-velocity recursion below.
+    tau_r = reference_rnea(robot, kin, theta, qd, qrd, qrdd) + Ia * qrdd
     Y = ca.jacobian(tau_r, theta)
     pose = kin.T0[-1]
     tip = pose[:3, 3]

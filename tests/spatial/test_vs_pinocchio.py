@@ -130,3 +130,37 @@ def test_broken_christoffel_is_caught(elbow3_urdf):
     C_bad = robot.C(q, qd) + S
     assert rel(C_bad @ qd, robot.C(q, qd) @ qd) < 1e-12
     assert rel(C_bad + C_bad.T, Cp + Cp.T) > 1e-3
+
+
+def christoffel_C(model, q, qd, h=1e-5):
+    """C_ij = sum_k 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i) qd_k, dH/dq by central differences of
+    Pinocchio's crba (no rrarm code)."""
+    data = model.createData()
+
+    def H(x):
+        M = pin.crba(model, data, x)
+        return np.triu(M) + np.triu(M, 1).T
+    n = len(q)
+    dH = np.array([(H(q + h * e) - H(q - h * e)) / (2 * h) for e in np.eye(n)])     # dH[k] = dH/dq_k
+    return 0.5 * (np.einsum("kij,k->ij", dH, qd) + np.einsum("jik,k->ij", dH, qd) - np.einsum("ijk,k->ij", dH, qd))
+
+
+def test_regressor_with_a_reference_velocity_apart_from_qd():
+    """Y(q, qd, qrd, qrdd) theta = H qrdd + C(q, qd) qrd + G with C the Christoffel C (qrd != qd: the
+    two velocities of derive/spatial/dynamics.py::reference_rnea), H, G from Pinocchio and C from
+    differences of Pinocchio's H; another factorisation C + S (S qd = 0, S not skew) is told apart."""
+    robot = rrarm.Robot.load("puma560")
+    model, _ = pin_models.dh_model(ROOT / "robots" / "puma560.yaml", robot.parameters)
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        q, qd, qrd, qrdd = rng.uniform(-np.pi, np.pi, (4, 6))
+        H = pin.crba(model, data, q)
+        H = np.triu(H) + np.triu(H, 1).T
+        G = pin.computeGeneralizedGravity(model, data, q)
+        C = christoffel_C(model, q, qd)
+        Y_theta = robot.Y(q, qd, qrd, qrdd) @ robot.theta
+        assert rel(Y_theta, H @ qrdd + C @ qrd + G) < 1e-7
+        u = rng.normal(size=6)
+        S = np.outer(u, np.cross(qd[:3], u[:3]).tolist() + [0, 0, 0])   # S qd = 0
+        assert rel(Y_theta, H @ qrdd + (C + S) @ qrd + G) > 1e-3
