@@ -221,7 +221,10 @@ def build_codegen(robot, model) -> tuple[Path | None, str]:
              "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", f"-I{BENCH_DIR / 'c'}", f"-I{prefix / 'include'}",
              f"-I{_eigen_include(prefix)}"]
     import pinocchio
-    key = digest(source, PIN_MODEL_GENERAL, header, " ".join(flags), pinocchio.__version__)
+    # The key leaves out where the checkout and its environment sit (the -I paths): the program is
+    # the same from any checkout of these sources with this Pinocchio, and it costs minutes to build.
+    portable = [f.replace(str(BENCH_DIR), "<bench>").replace(sys.prefix, "<env>") for f in flags]
+    key = digest(source, PIN_MODEL_GENERAL, header, " ".join(portable), pinocchio.__version__)
     folder = cache_dir(f"pinocchio-codegen-{key}")
     exe = folder / "codegen"
     if not exe.is_file():
