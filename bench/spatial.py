@@ -311,7 +311,9 @@ def build_pin(robot, model, source: str, what: str, header: str | None = None,
              f"-I{BENCH_DIR / 'c'}", f"-I{prefix_pin / 'include'}", f"-I{_eigen_include(prefix_pin)}"]
     libs = [f"-L{prefix_pin / 'lib'}", f"-Wl,-rpath,{prefix_pin / 'lib'}", "-lpinocchio_default"]
     import pinocchio
-    key = digest(source, pin_model, header, " ".join(flags + libs), pinocchio.__version__)
+    # without the checkout's and environment's paths (bench/pinocchio_codegen.py::build_codegen)
+    portable = [f.replace(str(BENCH_DIR), "<bench>").replace(sys.prefix, "<env>") for f in flags + libs]
+    key = digest(source, pin_model, header, " ".join(portable), pinocchio.__version__)
     out = cache_dir(f"pinocchio-spatial-{key}") / "loop"
     if not out.is_file():
         print(f"(building the Pinocchio C++ {what} for {robot.name}: about 30 s, once)", file=sys.stderr, flush=True)
