@@ -320,7 +320,8 @@ def robot_section(name: str, args):
                            and abs(checks["c"].get(k, np.nan) - checks["c_const"].get(k, np.nan))
                            <= 1e-8 * max(1.0, abs(checks["c"].get(k, 0)))) or "none") + ".",
               "Y: rrarm's is Slotine-Li's Y(q, qd, qrd, qrdd), C(q, qd) qrd with a reference velocity apart "
-              "from qd (the loop passes qrd = qd), differentiated from the dynamics; Pinocchio's "
+              "from qd (the loop passes qrd = qd), the theta-Jacobian of a Newton-Euler recursion carrying "
+              "both velocities (derive/spatial/dynamics.py::reference_rnea); Pinocchio's "
               "computeJointTorqueRegressor(q, v, a) is the recursive regressor of the torque at qrd = qd, "
               "which has no reference velocity to carry.",
               "Pinocchio codegen, one-time generation (tape, C, gcc of the four functions): "
