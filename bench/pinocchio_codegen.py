@@ -11,7 +11,8 @@ states of bench/c/states.h and the robot's parameters:
   with -O3 and with -Ofast (Pinocchio's CodeGenBase default, which allows fast math), called
   through GenericModel::ForwardZero;
 - rrarm C, p constant: the same loop over rrarm's functions rebuilt with the robot's parameters p
-  as numbers instead of an input (CasADi folds them: 0 * x, 1 * x and constant products vanish), as
+  as numbers instead of an input (CasADi folds them: 0 * x, 1 * x and constant products vanish;
+  its C given the plain input reads of the generated folder's, derive/c_reads.py), as
   Pinocchio's generated code has its model's numbers built in -- the like-for-like comparison;
   rrarm's own functions keep p an input (an adaptive law, a payload, an identification change it
   without a recompile);
@@ -194,6 +195,11 @@ def build_constant_p_loop(robot, folder: Path) -> tuple[Path | None, int, int]:
         before, after = before + f.n_instructions(), after + g.n_instructions()
         cg.add(g)
     cg.generate(str(folder) + "/")
+    # the plain input reads of the robot's own generated C (derive/c_reads.py), so that the two
+    # columns differ by the folded p only
+    from derive.c_reads import plain_input_reads
+    source = folder / "constant_p.c"
+    source.write_text(plain_input_reads(source.read_text()))
     return _c_loop(robot, folder, folder / "constant_p.c", "constant_p.h", "c_loop_constant_p"), before, after
 
 
@@ -215,7 +221,10 @@ def build_codegen(robot, model) -> tuple[Path | None, str]:
              "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", f"-I{BENCH_DIR / 'c'}", f"-I{prefix / 'include'}",
              f"-I{_eigen_include(prefix)}"]
     import pinocchio
-    key = digest(source, PIN_MODEL_GENERAL, header, " ".join(flags), pinocchio.__version__)
+    # The key leaves out where the checkout and its environment sit (the -I paths): the program is
+    # the same from any checkout of these sources with this Pinocchio, and it costs minutes to build.
+    portable = [f.replace(str(BENCH_DIR), "<bench>").replace(sys.prefix, "<env>") for f in flags]
+    key = digest(source, PIN_MODEL_GENERAL, header, " ".join(portable), pinocchio.__version__)
     folder = cache_dir(f"pinocchio-codegen-{key}")
     exe = folder / "codegen"
     if not exe.is_file():
@@ -311,7 +320,8 @@ def robot_section(name: str, args):
                            and abs(checks["c"].get(k, np.nan) - checks["c_const"].get(k, np.nan))
                            <= 1e-8 * max(1.0, abs(checks["c"].get(k, 0)))) or "none") + ".",
               "Y: rrarm's is Slotine-Li's Y(q, qd, qrd, qrdd), C(q, qd) qrd with a reference velocity apart "
-              "from qd (the loop passes qrd = qd), differentiated from the dynamics; Pinocchio's "
+              "from qd (the loop passes qrd = qd), the theta-Jacobian of a Newton-Euler recursion carrying "
+              "both velocities (derive/spatial/dynamics.py::reference_rnea); Pinocchio's "
               "computeJointTorqueRegressor(q, v, a) is the recursive regressor of the torque at qrd = qd, "
               "which has no reference velocity to carry.",
               "Pinocchio codegen, one-time generation (tape, C, gcc of the four functions): "
