@@ -97,19 +97,6 @@ class Fourier:
             qdd = qdd + w * l * (b * c - a * s)
         return {"q_d": q, "qd_d": qd, "qdd_d": qdd}
 
-    def sample(self, t) -> dict:
-        """q_d, qd_d, qdd_d at the times t (numbers), as arrays of shape (len(t), n): the series
-        above in NumPy, all times at once (signals() builds CasADi expressions, one time per call).
-        For a measurement script or a plot; the closed loop uses signals()."""
-        t = np.asarray(t, float).reshape(-1, 1, 1)
-        w = 2 * np.pi / float(self.period)
-        wl = w * np.arange(1, self.harmonics + 1)                        # (L,)
-        a, b = np.asarray(self.a, float), np.asarray(self.b, float)     # (n, L)
-        s, c = np.sin(wl * t), np.cos(wl * t)                            # (T, 1, L)
-        return {"q_d": np.asarray(self.q0, float) + ((a * s - b * c) / wl).sum(axis=2),
-                "qd_d": (a * c + b * s).sum(axis=2),
-                "qdd_d": (wl * (b * c - a * s)).sum(axis=2)}
-
     def time_scales(self) -> list:
         return [("period", self.period / self.harmonics, "period of the highest harmonic (period / L)")]
 
@@ -364,3 +351,17 @@ class ForceProfile:
         if self.y_d is not None:
             out["y_d"] = self.y_d + 0 * t
         return out
+
+
+def sample_signals(reference, t) -> dict:
+    """Every signal of any reference (q_d, qd_d, qdd_d, ...) at the times t (numbers), as arrays of
+    shape (len(t), size): its signals(t) made one CasADi Function and mapped over the times
+    (as rrarm.model.workspace.sample_path does for a task path), so a measurement script or a plot
+    gets the closed loop's own expressions without a Python call per time."""
+    t = np.asarray(t, float).ravel()
+    ts = ca.SX.sym("t")
+    signals = reference.signals(ts)
+    f = ca.Function("reference_signals", [ts], [ca.densify(ca.vec(v)) for v in signals.values()])
+    outs = f.map(len(t))(t[None, :])
+    outs = outs if isinstance(outs, (list, tuple)) else [outs]
+    return {k: np.array(v).T for k, v in zip(signals, outs)}

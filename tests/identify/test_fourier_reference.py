@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rrarm.sim.references import Fourier
+from rrarm.sim.references import Fourier, sample_signals
 
 A = ((0.3, -0.1, 0.05), (-0.2, 0.15, 0.02))
 B = ((0.1, 0.2, -0.1), (0.05, -0.05, 0.1))
@@ -41,23 +41,31 @@ def test_derivatives_and_period():
         np.testing.assert_allclose(signals(ref, t + PERIOD)["q_d"], s["q_d"], rtol=0, atol=1e-13)
 
 
-def test_sample_is_the_series_at_every_time():
-    """sample(t), all times at once in NumPy: the formula's q_d, its central-difference derivatives,
-    and the same numbers as signals() at each time."""
+def test_sampled_signals_are_the_series_at_every_time():
+    """sample_signals(ref, t), all times at once: the formula's q_d, its central-difference
+    derivatives, and the same numbers as signals() at each time."""
     ref, h = Fourier(Q0, A, B, PERIOD), 1e-4
     t = np.array([0.0, 0.37, 1.9, 3.3, 7.9])
-    got = ref.sample(t)
+    got = sample_signals(ref, t)
     assert all(v.shape == (len(t), 2) for v in got.values())
     np.testing.assert_allclose(got["q_d"], [q_numpy(x) for x in t], rtol=0, atol=1e-14)
-    np.testing.assert_allclose(got["qd_d"], (ref.sample(t + h)["q_d"] - ref.sample(t - h)["q_d"]) / (2 * h),
-                               rtol=0, atol=1e-8)
-    np.testing.assert_allclose(got["qdd_d"], (ref.sample(t + h)["qd_d"] - ref.sample(t - h)["qd_d"]) / (2 * h),
-                               rtol=0, atol=1e-7)
+    at = lambda x: sample_signals(ref, x)       # noqa: E731
+    np.testing.assert_allclose(got["qd_d"], (at(t + h)["q_d"] - at(t - h)["q_d"]) / (2 * h), rtol=0, atol=1e-8)
+    np.testing.assert_allclose(got["qdd_d"], (at(t + h)["qd_d"] - at(t - h)["qd_d"]) / (2 * h), rtol=0, atol=1e-7)
     for i, x in enumerate(t):
         for k, v in signals(ref, x).items():
             np.testing.assert_allclose(got[k][i], v, rtol=0, atol=1e-13)
-    swapped = Fourier(Q0, A, (B[1], B[0]), PERIOD).sample(t)        # broken variant: caught
+    swapped = sample_signals(Fourier(Q0, A, (B[1], B[0]), PERIOD), t)        # broken variant: caught
     assert np.abs(swapped["q_d"] - got["q_d"]).max() > 1e-3
+
+
+def test_sampled_signals_of_a_pulse_train():
+    """Any reference: the commands r switch where Pulse says (low before the delay, high in the width)."""
+    from rrarm.sim.references import Pulse, PulseTrains
+    ref = PulseTrains(Pulse(0.0, 2.0, 10.0, 5.0, 1.0), Pulse(0.0, -1.0, 10.0, 5.0, 3.0))
+    got = sample_signals(ref, [0.5, 2.0, 4.0, 7.0])
+    assert set(got) == {"r"}
+    np.testing.assert_array_equal(got["r"], [[0.0, 0.0], [2.0, 0.0], [2.0, -1.0], [0.0, -1.0]])
 
 
 def test_broken_series_is_caught():
