@@ -5,16 +5,15 @@ simulates (the simulation holds Python's lock and one core), and it starts drawi
 results arrive.  The parent never imports matplotlib then, unless a figure
 is left over.
 
-Protocol (one queue of job indices as in rrarm.analysis.parallel_save):
+Protocol:
 - start(): a temporary file and a pipe are made, then the worker is forked (before any thread
   exists: a child is a copy of the forking thread only), in a process group of its own.  It
   imports the figure code and waits on the pipe.
 - draw(results): the parent writes the results, pickled, into the file and their size into the
-  pipe.  The worker unpickles them, builds the job list (rrarm.analysis.report's), forks one
-  helper per further core (matplotlib is imported once, the helpers share it), and every one of
-  them takes job indices from the queue, pre-filled with 0..MAX_JOBS - 1, until it takes one past
-  the last job, reporting each job it finished.  The worker's exit code is 0 when it and its
-  helpers saw the end of the jobs.
+  pipe.  The worker unpickles them, builds the job list (rrarm.analysis.report's) and draws it
+  with rrarm.analysis.parallel_save.in_parallel, which forks one helper per further core
+  (matplotlib is imported once, the helpers share it); every job drawn is reported on the
+  parent's pipe of finished jobs.  The worker's exit code is 0 when every job was drawn.
 - finish(results): waits for the worker; a job nobody reported finished (a process that failed,
   a fork that did not happen) is done by the parent, in-process.  So the files are the same
   either way.
@@ -35,7 +34,7 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
-from rrarm.analysis.parallel_save import MAX_JOBS, _Queue
+from rrarm.analysis.parallel_save import _Queue, in_parallel
 
 _SIZE = struct.Struct("<q")
 
@@ -46,7 +45,7 @@ class FigureWorkers:
         self.extra = max(1, workers or os.cpu_count() or 1) - 1
         self.pid: int | None = None
         self.go: int | None = None
-        self.queue = _Queue(MAX_JOBS)
+        self.queue = _Queue(0)                           # only its pipe of finished jobs is used
         self.data = tempfile.TemporaryFile()
         r, w = os.pipe()
         try:
@@ -92,32 +91,14 @@ class FigureWorkers:
             if "plant_model" in result.meta:
                 result.meta["plant_model"] = plant
         jobs, write = _figure_jobs(results, self.folder)
-        # The helpers (one more per core) are forked from here, with matplotlib imported once.
-        helpers = []
-        for _ in range(self.extra):
-            try:
-                pid = os.fork()
-            except OSError:
-                break
-            if pid == 0:
-                code = 1
-                try:
-                    code = self._jobs(jobs, write)
-                except BaseException:                        # noqa: BLE001 -- as the worker's own
-                    code = 1
-                os._exit(code)
-            helpers.append(pid)
-        try:
-            code = self._jobs(jobs, write)
-        except BaseException:                                # noqa: BLE001 -- after the helpers are done
-            code = 1
-        codes = [os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) for pid in helpers]
-        return 0 if code == 0 and all(c == 0 for c in codes) else 1
 
-    def _jobs(self, jobs: list, write) -> int:
-        while (k := self.queue.take()) is not None and k < len(jobs):
+        def draw_and_report(k: int) -> None:
             write(jobs[k])
             self.queue.finished(k)
+        # The helpers (one more per core) forked from here by parallel_save, matplotlib imported once;
+        # a job a helper did not finish is drawn by this process before it leaves the block.
+        with in_parallel(list(range(len(jobs))), draw_and_report, self.extra + 1) as work:
+            work()
         return 0
 
     # -- in the parent ----------------------------------------------------------------------
